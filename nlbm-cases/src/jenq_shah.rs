@@ -185,6 +185,33 @@ impl BeamScene {
         ((self.offset / a - 0.5).round() + 0.5) * a
     }
 
+    /// Support lines `x` [m]: the particle columns nearest to the load
+    /// line -/+ S/2.
+    pub fn supports_x(&self) -> [f64; 2] {
+        let a = self.spacing();
+        let load_x = self.load_x();
+        // a support at the particle column nearest to load_x -/+ S/2
+        let column = |x: f64| ((x / a - 0.5).round() + 0.5) * a;
+        [column(load_x - 0.5 * SPAN), column(load_x + 0.5 * SPAN)]
+    }
+
+    /// Body width across the thickness `ny 2R` [m].
+    pub fn width(&self) -> f64 {
+        self.cells()[1] as f64 * self.spacing()
+    }
+
+    /// A line of particles along `y` at `x` [m] in the particle layer at
+    /// height `z` [m] (a box a quarter spacing either side in x and z,
+    /// beyond the body in y): a support or the load line.
+    pub fn line(&self, x: f64, z: f64) -> Selection<3> {
+        let a = self.spacing();
+        let width = self.width();
+        Selection::Box {
+            min: [x - 0.25 * a, -a, z - 0.25 * a],
+            max: [x + 0.25 * a, width + a, z + 0.25 * a],
+        }
+    }
+
     /// Critical bond energy `w0` [J/m^6] at this spacing (Eq. 24).
     ///
     /// # Errors
@@ -244,15 +271,10 @@ impl BeamScene {
         let k = calibrate::<3>(&elastic, Section::Solid, a, BondModel::Nlbm)?;
         let model = Model::new(lattice, k);
         let lat = &model.lattice;
-        let width = cells[1] as f64 * a;
+        let width = self.width();
         let load_x = self.load_x();
-        // a support at the particle column nearest to load_x -/+ S/2
-        let column = |x: f64| ((x / a - 0.5).round() + 0.5) * a;
-        let supports_x = [column(load_x - 0.5 * SPAN), column(load_x + 0.5 * SPAN)];
-        let line = |x: f64, z: f64| Selection::Box {
-            min: [x - 0.25 * a, -a, z - 0.25 * a],
-            max: [x + 0.25 * a, width + a, z + 0.25 * a],
-        };
+        let supports_x = self.supports_x();
+        let line = |x: f64, z: f64| self.line(x, z);
         let bottom = 0.5 * a;
         let top = DEPTH - 0.5 * a;
         let mut bc = Boundary::new(lat);

@@ -12,6 +12,7 @@ pub mod aa_plate;
 pub mod block;
 pub mod jenq_shah;
 pub mod path;
+pub mod preload;
 pub mod scene;
 pub mod sen;
 

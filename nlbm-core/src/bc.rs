@@ -76,6 +76,15 @@ pub enum Selection<const D: usize> {
     },
     /// The particle nearest to a point [m] (lowest index on ties).
     Nearest(Vector<D>),
+    /// Particles whose reference position lies strictly inside the disc
+    /// (2D) or sphere (3D) of `radius` [m] about `center` [m]
+    /// (`|x - center|^2 < radius^2`): a pin hole, a load pad.
+    Ball {
+        /// Centre [m].
+        center: Vector<D>,
+        /// Radius [m], > 0.
+        radius: f64,
+    },
 }
 
 /// Why a boundary condition cannot be applied.
@@ -211,6 +220,19 @@ where
                 let best = (0..n).min_by(|&a, &b| d2(a).total_cmp(&d2(b)));
                 best.into_iter().collect()
             }
+            Selection::Ball { center, radius } => {
+                for &c in center {
+                    InvalidParameter::finite("select.center", c, "m")?;
+                }
+                InvalidParameter::positive("select.radius", *radius, "m")?;
+                let r2 = radius * radius;
+                (0..n)
+                    .filter(|&i| {
+                        let x = lattice.position(i);
+                        (0..D).map(|d| (x[d] - center[d]).powi(2)).sum::<f64>() < r2
+                    })
+                    .collect()
+            }
         };
         if picked.is_empty() {
             return Err(BoundaryError::EmptySelection {
@@ -276,6 +298,67 @@ where
                 value,
                 rate,
             });
+        }
+        Ok(picked.len())
+    }
+
+    /// Prescribes several components on the selected particles, particle
+    /// by particle: for each selected particle (in increasing index) each
+    /// `(component, value [m], rate [m/step])` of `components` in turn, as
+    /// [`Boundary::prescribe`] one particle at a time would. The order of
+    /// [`Boundary::prescribed`] is that of a loop over particles, then
+    /// components (the loading driver sums reactions in this order).
+    /// Returns the number of particles selected.
+    ///
+    /// # Errors
+    /// As [`Boundary::prescribe`]; nothing is prescribed on error.
+    pub fn prescribe_each(
+        &mut self,
+        lattice: &Lattice<D>,
+        sel: &Selection<D>,
+        components: &[(usize, f64, f64)],
+    ) -> Result<usize, BoundaryError> {
+        for &(component, value, rate) in components {
+            if component >= D {
+                return Err(BoundaryError::BadComponent { component, dim: D });
+            }
+            InvalidParameter::finite("displacement", value, "m")?;
+            InvalidParameter::finite("rate", rate, "m/step")?;
+        }
+        let picked = Self::select(lattice, sel)?;
+        let mut mask = 0u8;
+        for &(component, ..) in components {
+            if mask >> component & 1 == 1 {
+                return Err(BoundaryError::Conflict {
+                    particle: picked[0],
+                    position: lattice.position(picked[0]).to_vec(),
+                    component,
+                });
+            }
+            mask |= 1 << component;
+        }
+        for &p in &picked {
+            if let Some(&(component, ..)) = components
+                .iter()
+                .find(|c| self.constrained[p] >> c.0 & 1 == 1)
+            {
+                return Err(BoundaryError::Conflict {
+                    particle: p,
+                    position: lattice.position(p).to_vec(),
+                    component,
+                });
+            }
+        }
+        for &p in &picked {
+            for &(component, value, rate) in components {
+                self.constrained[p] |= 1 << component;
+                self.prescribed.push(Prescribed {
+                    particle: p,
+                    component,
+                    value,
+                    rate,
+                });
+            }
         }
         Ok(picked.len())
     }
@@ -350,5 +433,66 @@ where
         for p in &self.prescribed {
             u[p.particle][p.component] = p.value;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lattice::LatticeSpec;
+
+    #[test]
+    fn a_ball_selects_the_centres_strictly_inside() {
+        let lat = Lattice::new(&LatticeSpec::boxed(1.0, [10, 10])).unwrap();
+        // the four centres (4.5 | 5.5, 4.5 | 5.5) lie sqrt(1/2) from (5, 5);
+        // the next ones sqrt(5/2) > 1
+        let sel = Selection::Ball {
+            center: [5.0, 5.0],
+            radius: 1.0,
+        };
+        let p = Boundary::select(&lat, &sel).unwrap();
+        assert_eq!(p.len(), 4);
+        // a centre exactly on the circle is outside: about the centre
+        // (4.5, 5.5), its four axis neighbours lie exactly 1 away
+        let on = |radius: f64| Selection::Ball {
+            center: [4.5, 5.5],
+            radius,
+        };
+        assert_eq!(Boundary::select(&lat, &on(1.0)).unwrap().len(), 1);
+        assert_eq!(Boundary::select(&lat, &on(1.0 + 1e-12)).unwrap().len(), 5);
+        let bad = Selection::Ball {
+            center: [5.0, 5.0],
+            radius: 0.0,
+        };
+        assert!(matches!(
+            Boundary::select(&lat, &bad),
+            Err(BoundaryError::Invalid(_))
+        ));
+    }
+
+    #[test]
+    fn prescribe_each_orders_particles_then_components() {
+        let lat = Lattice::new(&LatticeSpec::boxed(1.0, [4, 4])).unwrap();
+        let sel = Selection::Face(Face::min(0));
+        let comps = [(0, 0.0, 1.0), (1, 0.5, -1.0)];
+        let mut a = Boundary::new(&lat);
+        assert_eq!(a.prescribe_each(&lat, &sel, &comps).unwrap(), 4);
+        // the same as prescribing one particle at a time
+        let mut b = Boundary::new(&lat);
+        for p in Boundary::select(&lat, &sel).unwrap() {
+            for &(c, v, r) in &comps {
+                b.prescribe(&lat, &Selection::Nearest(lat.position(p)), c, v, r)
+                    .unwrap();
+            }
+        }
+        assert_eq!(a.prescribed(), b.prescribed());
+        assert_eq!(a.constrained(), b.constrained());
+        // a second condition on a component is refused, and nothing is added
+        let n = a.prescribed().len();
+        assert!(matches!(
+            a.prescribe_each(&lat, &sel, &[(1, 0.0, 0.0)]),
+            Err(BoundaryError::Conflict { component: 1, .. })
+        ));
+        assert_eq!(a.prescribed().len(), n);
     }
 }

@@ -4,6 +4,7 @@
 
 use super::read::fmt_num;
 use super::*;
+use crate::preload::{elastic_start, Preload};
 use nlbm_core::bc::{BoundaryError, Face};
 use nlbm_core::crack::CrackError;
 use nlbm_core::error::InvalidParameter;
@@ -12,6 +13,10 @@ use nlbm_core::material::MaterialError;
 use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::LoadingParams;
 use nlbm_core::stability::{calibrate_checked, Policy, StabilityError, TangentialForm};
+
+/// Load of the unit solve of an elastic start, in increments [-] (any
+/// positive value: the problem is linear).
+pub const PRELOAD_UNIT_INCREMENTS: f64 = 1.0;
 
 /// Estimated peak memory per particle of a 2D run [bytes]: the model,
 /// state and solver arrays (about 150 B: displacement, velocity, force,
@@ -58,6 +63,9 @@ pub struct Built<const D: usize> {
     pub adr: AdrParams,
     /// The loading schedule of a loaded scene.
     pub loading: Option<LoadingParams>,
+    /// The elastic start of `[loading] preload_fraction`, once applied
+    /// ([`Scene::build`]; `None` at rest).
+    pub preload: Option<Preload>,
 }
 
 /// A built scene of either dimension.
@@ -89,7 +97,9 @@ fn key_of(parameter: &str) -> &'static str {
 
 impl Scene {
     /// Builds the model, boundary conditions, initial state and failure
-    /// criterion. A lattice whose estimated memory
+    /// criterion, and applies the elastic start of `[loading]
+    /// preload_fraction` if the scene has one ([`crate::preload`]): the
+    /// scene as it runs. A lattice whose estimated memory
     /// ([`memory_estimate`]) exceeds `memory_limit` [bytes] is refused
     /// before anything is allocated.
     ///
@@ -97,8 +107,21 @@ impl Scene {
     /// [`SceneError`] on the key responsible: memory, a shape or crack that
     /// misses the body, nu outside the lattice's valid range (with the
     /// reason), a selection matching no particle, two conditions on one
-    /// component of one particle.
+    /// component of one particle, an elastic start that cannot be made.
     pub fn build(&self, memory_limit: u128) -> Result<BuiltScene, SceneError> {
+        self.build_with(memory_limit, true)
+    }
+
+    /// As [`Scene::build`] without the elastic start: the undeformed state
+    /// the case builders produce.
+    ///
+    /// # Errors
+    /// As [`Scene::build`].
+    pub fn build_at_rest(&self, memory_limit: u128) -> Result<BuiltScene, SceneError> {
+        self.build_with(memory_limit, false)
+    }
+
+    fn build_with(&self, memory_limit: u128, start: bool) -> Result<BuiltScene, SceneError> {
         let cells: u128 = self.lattice.counts.iter().map(|&n| n as u128).product();
         let estimate = memory_estimate(self.lattice.dim, cells);
         if estimate > memory_limit {
@@ -112,9 +135,9 @@ impl Scene {
             ));
         }
         if self.lattice.dim == 2 {
-            Ok(BuiltScene::Two(self.build_d::<2>()?))
+            Ok(BuiltScene::Two(self.build_d::<2>(start)?))
         } else {
-            Ok(BuiltScene::Three(self.build_d::<3>()?))
+            Ok(BuiltScene::Three(self.build_d::<3>(start)?))
         }
     }
 
@@ -132,7 +155,7 @@ impl Scene {
         )
     }
 
-    fn build_d<const D: usize>(&self) -> Result<Built<D>, SceneError>
+    fn build_d<const D: usize>(&self, start: bool) -> Result<Built<D>, SceneError>
     where
         Dim<D>: Space<D>,
     {
@@ -220,18 +243,7 @@ impl Scene {
         let lat = &model.lattice;
         let mut bc = Boundary::new(lat);
         for (i, b) in self.boundary.iter().enumerate() {
-            let sel = match &b.select {
-                SelectDef::All => Selection::All,
-                SelectDef::Face { axis, max } => Selection::Face(Face {
-                    axis: *axis,
-                    max: *max,
-                }),
-                SelectDef::Box { min, max } => Selection::Box {
-                    min: arr(min),
-                    max: arr(max),
-                },
-                SelectDef::Nearest(p) => Selection::Nearest(arr(p)),
-            };
+            let sel = selection(&b.select);
             let here = format!("boundary[{i}]");
             let map = |e: BoundaryError, what: &str| match e {
                 BoundaryError::EmptySelection { .. } => self.error(
@@ -245,7 +257,13 @@ impl Scene {
                     position,
                     component,
                 } => self.error(
-                    &format!("{here}.{what}"),
+                    &if what == "prescribe" {
+                        // the key of the component that collided
+                        let rate = b.prescribe.iter().any(|p| p.0 == component && p.2 != 0.0);
+                        format!("{here}.{}", if rate { "rate" } else { "displacement" })
+                    } else {
+                        format!("{here}.{what}")
+                    },
                     Problem::Conflict {
                         detail: format!(
                             "component `{}` of particle {particle} at {:?} m already has a \
@@ -267,10 +285,12 @@ impl Scene {
             if !b.fix.is_empty() {
                 bc.fix(lat, &sel, &b.fix).map_err(|e| map(e, "fix"))?;
             }
-            for &(c, value, rate) in &b.prescribe {
-                let what = if rate != 0.0 { "rate" } else { "displacement" };
-                bc.prescribe(lat, &sel, c, value, rate)
-                    .map_err(|e| map(e, what))?;
+            if !b.prescribe.is_empty() {
+                // particle by particle, components in axis order
+                let mut comps = b.prescribe.clone();
+                comps.sort_by_key(|p| p.0);
+                bc.prescribe_each(lat, &sel, &comps)
+                    .map_err(|e| map(e, "prescribe"))?;
             }
             if let (Some(t), SelectDef::Face { axis, max }) = (&b.traction, &b.select) {
                 bc.traction(
@@ -289,6 +309,29 @@ impl Scene {
             }
         }
         let mut state = State::new(&model);
+        for (i, z) in self.unbreakable.iter().enumerate() {
+            let picked = Boundary::select(lat, &selection(z)).map_err(|e| match e {
+                BoundaryError::EmptySelection { .. } => self.error(
+                    &format!("unbreakable[{i}].select"),
+                    Problem::EmptySelection {
+                        selection: describe(z),
+                    },
+                ),
+                BoundaryError::Invalid(p) => self.error(
+                    &format!("unbreakable[{i}].select"),
+                    Problem::OutOfRange {
+                        value: fmt_num(p.value),
+                        allowed: p.allowed,
+                    },
+                ),
+                other => self.model_error(&format!("unbreakable[{i}]"), other),
+            })?;
+            for p in picked {
+                for k in 0..<Dim<D> as Space<D>>::STENCIL.len() {
+                    state.bonds.make_unbreakable(lat, p, k);
+                }
+            }
+        }
         let mut crack_bonds = 0;
         for (i, c) in self.cracks.iter().enumerate() {
             let crack = match c {
@@ -347,6 +390,23 @@ impl Scene {
             f.compression = self.material.compression;
             f
         });
+        let preload = match (start, &self.loading, &failure) {
+            (true, Some(ld), Some(f)) => match ld.preload_fraction {
+                Some(fraction) => Some(
+                    elastic_start(
+                        &model,
+                        &mut bc,
+                        &mut state,
+                        f,
+                        fraction,
+                        PRELOAD_UNIT_INCREMENTS,
+                    )
+                    .map_err(|e| self.model_error("loading.preload_fraction", e))?,
+                ),
+                None => None,
+            },
+            _ => None,
+        };
         let loading = self.loading.as_ref().map(|ld| LoadingParams {
             scheme: ld.scheme,
             increments: ld.increments,
@@ -366,6 +426,7 @@ impl Scene {
             crack_bonds,
             adr: self.solver.clone(),
             loading,
+            preload,
         })
     }
 }
@@ -455,6 +516,26 @@ where
     }
 }
 
+/// The core selection of a scene selection.
+fn selection<const D: usize>(s: &SelectDef) -> Selection<D> {
+    match s {
+        SelectDef::All => Selection::All,
+        SelectDef::Face { axis, max } => Selection::Face(Face {
+            axis: *axis,
+            max: *max,
+        }),
+        SelectDef::Box { min, max } => Selection::Box {
+            min: arr(min),
+            max: arr(max),
+        },
+        SelectDef::Nearest(p) => Selection::Nearest(arr(p)),
+        SelectDef::Ball { center, radius } => Selection::Ball {
+            center: arr(center),
+            radius: *radius,
+        },
+    }
+}
+
 fn describe(s: &SelectDef) -> String {
     let v = |x: &[f64]| {
         format!(
@@ -471,5 +552,10 @@ fn describe(s: &SelectDef) -> String {
         ),
         SelectDef::Box { min, max } => format!("{{ min = {}, max = {} }}", v(min), v(max)),
         SelectDef::Nearest(p) => format!("{{ nearest = {} }}", v(p)),
+        SelectDef::Ball { center, radius } => format!(
+            "{{ center = {}, radius = {} }}",
+            v(center),
+            fmt_num(*radius)
+        ),
     }
 }

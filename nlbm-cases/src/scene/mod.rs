@@ -38,12 +38,18 @@
 //! end = [0.02, 0.02]
 //!
 //! [[boundary]]
-//! select = { face = "x_min" }   # or { min = [..], max = [..] } (box [m]), { nearest = [..] } [m], { all = true }
+//! select = { face = "x_min" }   # or { min = [..], max = [..] } (box [m]), { center = [..], radius = .. }
+//!                               # (disc / sphere [m]: centres with |x - center| < radius), { nearest = [..] } [m], { all = true }
 //! fix = ["x"]                   # components held at zero
 //! displacement = { y = 0.0 }    # prescribed value [m]
 //! rate = { y = 2e-6 }           # increment per loading step [m/increment]
 //! traction = [100e6, 0.0]       # face selections only [Pa]
 //! body_force = [0.0, -9.81e3]   # [N/m^3]
+//!                               # displacement and rate are prescribed particle by particle (x, y, z of
+//!                               # each selected particle in turn), fix component by component
+//!
+//! [[unbreakable]]               # with Gc or w0 only: bonds with an end in the selection never break
+//! select = { center = [0.02, 0.02], radius = 0.02 }   # any selection of [[boundary]]; pre-cracks still cut them
 //!
 //! [solver]                      # adaptive dynamic relaxation (defaults of AdrParams)
 //! tolerance = 1e-8              # relative residual [-]
@@ -57,6 +63,11 @@
 //! increments = 1000
 //! drop_fraction = 0.1           # stop below this fraction of the peak reaction after breakage
 //! record_every = 1              # history row every N increments
+//! preload_fraction = 0.9        # optional, with Gc or w0: start from the relaxed elastic state at this
+//!                               # fraction (0 < f < 1) of the load at which the first bond reaches w0
+//!                               # (one direct solve, scaled; needs every prescribed value 0 before the
+//!                               # first increment and no traction or body force); absent: start at rest.
+//!                               # history.csv's displacement counts the preload.
 //!
 //! [output]
 //! fields = ["displacement", "damage", "strain", "stress"]   # columns of particles.csv
@@ -69,7 +80,7 @@ pub mod builtin;
 mod error;
 mod read;
 
-pub use build::{memory_estimate, Built, BuiltScene};
+pub use build::{memory_estimate, Built, BuiltScene, PRELOAD_UNIT_INCREMENTS};
 pub use error::{Loc, Problem, SceneError};
 
 use nlbm_core::failure::Compression;
@@ -186,6 +197,13 @@ pub enum SelectDef {
     },
     /// The particle nearest to a point [m].
     Nearest(Vec<f64>),
+    /// Centres strictly inside a disc (2D) or sphere (3D).
+    Ball {
+        /// Centre [m].
+        center: Vec<f64>,
+        /// Radius [m].
+        radius: f64,
+    },
 }
 
 /// One `[[boundary]]` entry.
@@ -214,6 +232,9 @@ pub struct LoadingDef {
     pub drop_fraction: f64,
     /// History row every N increments [-].
     pub record_every: usize,
+    /// Start from the elastic state at this fraction of the first-break
+    /// load [-] ([`crate::preload`]); `None`: start at rest.
+    pub preload_fraction: Option<f64>,
 }
 
 /// A field of `particles.csv`.
@@ -257,6 +278,8 @@ pub struct Scene {
     pub cracks: Vec<CrackDef>,
     /// `[[boundary]]`.
     pub boundary: Vec<BoundaryDef>,
+    /// `[[unbreakable]]`: selections whose bonds never break.
+    pub unbreakable: Vec<SelectDef>,
     /// `[solver]`.
     pub solver: AdrParams,
     /// `[loading]`, present exactly when a boundary has a `rate`.

@@ -279,7 +279,15 @@ pub(crate) fn parse(file: &str, text: &str) -> R<Scene> {
     r.keys(
         &root,
         &[
-            "lattice", "material", "remove", "crack", "boundary", "solver", "loading", "output",
+            "lattice",
+            "material",
+            "remove",
+            "crack",
+            "boundary",
+            "unbreakable",
+            "solver",
+            "loading",
+            "output",
         ],
     )?;
     let lattice = {
@@ -315,13 +323,19 @@ pub(crate) fn parse(file: &str, text: &str) -> R<Scene> {
             boundary.push(read_boundary(&mut r, &t, d)?);
         }
     }
+    let mut unbreakable = Vec::new();
+    if let Some(v) = root.get("unbreakable") {
+        for t in r.tables(v, "unbreakable")? {
+            unbreakable.push(read_unbreakable(&mut r, &t, d, material.failure.is_some())?);
+        }
+    }
     let loaded = boundary
         .iter()
         .any(|b| b.prescribe.iter().any(|p| p.2 != 0.0));
     let loading = match (root.get("loading"), loaded) {
         (Some(v), true) => {
             let t = r.table(v, "loading")?;
-            Some(read_loading(&mut r, &t)?)
+            Some(read_loading(&mut r, &t, material.failure.is_some())?)
         }
         (Some(v), false) => {
             return Err(r.err(
@@ -380,6 +394,7 @@ pub(crate) fn parse(file: &str, text: &str) -> R<Scene> {
         remove,
         cracks,
         boundary,
+        unbreakable,
         solver,
         loading,
         output,
@@ -688,13 +703,9 @@ fn read_boundary(r: &mut Reader, t: &Tab, d: usize) -> R<BoundaryDef> {
             "body_force",
         ],
     )?;
-    let sv = t.get("select").ok_or_else(|| {
-        r.missing(
-            t,
-            "select",
-            "{ face = \"x_min\" }, { min = [..], max = [..] }, { nearest = [..] } or { all = true }",
-        )
-    })?;
+    let sv = t
+        .get("select")
+        .ok_or_else(|| r.missing(t, "select", SELECTIONS))?;
     let select = read_select(r, sv, &t.key("select"), d)?;
     let mut fix = Vec::new();
     if let Some(v) = t.get("fix") {
@@ -792,14 +803,46 @@ fn read_boundary(r: &mut Reader, t: &Tab, d: usize) -> R<BoundaryDef> {
     })
 }
 
+/// The selections a `select` takes, for messages.
+const SELECTIONS: &str = "{ face = \"x_min\" }, { min = [..], max = [..] }, \
+                          { center = [..], radius = .. }, { nearest = [..] } or { all = true }";
+
+fn read_unbreakable(r: &mut Reader, t: &Tab, d: usize, fractures: bool) -> R<SelectDef> {
+    r.keys(t, &["select"])?;
+    if !fractures {
+        return Err(r.err(
+            t.line,
+            &t.path,
+            Problem::OutOfRange {
+                value: "an [[unbreakable]] zone".into(),
+                allowed: "[[unbreakable]] only with fracture_energy or critical_energy in \
+                          [material] (an elastic scene breaks no bond); remove it"
+                    .into(),
+            },
+        ));
+    }
+    let sv = t
+        .get("select")
+        .ok_or_else(|| r.missing(t, "select", SELECTIONS))?;
+    read_select(r, sv, &t.key("select"), d)
+}
+
 fn read_select(r: &mut Reader, v: &V, key: &str, d: usize) -> R<SelectDef> {
     let t = r.table(v, key)?;
-    r.keys(&t, &["face", "min", "max", "nearest", "all"])?;
-    let given: Vec<&str> = ["face", "min", "nearest", "all"]
+    r.keys(
+        &t,
+        &["face", "min", "max", "center", "radius", "nearest", "all"],
+    )?;
+    let given: Vec<&str> = ["face", "min", "center", "nearest", "all"]
         .into_iter()
-        .filter(|k| t.get(k).is_some() || (*k == "min" && t.get("max").is_some()))
+        .filter(|k| {
+            t.get(k).is_some()
+                || (*k == "min" && t.get("max").is_some())
+                || (*k == "center" && t.get("radius").is_some())
+        })
         .collect();
-    let expected = "exactly one of face, min + max (a box), nearest, all";
+    let expected = "exactly one of face, min + max (a box), center + radius (a disc or sphere), \
+                    nearest, all";
     if given.len() != 1 {
         return Err(r.range(
             v,
@@ -849,6 +892,18 @@ fn read_select(r: &mut Reader, v: &V, key: &str, d: usize) -> R<SelectDef> {
                 ));
             }
             SelectDef::Box { min, max }
+        }
+        "center" => {
+            let get = |k: &str, what: &str| t.get(k).ok_or_else(|| r.missing(&t, k, what));
+            let center = r.vec(
+                get("center", &format!("{d} numbers [m] (the centre)"))?,
+                &t.key("center"),
+                d,
+                "m",
+            )?;
+            let radius =
+                r.positive(get("radius", "the radius [m], > 0")?, &t.key("radius"), "m")?;
+            SelectDef::Ball { center, radius }
         }
         "nearest" => {
             let nv = t
@@ -909,10 +964,16 @@ fn read_solver(r: &mut Reader, t: &Tab, defaults: AdrParams) -> R<AdrParams> {
     Ok(p)
 }
 
-fn read_loading(r: &mut Reader, t: &Tab) -> R<LoadingDef> {
+fn read_loading(r: &mut Reader, t: &Tab, fractures: bool) -> R<LoadingDef> {
     r.keys(
         t,
-        &["scheme", "increments", "drop_fraction", "record_every"],
+        &[
+            "scheme",
+            "increments",
+            "drop_fraction",
+            "record_every",
+            "preload_fraction",
+        ],
     )?;
     let sv = t
         .get("scheme")
@@ -948,11 +1009,40 @@ fn read_loading(r: &mut Reader, t: &Tab) -> R<LoadingDef> {
         Some(v) => r.count(v, &t.key("record_every"), 1)?,
         None => 1,
     };
+    let preload_fraction = match t.get("preload_fraction") {
+        Some(v) => {
+            let key = t.key("preload_fraction");
+            let x = r.num(v, &key, "-")?;
+            if !fractures {
+                return Err(r.range(
+                    v,
+                    &key,
+                    fmt_num(x),
+                    "only with fracture_energy or critical_energy in [material] (the start is a \
+                     fraction of the load at which the first bond breaks)"
+                        .into(),
+                ));
+            }
+            if !(x > 0.0 && x < 1.0) {
+                return Err(r.range(
+                    v,
+                    &key,
+                    fmt_num(x),
+                    "0 < preload_fraction < 1 (a fraction of the first-break load; remove the key \
+                     to start at rest)"
+                        .into(),
+                ));
+            }
+            Some(x)
+        }
+        None => None,
+    };
     Ok(LoadingDef {
         scheme,
         increments,
         drop_fraction,
         record_every,
+        preload_fraction,
     })
 }
 

@@ -46,6 +46,7 @@ prop_compose! {
         r in number(),
         with_hole in any::<bool>(), with_crack in any::<bool>(), with_gc in any::<bool>(),
         inc in 0usize..4,
+        with_zone in any::<bool>(), preload in prop::option::of(number()),
     ) -> String {
         let a = 1e-3;
         let ext = if dim == 2 {
@@ -73,6 +74,9 @@ prop_compose! {
                 s += &format!("\n[[crack]]\nshape = \"parallelogram\"\ncorner = {c}\nedge_a = [0.01, 0.0, 0.0]\nedge_b = [0.0, 0.0, 0.01]\n");
             }
         }
+        if with_zone {
+            s += &format!("\n[[unbreakable]]\nselect = {{ center = {c}, radius = {r} }}\n");
+        }
         s += "\n[[boundary]]\nselect = { face = \"x_min\" }\nfix = [\"x\", \"y\"]\n";
         let value = match key {
             "fix" | "fixx" => "[\"y\"]".to_string(),
@@ -82,6 +86,9 @@ prop_compose! {
         s += &format!("\n[[boundary]]\nselect = {{ face = \"{face}\" }}\n{key} = {value}\n");
         if key == "rate" || inc > 0 {
             s += &format!("\n[loading]\nscheme = \"quasi_static\"\nincrements = {inc}\n");
+            if let Some(f) = &preload {
+                s += &format!("preload_fraction = {f}\n");
+            }
         }
         s
     }
@@ -104,6 +111,7 @@ proptest! {
                 Just("[[boundary]]".to_string()),
                 Just("[[remove]]".to_string()),
                 Just("[loading]".to_string()),
+                Just("[[unbreakable]]".to_string()),
                 "[a-z_]{1,16} = [-0-9.e]{1,8}",
                 "[a-z_]{1,16} = \"[a-z_]{0,8}\"",
                 "[a-z_]{1,12} = \\[[-0-9., ]{0,20}\\]",

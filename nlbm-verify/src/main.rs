@@ -103,10 +103,12 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
-    /// Run a built-in case (poisson-block, block-hole, sen-plate) as a
-    /// scene, like `nlbm run`.
+    /// Run a built-in case (poisson-block, block-hole, sen-plate,
+    /// jenq-shah-beam, aa-plate-beta-{0,15,30,45,62.5}) as a scene, like
+    /// `nlbm run`.
     Case {
-        /// poisson-block, block-hole or sen-plate.
+        /// poisson-block, block-hole, sen-plate, jenq-shah-beam or
+        /// aa-plate-beta-BETA (BETA = 0, 15, 30, 45, 62.5 deg).
         name: String,
         /// quick, standard or paper.
         #[arg(long, default_value = "quick", value_parser = Fidelity::parse)]

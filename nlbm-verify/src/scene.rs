@@ -339,13 +339,21 @@ where
         resumed_from: resume.as_ref().map(|c| c.increment),
     };
     if let Some(params) = b.loading.clone() {
+        // an elastic start ([loading] preload_fraction) already applied
+        // this displacement [m]; the driver counts from it
+        let start = b.preload.map_or(0.0, |p| p.displacement);
         let interrupt = opts.interrupt.clone();
         let mut observe = |i: &IncrementInfo| {
             meter.say(
                 Some(i.increment as u64),
                 format!(
                     "increment {} step {} load {:.4e} m reaction {:.4e} N residual {:.2e} broken {}",
-                    i.increment, i.steps, i.displacement, i.reaction, i.residual, i.broken_in_run
+                    i.increment,
+                    i.steps,
+                    start + i.displacement,
+                    i.reaction,
+                    i.residual,
+                    i.broken_in_run
                 ),
             );
             !interrupt.load(Ordering::SeqCst)
@@ -389,7 +397,7 @@ where
                 "{},{},{:e},{:e},{},{:e},{:e},{:e}\n",
                 h.increment,
                 h.steps,
-                h.displacement,
+                start + h.displacement,
                 h.reaction,
                 h.broken,
                 h.stored_energy,
@@ -566,6 +574,12 @@ where
             "stop": r.stop.to_string(),
             "peak_reaction": num(r.peak_reaction),
             "dissipated_energy": num(r.dissipated_energy),
+            "preload": b.preload.map(|p| json!({
+                "fraction": scene.loading.as_ref().and_then(|l| l.preload_fraction),
+                "increments": p.increments,
+                "displacement": p.displacement,
+                "first_break_increments": p.scale * nlbm_cases::scene::PRELOAD_UNIT_INCREMENTS,
+            })),
         })
     });
     let mut units = serde_json::Map::new();
@@ -581,6 +595,7 @@ where
             ("history.csv:residual", "-"),
             ("peak_reaction", "N"),
             ("loading.dissipated_energy", "J"),
+            ("loading.preload.displacement", "m"),
         ]
     } else {
         &[("history.csv:residual", "-")]

@@ -699,3 +699,187 @@ fn a_run_resumed_from_its_checkpoint_is_bit_identical_to_an_uninterrupted_one() 
     assert!(String::from_utf8_lossy(&o.stderr).contains("a static scene has no checkpoint"));
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// The quick SEN plate scene (fracturing and loaded), the base of the
+/// error tests of `[[unbreakable]]` and `preload_fraction`.
+fn sen() -> String {
+    nlbm_cases::scene::builtin::scene_text("sen-plate", nlbm_cases::Fidelity::Quick).unwrap()
+}
+
+/// Line (1-based) of the first occurrence of `needle` in `text`.
+fn line_of(text: &str, needle: &str) -> usize {
+    let at = text.find(needle).unwrap_or_else(|| panic!("{needle}"));
+    text[..at].matches('\n').count() + 1
+}
+
+#[test]
+fn error_unbreakable_zones() {
+    // an unknown key, with the nearest
+    let t = format!("{}\n[[unbreakable]]\nselct = {{ all = true }}\n", sen());
+    rejects(
+        "unbreakable-key",
+        &t,
+        line_of(&t, "selct"),
+        "unbreakable[0].selct",
+        "unknown key (did you mean `select`?), allowed: select",
+    );
+    // in an elastic scene, where nothing breaks
+    let t = format!("{PLATE}\n[[unbreakable]]\nselect = {{ all = true }}\n");
+    rejects(
+        "unbreakable-elastic",
+        &t,
+        line_of(&t, "[[unbreakable]]"),
+        "unbreakable[0]",
+        "[[unbreakable]] only with fracture_energy or critical_energy in [material]",
+    );
+    // a zone that holds no particle
+    let t = format!(
+        "{}\n[[unbreakable]]\nselect = {{ center = [0.5, 0.5], radius = 0.01 }}\n",
+        sen()
+    );
+    rejects(
+        "unbreakable-empty",
+        &t,
+        line_of(&t, "select = { center"),
+        "unbreakable[0].select",
+        "selection { center = [5e-1, 5e-1], radius = 1e-2 } matches no particle",
+    );
+}
+
+#[test]
+fn error_disc_selection() {
+    let disc = |sel: &str| format!("{PLATE}\n[[boundary]]\nselect = {sel}\nfix = [\"y\"]\n");
+    let t = disc("{ center = [0.02, 0.01], radius = 0.0 }");
+    rejects(
+        "disc-radius",
+        &t,
+        line_of(&t, "select = { center"),
+        "boundary[3].select.radius",
+        "value 0e0, allowed: must be a finite number > 0 [m]",
+    );
+    let t = disc("{ radius = 0.005 }");
+    rejects(
+        "disc-center",
+        &t,
+        line_of(&t, "select = { radius"),
+        "boundary[3].select.center",
+        "missing value, required: 2 numbers [m] (the centre)",
+    );
+    let t = disc("{ center = [0.02, 0.01], radius = 0.005, face = \"x_min\" }");
+    rejects(
+        "disc-two",
+        &t,
+        line_of(&t, "select = { center"),
+        "boundary[3].select",
+        "value face and center together, allowed: exactly one of face, min + max (a box), center + radius",
+    );
+}
+
+#[test]
+fn error_preload_fraction() {
+    let with = |text: &str, f: &str| format!("{text}preload_fraction = {f}\n");
+    // outside (0, 1)
+    let t = with(&sen(), "1.5");
+    rejects(
+        "preload-range",
+        &t,
+        line_of(&t, "preload_fraction"),
+        "loading.preload_fraction",
+        "value 1.5e0, allowed: 0 < preload_fraction < 1",
+    );
+    // without a failure criterion there is no first break
+    let elastic: String = sen()
+        .lines()
+        .filter(|l| !l.starts_with("fracture_energy"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let t = with(&elastic, "0.9");
+    rejects(
+        "preload-elastic",
+        &t,
+        line_of(&t, "preload_fraction"),
+        "loading.preload_fraction",
+        "allowed: only with fracture_energy or critical_energy in [material]",
+    );
+    // a load that does not scale with the increments (a body force)
+    let t = with(
+        &sen().replace(
+            "[solver]",
+            "[[boundary]]\nselect = { all = true }\nbody_force = [0.0, 1.0e3]\n\n[solver]",
+        ),
+        "0.9",
+    );
+    rejects(
+        "preload-body-force",
+        &t,
+        line_of(&t, "preload_fraction"),
+        "loading.preload_fraction",
+        "an elastic start scales the solution at a unit load, so it needs a load proportional to \
+         the increments: a traction or body force",
+    );
+}
+
+#[test]
+fn a_preloaded_run_starts_at_its_preload_and_resumes_bit_identically() {
+    let d = tmp("preload");
+    let text = format!(
+        "{}preload_fraction = 0.95\n\n[output]\ncheckpoint_every = 20\n",
+        sen()
+    );
+    let scene = d.join("pre.toml");
+    std::fs::write(&scene, &text).unwrap();
+    let o = run(&scene, &d.join("a"));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let s = summary(&d.join("a"));
+    let pre = &s["loading"]["preload"];
+    let (inc, disp) = (
+        pre["increments"].as_f64().unwrap(),
+        pre["displacement"].as_f64().unwrap(),
+    );
+    let first = pre["first_break_increments"].as_f64().unwrap();
+    assert_eq!(pre["fraction"].as_f64(), Some(0.95));
+    // the start is 0.95 of the first break, in increments and in metres
+    // (rate 2e-6 m/increment); 1e-12: round-off of the product
+    assert!((inc - 0.95 * first).abs() <= 1e-12 * inc, "{pre}");
+    assert!((disp - inc * 2e-6).abs() <= 1e-12 * disp, "{pre}");
+    // history.csv counts the preload: increment n at (preload + n) rates
+    let (head, rows) = read_csv(&d.join("a").join("history.csv"));
+    let col = head.iter().position(|h| h == "displacement").unwrap();
+    let want = disp + rows[0][0] * 2e-6;
+    assert!(
+        (rows[0][col] - want).abs() <= 1e-9 * want,
+        "{} vs {want}",
+        rows[0][col]
+    );
+    assert!(s["broken_in_run"].as_u64().unwrap() > 0);
+    // resumed from its last checkpoint: the same files
+    let c = d.join("c");
+    std::fs::create_dir_all(&c).unwrap();
+    for f in ["scene.toml", "checkpoint.bin"] {
+        std::fs::copy(d.join("a").join(f), c.join(f)).unwrap();
+    }
+    let o = nlbm()
+        .args(["run", "--quiet", "--resume"])
+        .arg(&c)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(summary(&c)["resumed_from_increment"].as_u64().unwrap() > 0);
+    for f in ["particles.csv", "history.csv"] {
+        assert!(
+            std::fs::read(d.join("a").join(f)).unwrap() == std::fs::read(c.join(f)).unwrap(),
+            "{f}: the resumed preloaded run differs"
+        );
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}

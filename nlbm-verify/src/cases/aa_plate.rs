@@ -13,8 +13,9 @@ use crate::plot::{Figure, Panel, Series, Style};
 use crate::reference;
 use crate::run::Context;
 use nlbm_cases::aa_plate::{self, AaPlate, AaScene};
+use nlbm_cases::preload::elastic_start;
 use nlbm_cases::Fidelity;
-use nlbm_core::failure::{energy_balance, max_bond_energy};
+use nlbm_core::failure::energy_balance;
 use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::LoadingReport;
 
@@ -136,31 +137,21 @@ fn near_pin(x: [f64; 2]) -> bool {
 }
 
 /// Builds a plate and preloads it to [`aa_plate::PRELOAD_FRACTION`] of
-/// its elastic first-break displacement; returns the plate, that
+/// its elastic first-break displacement (`nlbm_cases::preload`, the path of
+/// the scene files' `preload_fraction` too); returns the plate, that
 /// displacement [m] and the preload in increments of the scene's rate.
 fn preloaded(scene: &AaScene) -> Result<(AaPlate, f64, f64), String> {
     let mut plate = scene.build().map_err(|e| e.to_string())?;
-    let n1 = UNIT_DISPLACEMENT / scene.rate;
-    let mut bc = plate.bc.clone();
-    bc.advance(n1);
-    let mut unit = plate.state.clone();
-    direct::solve(&plate.model, &bc, &mut unit).map_err(|e| e.to_string())?;
-    unit.update_fields(&plate.model);
-    let (w1, _) = max_bond_energy(&plate.model, &unit, plate.failure.compression);
-    if w1.is_nan() || w1 <= 0.0 {
-        return Err("aa-plate: no bond carries energy in the unit elastic solve".into());
-    }
-    let factor = (plate.failure.critical_energy / w1).sqrt();
-    let first_break = UNIT_DISPLACEMENT * factor;
-    let n0 = aa_plate::PRELOAD_FRACTION * factor * n1;
-    plate.bc.advance(n0);
-    let s = n0 / n1;
-    for (u, v) in plate.state.u.iter_mut().zip(&unit.u) {
-        *u = [v[0] * s, v[1] * s];
-    }
-    plate.bc.impose(&mut plate.state.u);
-    plate.state.update_fields(&plate.model);
-    Ok((plate, first_break, n0))
+    let p = elastic_start(
+        &plate.model,
+        &mut plate.bc,
+        &mut plate.state,
+        &plate.failure,
+        aa_plate::PRELOAD_FRACTION,
+        UNIT_DISPLACEMENT / scene.rate,
+    )
+    .map_err(|e| format!("aa-plate: {e}"))?;
+    Ok((plate, UNIT_DISPLACEMENT * p.scale, p.increments))
 }
 
 fn params(scheme: Scheme, snapshots: bool) -> LoadingParams {

@@ -304,3 +304,28 @@ fn the_aa_plate_scene_runs_like_the_built_in_case() {
         r1.breakages.len()
     );
 }
+
+#[test]
+fn the_standard_fidelity_scenes_are_the_built_in_cases_too() {
+    // the generated text at another resolution: the rounding of supports,
+    // load line, notch and pins to the lattice follows the builders
+    let f = Fidelity::Standard;
+    let parse = |name: &str| {
+        Scene::parse(name, &builtin::scene_text(name, f).unwrap())
+            .unwrap()
+            .build_at_rest(u128::MAX)
+            .unwrap()
+    };
+    let BuiltScene::Three(b) = parse("jenq-shah-beam") else {
+        panic!("3D");
+    };
+    let beam = BeamScene::at(f).build().unwrap();
+    same_model(&beam.model, &beam.bc, &beam.state, &b);
+    assert_eq!(b.failure, Some(beam.failure));
+    let BuiltScene::Two(b) = parse("aa-plate-beta-62.5") else {
+        panic!("2D");
+    };
+    let p = AaScene::at(f, 62.5).build().unwrap();
+    same_model(&p.model, &p.bc, &p.state, &b);
+    assert_eq!(b.failure, Some(p.failure));
+}

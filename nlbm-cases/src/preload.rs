@@ -108,11 +108,7 @@ where
                 .into(),
         ));
     }
-    let r_ref = bc
-        .prescribed()
-        .iter()
-        .map(|p| p.rate.abs())
-        .fold(0.0, f64::max);
+    let r_ref = bc.reference_rate();
     if r_ref == 0.0 {
         return Err(PreloadError::NotProportional(
             "no prescribed displacement has a rate".into(),

@@ -275,31 +275,7 @@ where
         value: f64,
         rate: f64,
     ) -> Result<usize, BoundaryError> {
-        if component >= D {
-            return Err(BoundaryError::BadComponent { component, dim: D });
-        }
-        InvalidParameter::finite("displacement", value, "m")?;
-        InvalidParameter::finite("rate", rate, "m/step")?;
-        let picked = Self::select(lattice, sel)?;
-        for &p in &picked {
-            if self.constrained[p] >> component & 1 == 1 {
-                return Err(BoundaryError::Conflict {
-                    particle: p,
-                    position: lattice.position(p).to_vec(),
-                    component,
-                });
-            }
-        }
-        for &p in &picked {
-            self.constrained[p] |= 1 << component;
-            self.prescribed.push(Prescribed {
-                particle: p,
-                component,
-                value,
-                rate,
-            });
-        }
-        Ok(picked.len())
+        self.prescribe_each(lattice, sel, &[(component, value, rate)])
     }
 
     /// Prescribes several components on the selected particles, particle
@@ -411,6 +387,16 @@ where
         for p in &mut self.prescribed {
             p.value += p.rate * steps;
         }
+    }
+
+    /// The largest `|rate|` of the prescribed components [m/step] (0 when
+    /// nothing moves): the loading driver's applied displacement is the
+    /// increment count times it.
+    pub fn reference_rate(&self) -> f64 {
+        self.prescribed
+            .iter()
+            .map(|p| p.rate.abs())
+            .fold(0.0, f64::max)
     }
 
     /// Bit `d` set when component `d` of the particle is constrained.

@@ -290,11 +290,7 @@ impl Grip {
     where
         Dim<D>: Space<D>,
     {
-        let r_ref = bc
-            .prescribed()
-            .iter()
-            .map(|p| p.rate.abs())
-            .fold(0.0, f64::max);
+        let r_ref = bc.reference_rate();
         if r_ref == 0.0 {
             return None;
         }

@@ -44,7 +44,8 @@ enum Command {
         /// quick (minutes), standard (the committed report) or paper (the paper's sizes).
         #[arg(long, default_value = "quick", value_parser = Fidelity::parse)]
         fidelity: Fidelity,
-        /// Run only this case (repeatable): poisson-block, block-hole, stability.
+        /// Run only this case (repeatable): poisson-block, block-hole, sen-plate,
+        /// jenq-shah-beam, aa-plate, stability.
         #[arg(long = "case")]
         cases: Vec<String>,
         /// Output folder [default: reports/<fidelity>].

@@ -8,8 +8,10 @@
 //! measurement at L/W = 2 (model notes), so that sweep uses
 //! [`Support::Roller`].
 
-use crate::Choice;
+use crate::solver::Solver;
+use crate::{Choice, Fidelity};
 use nlbm_core::prelude::*;
+use nlbm_core::stability::{self, TangentialForm};
 
 /// Block size [m].
 pub const SIZE: [f64; 3] = [2.0, 1.0, 1.0];
@@ -39,6 +41,12 @@ pub const HOLE_CENTER: [f64; 3] = [1.0, 0.5, 0.5];
 /// (same centre, along z).
 pub const CYLINDER_RADIUS: f64 = 0.2;
 
+/// The determinate pins of [`Support::RollerPinned`]: (point [m], components
+/// held). The particles nearest these points are the `x_min` layer's
+/// corners at `y = z = 0` and at `y = 1 m, z = 0`.
+pub const ROLLER_PINS: [([f64; 3], &[usize]); 2] =
+    [([0.0, 0.0, 0.0], &[1, 2]), ([0.0, SIZE[1], 0.0], &[2])];
+
 /// The hole of the block.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Hole {
@@ -64,6 +72,17 @@ pub enum Support {
     /// symmetric and does not excite them, relaxation does not move them, and
     /// every measurement made on this support is a displacement gradient.
     Roller,
+    /// [`Support::Roller`] with the three rigid motions it leaves held by a
+    /// statically determinate set ([`ROLLER_PINS`]): `u_y = u_z = 0` at the
+    /// particle nearest the corner `(0, 0, 0)` and `u_z = 0` at the one
+    /// nearest `(0, 1, 0)` m. The load (x traction) has no y or z resultant
+    /// and no moment about x, so the pins carry no reaction and the
+    /// deformation is the roller's (the measured nu agree to 4 digits,
+    /// `nlbm-cases/tests/block_solvers.rs` to 1e-6); they make the stiffness
+    /// non-singular for a static solve. ADR keeps the plain roller: on the
+    /// pinned block at nu = 0.35 and 0.40 it needed 8,710 and 25,934 steps
+    /// against 1,102 and 1,373 (50 cells, measured).
+    RollerPinned,
 }
 
 /// One block run.
@@ -149,8 +168,18 @@ impl BlockScene {
         let mut bc = Boundary::new(lat);
         let x_min = Selection::Face(Face::min(0));
         match self.support {
-            Support::Clamped => bc.fix(lat, &x_min, &[0, 1, 2])?,
-            Support::Roller => bc.fix(lat, &x_min, &[0])?,
+            Support::Clamped => {
+                bc.fix(lat, &x_min, &[0, 1, 2])?;
+            }
+            Support::Roller => {
+                bc.fix(lat, &x_min, &[0])?;
+            }
+            Support::RollerPinned => {
+                bc.fix(lat, &x_min, &[0])?;
+                for (p, comps) in ROLLER_PINS {
+                    bc.fix(lat, &Selection::Nearest(p), comps)?;
+                }
+            }
         };
         bc.traction(lat, Face::max(0), [TRACTION, 0.0, 0.0])?;
         Ok((model, bc))
@@ -205,8 +234,8 @@ pub fn choices(hole: bool) -> Vec<Choice> {
     } else {
         c.push(Choice {
             name: "support (nu sweep)",
-            value: "x_min roller (u_x = 0), rigid motions left free".into(),
-            why: "a clamp restrains the lateral contraction near the measuring region at L/W = 2 (model notes)",
+            value: "x_min roller (u_x = 0); for a static solve the remaining rigid motions are held by determinate pins (u_y = u_z = 0 at the corner nearest (0,0,0), u_z = 0 at the one nearest (0,1,0) m) that carry no reaction; ADR leaves them free".into(),
+            why: "a clamp restrains the lateral contraction near the measuring region at L/W = 2 (model notes); the pins make the stiffness non-singular for the static solver without changing the deformation",
         });
         c.push(Choice {
             name: "support (FEM comparison, nu = 0.15)",
@@ -220,4 +249,151 @@ pub fn choices(hole: bool) -> Vec<Choice> {
         });
     }
     c
+}
+
+/// Tolerance of ADR where the block cases relax (the paper's method, kept
+/// as the reference) [-]: relative residual.
+pub const ADR_TOLERANCE: f64 = 1e-8;
+/// Step limit of ADR in the block cases.
+pub const ADR_MAX_STEPS: usize = 200_000;
+
+/// Iteration limit of the static solves of the block cases. BiCGSTAB +
+/// multigrid took 5-19 iterations on every block measured
+/// (`reports/solvers`); where it stagnates (the roller block at nu = 0.35:
+/// relative residual 2.6e-2 after 100 iterations at 16 and 50 cells,
+/// measured, although sparse LU solves the same system: BiCGSTAB needs a
+/// better-placed spectrum than the paper's non-symmetric form has there),
+/// the case gives up after this many and relaxes with ADR instead.
+pub const STATIC_MAX_ITERATIONS: usize = 100;
+
+/// Largest input Poisson's ratio of the sweep solved statically [-]: on the
+/// pinned roller block BiCGSTAB + MG stagnates at nu = 0.35 (relative
+/// residual 2.6e-2 after 100 iterations at 16 and 50 cells, measured;
+/// sparse LU solves the same system at 16 cells), so nu = 0.35 and above
+/// relax.
+pub const POISSON_STATIC_MAX_NU: f64 = 0.3;
+
+/// Relative Krylov residual of the static solves of the Poisson block [-].
+/// The Poisson block's measurements are displacement gradients read to
+/// the third digit; at 1e-8 BiCGSTAB + multigrid leaves a displacement
+/// error of 0.8-9e-9 against the exact lattice solution at 16..100 cells
+/// (ADR at its 1e-8: 2.7-7.1e-8), for 9-11 iterations against 8-10 at
+/// 1e-6 (`reports/solvers/report.md`): the tighter tolerance costs one or
+/// two iterations, so it is kept.
+pub const POISSON_STATIC_TOLERANCE: f64 = 1e-8;
+
+/// Relative Krylov residual of the static solves of the block with a hole
+/// [-]. From the measured front (`reports/solvers/hole_pareto.csv`): at
+/// every resolution from 16 to 128 cells the centre-line error against
+/// FEM at 1e-4 is that at 1e-8 to within 2.6e-4 of itself (the lattice's
+/// discretisation error is 2-20 %), and 1e-4 is the cheapest tolerance
+/// on the front at every resolution (8-11 iterations against 16-20).
+pub const HOLE_STATIC_TOLERANCE: f64 = 1e-4;
+
+/// Lattice (cells along x) of the block with a hole at which the harness
+/// solves the same scene with ADR and with the static solver and checks
+/// that they agree: the paper's method stays verified at every fidelity.
+/// The coarsest resolution of the study where the hole is more than two
+/// cells wide (24: 6 cells), cheap enough for the quick run.
+pub const SOLVER_CHECK_CELLS: usize = 24;
+/// Relative Krylov residual of the static solve of that check [-].
+pub const SOLVER_CHECK_TOLERANCE: f64 = 1e-10;
+
+/// Cells along x of the Poisson block. The sweep's gates are set by the
+/// surface bias `~0.47/n` of the measured nu, so the resolutions stay as
+/// they were (50, 64, 100: the paper's); the static solver makes the
+/// standard sweep minutes instead of a quarter of an hour.
+pub fn poisson_cells(f: Fidelity) -> usize {
+    match f {
+        Fidelity::Quick => 50,
+        Fidelity::Standard => 64,
+        Fidelity::Paper => 100,
+    }
+}
+
+/// Cells along x of the convergence study of the block with a hole
+/// (multiples of 8: the hole's edges fall on cell boundaries). The finest
+/// of each fidelity is chosen from the measured front
+/// (`reports/solvers/hole_pareto.csv`, BiCGSTAB + MG at 1e-4); see
+/// [`HOLE_FRONT_CHOICE`].
+pub fn hole_cells(f: Fidelity) -> &'static [usize] {
+    match f {
+        Fidelity::Quick => &[16, 24, 32, 40, 48, 64],
+        // 104 x 52 x 52 is the aligned lattice nearest the paper's 100 x 50 x 50
+        Fidelity::Standard => &[16, 24, 32, 40, 48, 64, 80, 104],
+        Fidelity::Paper => &[16, 32, 48, 64, 80, 104, 128],
+    }
+}
+
+/// Why each fidelity of the hole study takes its finest lattice (the front
+/// numbers behind [`hole_cells`]). Measured front (`reports/solvers/
+/// hole_pareto.csv`, BiCGSTAB + MG at 1e-4, load 9-12 on the shared
+/// machine): 16..128 cells give 19.6, 12.0, 8.6, 6.7, 5.5, 4.1, 3.2, 2.5,
+/// 2.0 % in 0.07, 0.27, 0.18, 1.3, 0.96, 1.9, 6.8, 14.2, 25.2 s (16, 24,
+/// 32, 40, 48, 64, 80, 104, 128). The rule: the cheapest front point whose
+/// error is within a budget of the finest measured error (2.0 % at 128).
+pub const HOLE_FRONT_CHOICE: &str = "from the measured front (reports/solvers/hole_pareto.csv,     BiCGSTAB+MG at 1e-4; 16..128 cells: 19.6, 12.0, 8.6, 6.7, 5.5, 4.1, 3.2, 2.5, 2.0 % in     0.07..25 s at load 9-12): each fidelity takes the cheapest point within a budget of the     finest measured error (2.0 % at 128 cells). Quick: within 2.5x (5.0 %): 64 cells, 4.1 %,     1.9 s (48 cells, 5.5 %, misses it). Standard: within 1.25x (2.5 %): 104 cells (the     paper's resolution), 2.5 %, 14.2 s (80 cells, 3.2 %, misses it). Paper: the finest, 128     cells, 2.0 %, 25.2 s. Tolerance 1e-4: the cheapest on the front at every resolution, and     its error is the 1e-8 error to 2.6e-4 of itself. ADR (1e-8) costs 2-5x BiCGSTAB+MG at 1e-8     at 16..40 cells and 12x at 250,000 particles, for the same error";
+
+/// The solver of the Poisson block at input Poisson's ratio `nu`: the static
+/// solve up to [`POISSON_STATIC_MAX_NU`] (the case falls back to ADR where
+/// it does not converge, see [`STATIC_MAX_ITERATIONS`]); ADR above, and where
+/// [`stability::check_poisson_ratio`] warns that finite 3D lattices with free
+/// surfaces were found unstable (nu > 0.39 for the paper's form). A static
+/// solve finds the equilibrium of an unstable lattice as readily as of a
+/// stable one (the stiffness is indefinite, not singular); relaxation
+/// diverges there, which is the behaviour the report records.
+pub fn poisson_solver(nu: f64) -> Solver {
+    let warned = stability::check_poisson_ratio::<3>(
+        Section::Solid,
+        TangentialForm::Paper,
+        nu,
+        stability::Policy::Warn,
+    )
+    .map_or(true, |a| !a.warnings.is_empty());
+    if warned || nu > POISSON_STATIC_MAX_NU + 1e-9 {
+        Solver::relaxation(ADR_TOLERANCE, ADR_MAX_STEPS)
+    } else {
+        Solver::bicgstab_multigrid(POISSON_STATIC_TOLERANCE, STATIC_MAX_ITERATIONS)
+    }
+}
+
+/// The solver of the block with a hole (the cylindrical-hole study too).
+pub fn hole_solver() -> Solver {
+    Solver::bicgstab_multigrid(HOLE_STATIC_TOLERANCE, STATIC_MAX_ITERATIONS)
+}
+
+/// The solver settings of the block cases at fidelity `f`, as choices.
+pub fn solver_choices(hole: bool, f: Fidelity) -> Vec<Choice> {
+    if hole {
+        vec![
+            Choice {
+                name: "solver (hole study)",
+                value: format!(
+                    "{}, cells along x {:?}",
+                    hole_solver().name(),
+                    hole_cells(f)
+                ),
+                why: HOLE_FRONT_CHOICE,
+            },
+            Choice {
+                name: "solver check",
+                value: format!(
+                    "at {SOLVER_CHECK_CELLS} cells the same scene by ADR to {ADR_TOLERANCE:e} and by {}",
+                    Solver::bicgstab_multigrid(SOLVER_CHECK_TOLERANCE, STATIC_MAX_ITERATIONS).name()
+                ),
+                why: "ADR is the paper's method: it stays the reference, checked against the static solve of the same (paper's) system at every fidelity",
+            },
+        ]
+    } else {
+        vec![Choice {
+            name: "solver (Poisson block)",
+            value: format!(
+                "{} up to nu = {POISSON_STATIC_MAX_NU} (ADR where it does not converge in {STATIC_MAX_ITERATIONS} iterations); {} above (BiCGSTAB stagnates at 0.35; stability::check_poisson_ratio warns above 0.39), {} cells along x",
+                Solver::bicgstab_multigrid(POISSON_STATIC_TOLERANCE, STATIC_MAX_ITERATIONS).name(),
+                Solver::relaxation(ADR_TOLERANCE, ADR_MAX_STEPS).name(),
+                poisson_cells(f)
+            ),
+            why: "the static solve reaches a 10x smaller displacement error than ADR in 1/4-1/12 of its time (reports/solvers/report.md); relaxation diverges on a lattice that is unstable, a static solve does not notice",
+        }]
+    }
 }

@@ -14,6 +14,7 @@ pub mod jenq_shah;
 pub mod path;
 pub mod scene;
 pub mod sen;
+pub mod solver;
 
 use serde::Serialize;
 

@@ -3,14 +3,14 @@
 //! (relative L2, the `block-hole` case's measure) against wall time, over
 //! lattice size x solver x tolerance. Writes `OUT/hole_pareto.csv`, the
 //! Pareto front `OUT/hole_front.csv` and the plot `OUT/hole_pareto.png`;
-//! the quick / standard / paper fidelities are marked with ADR at 1e-8 on
-//! their finest lattice (quick measured here; standard and paper read from
-//! the committed `reports/{standard,paper}/block-hole/convergence.csv`,
-//! measured at another time and load).
+//! the quick / standard / paper fidelities are marked at their finest
+//! lattice with the solver and tolerance the `block-hole` case uses
+//! (`nlbm_cases::block::hole_cells`, `hole_solver`), measured here.
 //!
 //! ```sh
 //! cargo run --release -p nlbm-verify --example hole_pareto -- \
-//!     --cells 16,24,32,40,48,64 --adr-max 48 --out reports/solvers
+//!     --cells 16,24,32,40,48,64,80,104,128 --adr-max 40 --cg-max 64 \
+//!     --out reports/solvers
 //! ```
 
 #![allow(clippy::unwrap_used)] // an example: a failed run is reported by the panic
@@ -69,7 +69,13 @@ fn main() {
     let out = std::path::PathBuf::from(arg(&args, "--out").unwrap_or("reports/solvers"));
     let fem_x = point_field("block-hole/centerline_x_clamped.csv").unwrap();
     let fem_y = point_field("block-hole/centerline_y_clamped.csv").unwrap();
-    let tols = [1e-4, 1e-6, 1e-8];
+    let tols: Vec<f64> = arg(&args, "--tols")
+        .map(|s| s.split(',').map(|x| x.parse().unwrap()).collect())
+        .unwrap_or_else(|| vec![1e-4, 1e-6, 1e-8]);
+    // CG + MG on the variational form (a different model) only up to this size
+    let cg_max: usize = arg(&args, "--cg-max")
+        .map(|s| s.parse().unwrap())
+        .unwrap_or(usize::MAX);
     let mut runs: Vec<Run> = Vec::new();
     for &n in &cells {
         let scene = BlockScene {
@@ -93,6 +99,9 @@ fn main() {
                     Method::Cg,
                 ),
             ] {
+                if method == Method::Cg && n > cg_max {
+                    continue;
+                }
                 let l = load();
                 let mut s = State::new(&m);
                 let t = Instant::now();
@@ -239,27 +248,22 @@ fn main() {
         label: "Pareto front".into(),
         style: Style::Line,
     });
-    // fidelity markers: ADR 1e-8 on the finest lattice of each fidelity
-    // the finest lattice (cells along x) of quick (measured here), standard
-    // and paper (committed reports)
+    // fidelity markers: each fidelity's finest lattice with the solver and
+    // tolerance the block-hole case uses (nlbm_cases::block::hole_cells,
+    // hole_solver), where this run measured it
     let mut fid = String::from("wall_s,err,cells_x\n");
-    if let Some(r) = runs
-        .iter()
-        .find(|r| r.solver == "ADR (paper form)" && r.cells == 40 && r.tol == 1e-8)
-    {
-        writeln!(fid, "{:.4},{:.6e},40", r.wall, r.err).unwrap();
-    }
-    for (f, n) in [("standard", 80), ("paper", 104)] {
-        let path = nlbm_verify::reference::root()
-            .join("..")
-            .join(format!("reports/{f}/block-hole/convergence.csv"));
-        if let Ok(text) = std::fs::read_to_string(&path) {
-            for line in text.lines().skip(1) {
-                let c: Vec<&str> = line.split(',').collect();
-                if c.first().and_then(|x| x.parse::<f64>().ok()) == Some(n as f64) {
-                    writeln!(fid, "{},{},{n}", c[6], c[5]).unwrap();
-                }
-            }
+    let tol = block::HOLE_STATIC_TOLERANCE;
+    for f in [
+        nlbm_cases::Fidelity::Quick,
+        nlbm_cases::Fidelity::Standard,
+        nlbm_cases::Fidelity::Paper,
+    ] {
+        let n = *block::hole_cells(f).last().unwrap();
+        if let Some(r) = runs
+            .iter()
+            .find(|r| r.solver == "BiCGSTAB+MG (paper form)" && r.cells == n && r.tol == tol)
+        {
+            writeln!(fid, "{:.4},{:.6e},{n}", r.wall, r.err).unwrap();
         }
     }
     nlbm_verify::io::write_atomic(&out.join("hole_fidelities.csv"), fid.as_bytes()).unwrap();
@@ -267,7 +271,7 @@ fn main() {
         table: "hole_fidelities.csv".into(),
         x: "wall_s".into(),
         y: "err".into(),
-        label: "fidelities quick / standard / paper (ADR 1e-8)".into(),
+        label: "fidelities quick / standard / paper (BiCGSTAB+MG 1e-4)".into(),
         style: Style::LinePoints,
     });
     let fig = Figure::Lines {

@@ -8,6 +8,7 @@ use crate::plot::Figure;
 use crate::results::{commit, machine, CaseResult, Results, RunRecord, SCHEMA_VERSION};
 use crate::vtk::{write_series, write_vtu, Frame};
 use indicatif::{ProgressBar, ProgressStyle};
+use nlbm_cases::solver::{Solved, Solver};
 use nlbm_cases::{Choice, Fidelity};
 use nlbm_core::material::{Elastic, Section};
 use nlbm_core::prelude::*;
@@ -131,6 +132,49 @@ impl<'a> Context<'a> {
                 },
             ) => (*steps, Some(*residual), e.to_string()),
             Err(e @ SolveError::Diverged { step, .. }) => (*step, None, e.to_string()),
+            Err(e) => (0, None, e.to_string()),
+        };
+        self.record(label, model, secs, iterations, residual, status);
+        r
+    }
+
+    /// Solves an elastic `state` with `solver` (ADR or a static solve),
+    /// recording the run under `label`.
+    ///
+    /// # Errors
+    /// The solver's error (also recorded in the run list).
+    pub fn solve<const D: usize>(
+        &mut self,
+        label: &str,
+        model: &Model<D>,
+        bc: &Boundary<D>,
+        state: &mut State<D>,
+        solver: &Solver,
+    ) -> Result<Solved, SolveError>
+    where
+        Dim<D>: Space<D>,
+    {
+        if let Solver::Relaxation(p) = solver {
+            return self.relax(label, model, bc, state, p).map(|i| Solved {
+                iterations: i.iterations,
+                residual: i.residual,
+            });
+        }
+        self.progress.say(format!(
+            "{}: {label} ({} particles) ...",
+            self.case,
+            model.len()
+        ));
+        let t = Instant::now();
+        let r = solver.solve(model, bc, state);
+        let secs = t.elapsed().as_secs_f64();
+        let (iterations, residual, status) = match &r {
+            Ok(i) => (i.iterations, Some(i.residual), "converged".to_string()),
+            Err(
+                e @ SolveError::NoConvergence {
+                    steps, residual, ..
+                },
+            ) => (*steps, Some(*residual), e.to_string()),
             Err(e) => (0, None, e.to_string()),
         };
         self.record(label, model, secs, iterations, residual, status);

@@ -10,24 +10,66 @@ use crate::reference::{point_field, PointField};
 use crate::run::Context;
 use crate::sample::interpolate;
 use nlbm_cases::block::{self, BlockScene, Hole, Support};
+use nlbm_cases::solver::{Solved, Solver};
 use nlbm_cases::Fidelity;
 use nlbm_core::analysis::affine_gradient;
 use nlbm_core::material::{Elastic, Section};
 use nlbm_core::prelude::*;
-
-fn params() -> AdrParams {
-    AdrParams {
-        tolerance: 1e-8,
-        max_steps: 200_000,
-        ..AdrParams::default()
-    }
-}
 
 fn elastic(nu: f64) -> Elastic {
     Elastic {
         youngs_modulus: block::YOUNGS_MODULUS,
         poisson_ratio: nu,
         density: block::DENSITY,
+    }
+}
+
+/// Solves with `solver`, recorded as `label, <solver>`; a static solve that
+/// does not converge (or breaks down) is noted and followed by ADR from
+/// zero on the same model (for the roller that is the pinned one, where
+/// ADR is slower but gives the same answer). Returns the result and the solver that produced it.
+fn solve_elastic(
+    ctx: &mut Context,
+    label: &str,
+    model: &Model<3>,
+    bc: &Boundary<3>,
+    state: &mut State<3>,
+    solver: &Solver,
+) -> (Result<Solved, SolveError>, Solver) {
+    let r = ctx.solve(
+        &format!("{label}, {}", solver.name()),
+        model,
+        bc,
+        state,
+        solver,
+    );
+    match (&r, solver) {
+        (
+            Err(e @ (SolveError::NoConvergence { .. } | SolveError::Singular { .. })),
+            Solver::Static(_),
+        ) => {
+            let adr = Solver::relaxation(block::ADR_TOLERANCE, block::ADR_MAX_STEPS);
+            ctx.note(format!(
+                "{label}: {} did not converge ({e}); relaxed with {} instead.",
+                solver.name(),
+                adr.name()
+            ));
+            *state = State::new(model);
+            let r = ctx.solve(&format!("{label}, {}", adr.name()), model, bc, state, &adr);
+            (r, adr)
+        }
+        _ => (r, solver.clone()),
+    }
+}
+
+/// The roller support for `solver`: pinned (no reaction, non-singular
+/// stiffness) for a static solve, free for ADR (which does not move the
+/// rigid modes and converges faster without the pins).
+fn roller_for(solver: &Solver) -> Support {
+    if solver.is_relaxation() {
+        Support::Roller
+    } else {
+        Support::RollerPinned
     }
 }
 
@@ -105,14 +147,6 @@ fn profile(
 pub struct PoissonBlock;
 
 impl PoissonBlock {
-    fn cells(f: Fidelity) -> usize {
-        match f {
-            Fidelity::Quick => 50,
-            Fidelity::Standard => 64,
-            Fidelity::Paper => 100,
-        }
-    }
-
     /// Band on the measured Poisson's ratio. The free surfaces of the lattice
     /// bias it at first order in the spacing: 0.0095 at nu = 0.4 on
     /// 50x25x25, i.e. about 0.47/n (measured, `cargo run --release -p
@@ -141,7 +175,8 @@ impl VerifyCase for PoissonBlock {
 
     fn run(&self, ctx: &mut Context) -> Result<(), String> {
         ctx.choices(block::choices(false));
-        let n = Self::cells(ctx.fidelity);
+        ctx.choices(block::solver_choices(false, ctx.fidelity));
+        let n = block::poisson_cells(ctx.fidelity);
         let (tol_nu, why_nu) = Self::nu_tol(ctx.fidelity);
         let mut sweep = Table::new(
             "nu_sweep",
@@ -157,22 +192,30 @@ impl VerifyCase for PoissonBlock {
         );
         // the classical lattice ignores the nu asked for (its calibration
         // uses 1/4): one run stands for the whole sweep
+        // the classical lattice has no tangential bonds: always stable
+        let solver = Solver::bicgstab_multigrid(
+            block::POISSON_STATIC_TOLERANCE,
+            block::STATIC_MAX_ITERATIONS,
+        );
         let classical = BlockScene {
             cells_x: n,
             nu: 0.2,
-            support: Support::Roller,
+            support: roller_for(&solver),
             hole: None,
             bonds: BondModel::Classical,
         };
         let (m, bc) = classical.build().map_err(|e| e.to_string())?;
         let mut s = State::new(&m);
-        let cl = match ctx.relax(
+        let cl = match solve_elastic(
+            ctx,
             &format!("classical {n}x{}x{}", n / 2, n / 2),
             &m,
             &bc,
             &mut s,
-            &params(),
-        ) {
+            &solver,
+        )
+        .0
+        {
             Ok(_) => moduli(&m, &s)?,
             Err(_) => (f64::NAN, f64::NAN),
         };
@@ -186,17 +229,20 @@ impl VerifyCase for PoissonBlock {
             why_nu,
         ));
         for nu in block::nu_sweep() {
+            let solver = block::poisson_solver(nu);
             let scene = BlockScene {
                 cells_x: n,
                 nu,
-                support: Support::Roller,
+                support: roller_for(&solver),
                 hole: None,
                 bonds: BondModel::Nlbm,
             };
             let (m, bc) = scene.build().map_err(|e| e.to_string())?;
             let mut s = State::new(&m);
             let quantity = format!("nu at input {nu:.2}");
-            match ctx.relax(&format!("NLBM nu={nu:.2}"), &m, &bc, &mut s, &params()) {
+            let (result, solver) =
+                solve_elastic(ctx, &format!("NLBM nu={nu:.2}"), &m, &bc, &mut s, &solver);
+            match result {
                 Ok(_) => {
                     let (e, nu_read) = moduli(&m, &s)?;
                     sweep.push(vec![
@@ -236,9 +282,10 @@ impl VerifyCase for PoissonBlock {
                         err.to_string(),
                     ));
                     ctx.note(format!(
-                        "nu = {nu:.2}: the relaxation diverged ({err}). The paper's tangential form on a finite 3D \
+                        "nu = {nu:.2}: {} failed ({err}). The paper's tangential form on a finite 3D \
                          lattice is unstable at its free edges for nu near 0.45 (it diverges for any fictitious \
-                         density, so it is the lattice, not the solver): a measured gap, see the stability issue."
+                         density, so it is the lattice, not the solver): a measured gap, see the stability issue.",
+                        solver.name()
                     ));
                 }
             }
@@ -294,13 +341,15 @@ impl VerifyCase for PoissonBlock {
         };
         let (m, bc) = scene.build().map_err(|e| e.to_string())?;
         let mut s = State::new(&m);
-        let run = ctx.relax(
+        let run = solve_elastic(
+            ctx,
             &format!("NLBM nu=0.15 clamped {n}x{}x{}", n / 2, n / 2),
             &m,
             &bc,
             &mut s,
-            &params(),
-        );
+            &block::poisson_solver(block::NU_FEM),
+        )
+        .0;
         let fem_tol = match ctx.fidelity {
             Fidelity::Quick => (0.03, "the issue's gate at quick size"),
             Fidelity::Standard => (0.03, "the quick gate (the clamp's half-cell offset and the surface softening are first order)"),
@@ -447,27 +496,19 @@ impl VerifyCase for PoissonBlock {
 pub struct BlockWithHole;
 
 impl BlockWithHole {
-    fn cells(f: Fidelity) -> Vec<usize> {
-        match f {
-            // multiples of 8: the hole's edges fall on cell boundaries
-            Fidelity::Quick => vec![16, 24, 32, 40],
-            Fidelity::Standard => vec![16, 24, 32, 40, 48, 64, 80],
-            // 104 x 52 x 52 is the aligned lattice nearest the paper's 100 x 50 x 50
-            Fidelity::Paper => vec![16, 32, 48, 64, 80, 104],
-        }
-    }
-
-    /// Bound on the finest spacing's centre-line error. Measured at quick
-    /// fidelity: 19.6, 12.0, 8.6, 6.7 % at 16, 24, 32, 40 cells along x,
-    /// observed order 1.17 (free surfaces of the block and the hole soften a
-    /// coarse lattice at first order, and the clamped layer sits half a cell
-    /// inside the FEM's clamped face). The bounds sit about a fifth above
-    /// that trend, so a regression of the model or the solver shows.
+    /// Bound on the finest spacing's centre-line error. Measured on the
+    /// front (`reports/solvers/hole_pareto.csv`): 19.6, 12.0, 8.6, 6.7, 5.5,
+    /// 4.1, 3.2, 2.5, 2.0 % at 16, 24, 32, 40, 48, 64, 80, 104, 128 cells
+    /// along x, order about 1.1 (free surfaces of the block and the hole
+    /// soften a coarse lattice at first order, and the clamped layer sits
+    /// half a cell inside the FEM's clamped face). The bounds sit about a
+    /// fifth above the measured value, so a regression of the model or the
+    /// solver shows.
     fn tol(f: Fidelity) -> (f64, &'static str) {
         match f {
-            Fidelity::Quick => (0.08, "measured 6.7 % at 40x20x20 on a first-order trend (19.6, 12.0, 8.6, 6.7 % at 16..40 cells); 8 % flags a loss of that trend"),
-            Fidelity::Standard => (0.04, "the quick trend (order 1.17) predicts 3.0 % at 80x40x40; 4 % flags a loss of it"),
-            Fidelity::Paper => (0.03, "the quick trend (order 1.17) predicts 2.2 % at 104x52x52; 3 % flags a loss of it"),
+            Fidelity::Quick => (0.05, "measured 4.1 % at 64x32x32 on a first-order trend (19.6 .. 2.0 % at 16..128 cells); 5 % flags a loss of that trend"),
+            Fidelity::Standard => (0.03, "measured 2.5 % at 104x52x52 on the same trend; 3 % flags a loss of it"),
+            Fidelity::Paper => (0.024, "measured 2.0 % at 128x64x64 on the same trend; 2.4 % flags a loss of it"),
         }
     }
 }
@@ -487,8 +528,10 @@ impl VerifyCase for BlockWithHole {
 
     fn run(&self, ctx: &mut Context) -> Result<(), String> {
         ctx.choices(block::choices(true));
-        let cells = Self::cells(ctx.fidelity);
-        let square = Study::run(ctx, Hole::Square, &cells, "block-hole", "")?;
+        ctx.choices(block::solver_choices(true, ctx.fidelity));
+        let cells = block::hole_cells(ctx.fidelity);
+        let solver = block::hole_solver();
+        let square = Study::run(ctx, Hole::Square, cells, "block-hole", "", &solver)?;
         let c = ctx.case().to_string();
         let ratio = square
             .errs
@@ -518,6 +561,7 @@ impl VerifyCase for BlockWithHole {
             square.errs.len()
         ));
         square.figures(ctx)?;
+        solver_check(ctx)?;
         // the open choice of Fig. 6b: the same study with a cylindrical hole
         let cyl = Study::run(
             ctx,
@@ -525,6 +569,7 @@ impl VerifyCase for BlockWithHole {
             &[20, 24, 30, 40],
             "block-cylinder-hole",
             "cylinder_",
+            &solver,
         )?;
         ctx.note(format!(
             "Hole-shape sensitivity (no gate): with a cylindrical hole of radius {} m the centre-line errors at {:?} cells are {:?} %; the staircase circle's removed area swings with the spacing, so its convergence is not monotone.",
@@ -550,6 +595,7 @@ impl VerifyCase for BlockWithHole {
 
 /// A convergence study of the block with a hole against FEM.
 struct Study {
+    solver: String,
     cells: Vec<usize>,
     spacings: Vec<f64>,
     errs: Vec<f64>,
@@ -568,6 +614,7 @@ impl Study {
         cells: &[usize],
         dataset: &str,
         prefix: &str,
+        solver: &Solver,
     ) -> Result<Self, String> {
         let fem_x = point_field(&format!("{dataset}/centerline_x_clamped.csv"))?;
         let fem_y = point_field(&format!("{dataset}/centerline_y_clamped.csv"))?;
@@ -595,7 +642,7 @@ impl Study {
                 n / 2,
                 scene.spacing()
             );
-            match ctx.relax(&label, &m, &bc, &mut s, &params()) {
+            match solve_elastic(ctx, &label, &m, &bc, &mut s, solver).0 {
                 Ok(info) => {
                     timing.push((t.elapsed().as_secs_f64(), info.iterations));
                     runs.push((n, m, s));
@@ -641,7 +688,7 @@ impl Study {
                 "err_y_line",
                 "err",
                 "wall_s",
-                "steps",
+                "iterations",
             ],
         );
         let mut errs = Vec::new();
@@ -675,6 +722,7 @@ impl Study {
         }
         ctx.table(&conv)?;
         Ok(Self {
+            solver: solver.name(),
             cells: runs.iter().map(|r| r.0).collect(),
             spacings,
             errs,
@@ -751,7 +799,7 @@ impl Study {
         }
         for (x, label, file) in [
             ("particles", "particles [-]", "error_vs_particles"),
-            ("wall_s", "wall time of the relaxation [s]", "error_vs_time"),
+            ("wall_s", "wall time of the solve [s]", "error_vs_time"),
         ] {
             ctx.figure(Figure::Lines {
                 file: format!("{c}/{p}{file}.png"),
@@ -771,7 +819,7 @@ impl Study {
                     table: format!("{c}/{p}convergence.csv"),
                     x: x.into(),
                     y: "err".into(),
-                    label: "NLBM, ADR to 1e-8".into(),
+                    label: format!("NLBM, {}", self.solver),
                     style: Style::LinePoints,
                 }],
             });
@@ -833,4 +881,90 @@ impl Study {
         }
         Ok(())
     }
+}
+
+/// The paper's method against the static solve of the same system: the
+/// block with a hole at [`block::SOLVER_CHECK_CELLS`] by ADR (the paper's
+/// tolerance) and by BiCGSTAB + MG to a tight tolerance; the displacements
+/// must agree to what ADR's tolerance leaves.
+fn solver_check(ctx: &mut Context) -> Result<(), String> {
+    let n = block::SOLVER_CHECK_CELLS;
+    let scene = BlockScene {
+        cells_x: n,
+        nu: block::NU_HOLE,
+        support: Support::Clamped,
+        hole: Some(Hole::Square),
+        bonds: BondModel::Nlbm,
+    };
+    let (m, bc) = scene.build().map_err(|e| e.to_string())?;
+    let adr = Solver::relaxation(block::ADR_TOLERANCE, block::ADR_MAX_STEPS);
+    let exact =
+        Solver::bicgstab_multigrid(block::SOLVER_CHECK_TOLERANCE, block::STATIC_MAX_ITERATIONS);
+    let mut table = Table::new(
+        "solver_check",
+        &[
+            "cells_x",
+            "particles",
+            "adr_steps",
+            "adr_wall_s",
+            "static_iterations",
+            "static_wall_s",
+            "max_rel_diff",
+            "l2_rel_diff",
+        ],
+    );
+    let mut runs = Vec::new();
+    for solver in [&adr, &exact] {
+        let mut s = State::new(&m);
+        let label = format!("solver check {n}x{}x{}, {}", n / 2, n / 2, solver.name());
+        let r = ctx.solve(&label, &m, &bc, &mut s, solver);
+        runs.push((r, ctx.last_run_seconds(), s));
+    }
+    let quantity = "ADR against the static solve, max |u_ADR - u_static| / max |u_static|";
+    let why = "ADR stops at relative residual 1e-8, which leaves a displacement error of 2.7e-8 to 7.1e-8 (relative L2) against the exact lattice solution on blocks of 1,024-250,000 particles (reports/solvers/report.md); 1e-6 (max norm) is the gate of ADR against sparse LU in nlbm-core/tests/direct.rs";
+    let source = format!("{} of the same system", exact.name());
+    match (&runs[0], &runs[1]) {
+        ((Ok(a), ta, sa), (Ok(b), tb, sb)) => {
+            let umax = sb.u.iter().flatten().fold(0.0_f64, |x, c| x.max(c.abs()));
+            let dmax =
+                sa.u.iter()
+                    .zip(&sb.u)
+                    .flat_map(|(x, y)| x.iter().zip(y).map(|(p, q)| (p - q).abs()))
+                    .fold(0.0_f64, f64::max);
+            let l2 = relative_l2(&sa.u, &sb.u);
+            table.push(vec![
+                n as f64,
+                m.len() as f64,
+                a.iterations as f64,
+                *ta,
+                b.iterations as f64,
+                *tb,
+                dmax / umax,
+                l2,
+            ]);
+            ctx.check(Check::below(quantity, "-", dmax / umax, 1e-6, &source, why));
+            ctx.note(format!(
+                "Solver check at {n}x{}x{}: ADR to {:e} ({} steps, {ta:.2} s) and {} ({} iterations, {tb:.2} s) give displacements that differ by {:.1e} (max norm, relative) and {:.1e} (relative L2): the static solve of the paper's form is the paper's method's answer to the round-off of ADR's tolerance.",
+                n / 2,
+                n / 2,
+                block::ADR_TOLERANCE,
+                a.iterations,
+                exact.name(),
+                b.iterations,
+                dmax / umax,
+                l2
+            ));
+        }
+        ((ra, ..), (rb, ..)) => {
+            let err = [ra.as_ref().err(), rb.as_ref().err()]
+                .into_iter()
+                .flatten()
+                .map(ToString::to_string)
+                .collect::<Vec<_>>()
+                .join("; ");
+            ctx.check(Check::failed(quantity, "-", &source, why, err));
+        }
+    }
+    ctx.table(&table)?;
+    Ok(())
 }

@@ -7,6 +7,9 @@
 //! lattice with the solver and tolerance the `block-hole` case uses
 //! (`nlbm_cases::block::hole_cells`, `hole_solver`), measured here.
 //!
+//! `--replot` redraws from an existing `OUT/hole_pareto.csv` without
+//! measuring (after a change of the fidelity marks).
+//!
 //! ```sh
 //! cargo run --release -p nlbm-verify --example hole_pareto -- \
 //!     --cells 16,24,32,40,48,64,80,104,128 --adr-max 40 --cg-max 64 \
@@ -77,6 +80,10 @@ fn main() {
         .map(|s| s.parse().unwrap())
         .unwrap_or(usize::MAX);
     let mut runs: Vec<Run> = Vec::new();
+    // --replot: redraw the front, the fidelity marks and the plot from the
+    // runs of an earlier OUT/hole_pareto.csv, measuring nothing
+    let replot = args.iter().any(|a| a == "--replot");
+    let cells = if replot { Vec::new() } else { cells };
     for &n in &cells {
         let scene = BlockScene {
             cells_x: n,
@@ -175,6 +182,30 @@ fn main() {
         let a: Vec<[f64; 3]> = common.iter().map(|&k| r.samples[k].unwrap()).collect();
         let b: Vec<[f64; 3]> = common.iter().map(|&k| fem[k]).collect();
         r.err = relative_l2(&a, &b);
+    }
+    if replot {
+        let text = std::fs::read_to_string(out.join("hole_pareto.csv")).unwrap();
+        for line in text.lines().skip(1) {
+            let c: Vec<&str> = line.split(',').collect();
+            let solver = [
+                "ADR (paper form)",
+                "BiCGSTAB+MG (paper form)",
+                "CG+MG (variational form)",
+            ]
+            .into_iter()
+            .find(|n| *n == c[0])
+            .unwrap();
+            runs.push(Run {
+                solver,
+                cells: c[1].parse().unwrap(),
+                tol: c[2].parse().unwrap(),
+                iterations: c[3].parse().unwrap(),
+                wall: c[4].parse().unwrap(),
+                err: c[5].parse().unwrap(),
+                load: c[6].parse().unwrap(),
+                samples: Vec::new(),
+            });
+        }
     }
     let mut csv = String::from("solver,cells_x,tolerance,iterations,wall_s,err,load1\n");
     for r in &runs {

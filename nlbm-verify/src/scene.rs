@@ -24,6 +24,8 @@ use nlbm_core::failure::break_overloaded;
 use nlbm_core::material::hooke_stress;
 use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::{run_resumable, Checkpoint, Hooks, IncrementInfo, LoadingReport};
+use nlbm_core::solver::statics::{self, Method, Preconditioner};
+use nlbm_core::stability::TangentialForm;
 use serde_json::{json, Value};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -205,6 +207,8 @@ struct Solved<const D: usize> {
     broken_in_run: usize,
     /// Increment of the checkpoint the run resumed from.
     resumed_from: Option<usize>,
+    /// Particles per multigrid level of a static solve (finest first).
+    levels: Vec<usize>,
 }
 
 fn run_d<const D: usize>(
@@ -310,7 +314,8 @@ where
         // state is an equilibrium)
         Outcome::Failed(format!(
             "not converged: residual {:e} above the tolerance {:e}",
-            solved.residual, b.adr.tolerance
+            solved.residual,
+            tolerance(&b)
         ))
     } else {
         Outcome::Done
@@ -337,6 +342,7 @@ where
         loading: None,
         broken_in_run: 0,
         resumed_from: resume.as_ref().map(|c| c.increment),
+        levels: Vec::new(),
     };
     if let Some(params) = b.loading.clone() {
         let interrupt = opts.interrupt.clone();
@@ -414,6 +420,26 @@ where
         s.loading = Some(r);
         return s;
     }
+    // an elastic scene with `[solver] method = "static"` (the reader
+    // refuses it with a failure criterion): one linear solve; history.csv
+    // holds its Krylov residual per iteration
+    if let Some(p) = &b.statics {
+        meter.say(None, "static solve".to_string());
+        s.history = String::from("relaxation,step,residual,broken_bonds\n");
+        match statics::solve(&b.model, &b.bc, &mut b.state, p) {
+            Ok(info) => {
+                for (k, r) in info.history.iter().enumerate() {
+                    s.history.push_str(&format!("1,{},{r:e},0\n", k + 1));
+                }
+                s.steps = info.iterations;
+                s.residual = info.residual;
+                s.converged = true;
+                s.levels = info.levels;
+            }
+            Err(e) => s.error = Some(e.to_string()),
+        }
+        return s;
+    }
     // static scene: relax; with a failure criterion, break what is
     // overloaded and relax again until nothing breaks
     s.history = String::from("relaxation,step,residual,broken_bonds\n");
@@ -457,6 +483,43 @@ where
         "bonds still break after {MAX_BREAK_ROUNDS} relaxations"
     ));
     s
+}
+
+/// The stopping tolerance of the solver that ran [-].
+fn tolerance<const D: usize>(b: &Built<D>) -> f64 {
+    b.statics.as_ref().map_or(b.adr.tolerance, |p| p.tolerance)
+}
+
+/// Which solver ran, for summary.json.
+fn solver_summary<const D: usize>(b: &Built<D>, s: &Solved<D>) -> Value {
+    match &b.statics {
+        None => json!({
+            "method": "adr",
+            "tolerance": b.adr.tolerance,
+            "tolerance_measure": "|F_free| / max(|b|, |reactions|)",
+        }),
+        Some(p) => json!({
+            "method": "static",
+            "krylov": match p.method {
+                Method::Cg => "cg",
+                Method::BiCgStab => "bicgstab",
+                Method::Direct => "direct",
+            },
+            "preconditioner": match p.preconditioner {
+                Preconditioner::Multigrid => "multigrid",
+                Preconditioner::Jacobi => "jacobi",
+                Preconditioner::Identity => "none",
+            },
+            "form": match p.form {
+                TangentialForm::Variational => "variational",
+                _ => "paper",
+            },
+            "tolerance": p.tolerance,
+            "tolerance_measure": "|b_f - K_ff u_f| / |b_f - K_fc u_c| (Krylov); `residual` is ADR's measure",
+            "iterations": s.steps,
+            "multigrid_levels": s.levels,
+        }),
+    }
 }
 
 fn axes<const D: usize>() -> &'static [&'static str]
@@ -612,7 +675,8 @@ where
         "steps": s.steps,
         "converged": s.converged && s.error.is_none() && !s.interrupted,
         "residual": num(s.residual),
-        "tolerance": b.adr.tolerance,
+        "tolerance": tolerance(b),
+        "solver": solver_summary(b, s),
         "wall_seconds": wall,
         "threads": rayon::current_num_threads(),
         "physics": {

@@ -699,3 +699,168 @@ fn a_run_resumed_from_its_checkpoint_is_bit_identical_to_an_uninterrupted_one() 
     assert!(String::from_utf8_lossy(&o.stderr).contains("a static scene has no checkpoint"));
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// The built-in Poisson block (clamped, nu = 0.15) at a coarse 20x10x10
+/// lattice with the given `[solver]` table.
+fn coarse_block(solver: &str) -> String {
+    let text = nlbm_cases::scene::builtin::scene_text("poisson-block", nlbm_cases::Fidelity::Quick)
+        .unwrap();
+    let text = text.replacen("spacing = 0.04 ", "spacing = 0.1 ", 1);
+    let i = text.find("[solver]").unwrap();
+    format!("{}{solver}\n", &text[..i])
+}
+
+#[test]
+fn a_static_run_of_the_block_matches_the_relaxation() {
+    let mut u = Vec::new();
+    for (name, solver) in [
+        ("adr", "[solver]\ntolerance = 1e-10"),
+        (
+            "static",
+            "[solver]\nmethod = \"static\"\nkrylov = \"bicgstab\"\npreconditioner = \"multigrid\"\nform = \"paper\"\ntolerance = 1e-10",
+        ),
+    ] {
+        let d = tmp(&format!("block-{name}"));
+        let scene = d.join("block.toml");
+        std::fs::write(&scene, coarse_block(solver)).unwrap();
+        let out = d.join("out");
+        let o = run(&scene, &out);
+        assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+        let s = summary(&out);
+        assert_eq!(s["solver"]["method"], name);
+        assert_eq!(s["converged"], true);
+        assert_eq!(s["particles"], 2000);
+        if name == "static" {
+            assert_eq!(s["solver"]["krylov"], "bicgstab");
+            assert_eq!(s["solver"]["form"], "paper");
+            assert!(s["solver"]["multigrid_levels"].as_array().unwrap().len() >= 2);
+        }
+        let (cols, rows) = read_csv(&out.join("particles.csv"));
+        assert_eq!(&cols[3..6], ["ux", "uy", "uz"]);
+        u.push(rows);
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+    let umax = u[1]
+        .iter()
+        .flat_map(|r| r[3..6].iter().map(|c| c.abs()))
+        .fold(0.0, f64::max);
+    let diff = u[0]
+        .iter()
+        .zip(&u[1])
+        .flat_map(|(a, b)| (3..6).map(move |k| (a[k] - b[k]).abs()))
+        .fold(0.0, f64::max);
+    // both solve the paper's system to a relative residual of 1e-10: their
+    // displacements agree to far below 1e-6 (the gate of ADR against sparse
+    // LU in nlbm-core/tests/direct.rs); particles.csv prints 6+ digits
+    assert!(
+        diff <= 1e-6 * umax,
+        "ADR and static differ by {:e}",
+        diff / umax
+    );
+}
+
+/// `PLATE` with a `[solver]` table appended (it starts on line 25).
+fn plate_solver(solver: &str) -> String {
+    format!("{PLATE}{solver}\n")
+}
+
+#[test]
+fn error_static_solver_in_a_fracture_scene() {
+    let text = plate_with(
+        "density = 2700\n",
+        "density = 2700\nfracture_energy = 100.0\n",
+    ) + "[solver]\nmethod = \"static\"\n";
+    rejects(
+        "static-fracture",
+        &text,
+        27,
+        "solver.method",
+        "\"adr\" for a scene with [loading] or a fracture criterion",
+    );
+}
+
+#[test]
+fn error_static_key_with_adr() {
+    rejects(
+        "static-key-adr",
+        &plate_solver("[solver]\nkrylov = \"cg\""),
+        26,
+        "solver.krylov",
+        "belongs to method = \"static\"",
+    );
+}
+
+#[test]
+fn error_adr_key_with_static() {
+    rejects(
+        "adr-key-static",
+        &plate_solver("[solver]\nmethod = \"static\"\nmax_steps = 10"),
+        27,
+        "solver.max_steps",
+        "belongs to method = \"adr\"",
+    );
+}
+
+#[test]
+fn error_unknown_method_and_krylov() {
+    rejects(
+        "method",
+        &plate_solver("[solver]\nmethod = \"newton\""),
+        26,
+        "solver.method",
+        "one of \"adr\", \"static\"",
+    );
+    rejects(
+        "krylov",
+        &plate_solver("[solver]\nmethod = \"static\"\nkrylov = \"gmres\""),
+        27,
+        "solver.krylov",
+        "one of \"bicgstab\", \"cg\", \"direct\"",
+    );
+    rejects(
+        "preconditioner",
+        &plate_solver("[solver]\nmethod = \"static\"\npreconditioner = \"ilu\""),
+        27,
+        "solver.preconditioner",
+        "one of \"multigrid\", \"jacobi\", \"none\"",
+    );
+    rejects(
+        "form",
+        &plate_solver("[solver]\nmethod = \"static\"\nform = \"pairwise\""),
+        27,
+        "solver.form",
+        "one of \"paper\", \"variational\"",
+    );
+}
+
+#[test]
+fn error_cg_with_the_paper_form() {
+    rejects(
+        "cg-paper",
+        &plate_solver("[solver]\nmethod = \"static\"\nkrylov = \"cg\""),
+        27,
+        "solver.krylov",
+        "conjugate gradients need a symmetric stiffness",
+    );
+}
+
+#[test]
+fn error_static_solver_in_a_loading_scene() {
+    let text =
+        nlbm_cases::scene::builtin::scene_text("sen-plate", nlbm_cases::Fidelity::Quick).unwrap();
+    let i = text.find("[solver]").unwrap();
+    let line = text[..i].lines().count() + 2;
+    let j = text[i..].find("\n[").map_or(text.len(), |j| i + j);
+    let text = format!(
+        "{}[solver]\nmethod = \"static\"\n{}",
+        &text[..i],
+        &text[j..]
+    );
+    rejects(
+        "static-loading",
+        &text,
+        line,
+        "solver.method",
+        "the static solver neither breaks bonds nor follows a load history",
+    );
+}

@@ -11,6 +11,7 @@ use nlbm_core::lattice::LatticeError;
 use nlbm_core::material::MaterialError;
 use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::LoadingParams;
+use nlbm_core::solver::statics::StaticParams;
 use nlbm_core::stability::{calibrate_checked, Policy, StabilityError, TangentialForm};
 
 /// Estimated peak memory per particle of a 2D run [bytes]: the model,
@@ -56,6 +57,9 @@ pub struct Built<const D: usize> {
     pub crack_bonds: usize,
     /// Relaxation parameters.
     pub adr: AdrParams,
+    /// The static solver's parameters when the scene asks for it
+    /// (`[solver] method = "static"`; elastic scenes only).
+    pub statics: Option<StaticParams>,
     /// The loading schedule of a loaded scene.
     pub loading: Option<LoadingParams>,
 }
@@ -365,6 +369,7 @@ impl Scene {
             warnings: assessment.warnings,
             crack_bonds,
             adr: self.solver.clone(),
+            statics: self.statics.clone(),
             loading,
         })
     }

@@ -46,11 +46,17 @@
 //! body_force = [0.0, -9.81e3]   # [N/m^3]
 //!
 //! [solver]                      # adaptive dynamic relaxation (defaults of AdrParams)
-//! tolerance = 1e-8              # relative residual [-]
-//! max_steps = 200000
-//! damping_cap = 1.9
-//! density_safety = 1.0
-//! divergence_limit = 1e8
+//! method = "adr"                # or "static" (elastic scenes only: no [loading], no Gc / w0)
+//! tolerance = 1e-8              # relative residual [-] (static: of the Krylov method)
+//! max_steps = 200000            # ADR only
+//! damping_cap = 1.9             # ADR only
+//! density_safety = 1.0          # ADR only
+//! divergence_limit = 1e8        # ADR only
+//! # method = "static" only (solver::statics; defaults shown):
+//! # krylov = "bicgstab"         # "bicgstab", "cg" (variational form only), "direct" (sparse LU / Cholesky)
+//! # preconditioner = "multigrid" # "multigrid", "jacobi", "none"
+//! # form = "paper"              # tangential form: "paper" (what ADR relaxes) or "variational"
+//! # max_iterations = 2000
 //!
 //! [loading]                     # required with a `rate`, refused without
 //! scheme = "quasi_static"       # or "step_per_increment" (the paper's)
@@ -76,6 +82,7 @@ use nlbm_core::failure::Compression;
 use nlbm_core::material::{BondModel, Elastic, Section};
 use nlbm_core::solver::adr::AdrParams;
 use nlbm_core::solver::loading::Scheme;
+use nlbm_core::solver::statics::StaticParams;
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -257,8 +264,11 @@ pub struct Scene {
     pub cracks: Vec<CrackDef>,
     /// `[[boundary]]`.
     pub boundary: Vec<BoundaryDef>,
-    /// `[solver]`.
+    /// `[solver]`: ADR's parameters (the defaults with `method = "static"`).
     pub solver: AdrParams,
+    /// `[solver]` with `method = "static"`: the static solver's parameters
+    /// (`None`: ADR).
+    pub statics: Option<StaticParams>,
     /// `[loading]`, present exactly when a boundary has a `rate`.
     pub loading: Option<LoadingDef>,
     /// `[output]`.

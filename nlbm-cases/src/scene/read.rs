@@ -6,6 +6,8 @@ use super::error::suggest;
 use super::*;
 use nlbm_core::error::InvalidParameter;
 use nlbm_core::solver::loading::LoadingParams;
+use nlbm_core::solver::statics::{Method, Preconditioner, StaticParams};
+use nlbm_core::stability::TangentialForm;
 use toml::de::{DeTable, DeValue};
 use toml::Spanned;
 
@@ -349,12 +351,13 @@ pub(crate) fn parse(file: &str, text: &str) -> R<Scene> {
     } else {
         AdrParams::default()
     };
-    let solver = match root.get("solver") {
+    let (solver, statics) = match root.get("solver") {
         Some(v) => {
             let t = r.table(v, "solver")?;
-            read_solver(&mut r, &t, defaults)?
+            let breaks = material.failure.is_some() || loading.is_some();
+            read_solver(&mut r, &t, defaults, breaks)?
         }
-        None => defaults,
+        None => (defaults, None),
     };
     let output = match root.get("output") {
         Some(v) => {
@@ -381,6 +384,7 @@ pub(crate) fn parse(file: &str, text: &str) -> R<Scene> {
         cracks,
         boundary,
         solver,
+        statics,
         loading,
         output,
         lines: r.lines,
@@ -866,17 +870,81 @@ fn read_select(r: &mut Reader, v: &V, key: &str, d: usize) -> R<SelectDef> {
     })
 }
 
-fn read_solver(r: &mut Reader, t: &Tab, defaults: AdrParams) -> R<AdrParams> {
+/// Keys of `[solver]` that only ADR takes.
+const ADR_KEYS: [&str; 4] = [
+    "max_steps",
+    "damping_cap",
+    "density_safety",
+    "divergence_limit",
+];
+/// Keys of `[solver]` that only the static solver takes.
+const STATIC_KEYS: [&str; 4] = ["krylov", "preconditioner", "form", "max_iterations"];
+
+/// `[solver]`: ADR's parameters, and the static solver's when `method =
+/// "static"`. `breaks`: the scene has a failure criterion or a loading
+/// schedule, which only ADR follows.
+fn read_solver(
+    r: &mut Reader,
+    t: &Tab,
+    defaults: AdrParams,
+    breaks: bool,
+) -> R<(AdrParams, Option<StaticParams>)> {
     r.keys(
         t,
         &[
+            "method",
             "tolerance",
             "max_steps",
             "damping_cap",
             "density_safety",
             "divergence_limit",
+            "krylov",
+            "preconditioner",
+            "form",
+            "max_iterations",
         ],
     )?;
+    let method = match t.get("method") {
+        Some(v) => r.choice(v, &t.key("method"), &["adr", "static"])?,
+        None => "adr",
+    };
+    // keys of the other method are refused, not ignored
+    let (foreign, own): (&[&str], &[&str]) = if method == "static" {
+        (&ADR_KEYS, &STATIC_KEYS)
+    } else {
+        (&STATIC_KEYS, &ADR_KEYS)
+    };
+    for k in foreign {
+        if let Some(v) = t.get(k) {
+            return Err(r.range(
+                v,
+                &t.key(k),
+                format!("`{k}` with method = \"{method}\""),
+                format!(
+                    "with method = \"{method}\" the keys tolerance, {} (`{k}` belongs to method = \"{}\")",
+                    own.join(", "),
+                    if method == "static" { "adr" } else { "static" }
+                ),
+            ));
+        }
+    }
+    if method == "static" {
+        if breaks {
+            let v = t
+                .get("method")
+                .ok_or_else(|| r.missing(t, "method", "a method"))?;
+            return Err(r.range(
+                v,
+                &t.key("method"),
+                "\"static\"".into(),
+                "\"adr\" for a scene with [loading] or a fracture criterion (fracture_energy, \
+                 critical_energy): the static solver neither breaks bonds nor follows a load \
+                 history; use it for elastic scenes"
+                    .into(),
+            ));
+        }
+        return read_static(r, t).map(|p| (defaults, Some(p)));
+    }
     let mut p = defaults;
     if let Some(v) = t.get("tolerance") {
         p.tolerance = r.num(v, &t.key("tolerance"), "-")?;
@@ -902,6 +970,65 @@ fn read_solver(r: &mut Reader, t: &Tab, defaults: AdrParams) -> R<AdrParams> {
             &t.key(k),
             Problem::OutOfRange {
                 value: fmt_num(e.value),
+                allowed: e.allowed,
+            },
+        ));
+    }
+    Ok((p, None))
+}
+
+/// The static solver's keys of `[solver]` (defaults: BiCGSTAB + multigrid
+/// on the paper's form, the form ADR relaxes, tolerance 1e-8).
+fn read_static(r: &mut Reader, t: &Tab) -> R<StaticParams> {
+    let mut p = StaticParams {
+        form: TangentialForm::Paper,
+        method: Method::BiCgStab,
+        preconditioner: Preconditioner::Multigrid,
+        ..StaticParams::default()
+    };
+    if let Some(v) = t.get("krylov") {
+        p.method = match r.choice(v, &t.key("krylov"), &["bicgstab", "cg", "direct"])? {
+            "cg" => Method::Cg,
+            "direct" => Method::Direct,
+            _ => Method::BiCgStab,
+        };
+    }
+    if let Some(v) = t.get("preconditioner") {
+        p.preconditioner = match r.choice(
+            v,
+            &t.key("preconditioner"),
+            &["multigrid", "jacobi", "none"],
+        )? {
+            "jacobi" => Preconditioner::Jacobi,
+            "none" => Preconditioner::Identity,
+            _ => Preconditioner::Multigrid,
+        };
+    }
+    if let Some(v) = t.get("form") {
+        p.form = match r.choice(v, &t.key("form"), &["paper", "variational"])? {
+            "variational" => TangentialForm::Variational,
+            _ => TangentialForm::Paper,
+        };
+    }
+    if let Some(v) = t.get("tolerance") {
+        p.tolerance = r.num(v, &t.key("tolerance"), "-")?;
+    }
+    if let Some(v) = t.get("max_iterations") {
+        p.max_iterations = r.count(v, &t.key("max_iterations"), 1)?;
+    }
+    // the solver's own validation, reported on the key of the scene file
+    if let Err(e) = p.validate() {
+        let (k, value) = match e.parameter {
+            "static.method" => ("krylov", "\"cg\" with form = \"paper\"".to_string()),
+            "static.max_iterations" => ("max_iterations", fmt_num(e.value)),
+            _ => ("tolerance", fmt_num(e.value)),
+        };
+        let line = t.get(k).map(|v| r.line(v.span())).unwrap_or(t.line);
+        return Err(r.err(
+            line,
+            &t.key(k),
+            Problem::OutOfRange {
+                value,
                 allowed: e.allowed,
             },
         ));

@@ -34,8 +34,9 @@ pub fn poisson_block_cells(f: Fidelity) -> usize {
     }
 }
 
-/// Cells along x of the block with a hole: the finest lattice of the
-/// harness's convergence study at each fidelity.
+/// Cells along x of the block with a hole in the built-in scene (ADR).
+/// The harness's convergence study now goes finer with the static solver
+/// ([`block::hole_cells`]: 64, 104, 128); these scenes keep their sizes.
 pub fn block_hole_cells(f: Fidelity) -> usize {
     match f {
         Fidelity::Quick => 40,

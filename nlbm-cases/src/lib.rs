@@ -15,6 +15,7 @@ pub mod path;
 pub mod preload;
 pub mod scene;
 pub mod sen;
+pub mod solver;
 
 use serde::Serialize;
 

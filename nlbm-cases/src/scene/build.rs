@@ -12,6 +12,7 @@ use nlbm_core::lattice::LatticeError;
 use nlbm_core::material::MaterialError;
 use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::LoadingParams;
+use nlbm_core::solver::statics::StaticParams;
 use nlbm_core::stability::{calibrate_checked, Policy, StabilityError, TangentialForm};
 
 /// Load of the unit solve of an elastic start, in increments [-] (any
@@ -61,6 +62,9 @@ pub struct Built<const D: usize> {
     pub crack_bonds: usize,
     /// Relaxation parameters.
     pub adr: AdrParams,
+    /// The static solver's parameters when the scene asks for it
+    /// (`[solver] method = "static"`; elastic scenes only).
+    pub statics: Option<StaticParams>,
     /// The loading schedule of a loaded scene.
     pub loading: Option<LoadingParams>,
     /// The elastic start of `[loading] preload_fraction`, once applied
@@ -425,6 +429,7 @@ impl Scene {
             warnings: assessment.warnings,
             crack_bonds,
             adr: self.solver.clone(),
+            statics: self.statics.clone(),
             loading,
             preload,
         })

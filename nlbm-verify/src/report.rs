@@ -29,7 +29,14 @@ fn tolerance(c: &Check) -> String {
     }
 }
 
-/// Reads `dir/results.json`, draws every figure and writes `dir/report.md`.
+/// File name of a case's hand-written analysis, `dir/<case>/analysis.md`:
+/// [`render`] copies it into the case's section after the notes. It is not
+/// written by any run, so it survives `verify --update` and re-rendering;
+/// whoever re-runs a case checks that its text still matches the numbers.
+pub const ANALYSIS_FILE: &str = "analysis.md";
+
+/// Reads `dir/results.json`, draws every figure and writes `dir/report.md`
+/// (with each case's [`ANALYSIS_FILE`], when present).
 ///
 /// # Errors
 /// A missing or malformed results file, table or figure.
@@ -133,6 +140,16 @@ pub fn render(dir: &Path) -> Result<(), String> {
             }
             md.push('\n');
         }
+        // a hand-written analysis committed beside the case's tables (what
+        // a controlled probe outside the harness measured, with its
+        // commands): kept across re-runs and re-renders, which rewrite
+        // everything else here
+        let analysis = dir.join(&c.name).join(ANALYSIS_FILE);
+        if analysis.is_file() {
+            let text = std::fs::read_to_string(&analysis)
+                .map_err(|e| format!("{}: {e}", analysis.display()))?;
+            let _ = writeln!(md, "{}\n", text.trim_end());
+        }
         if !c.vtk.is_empty() {
             let _ = writeln!(
                 md,
@@ -146,4 +163,57 @@ pub fn render(dir: &Path) -> Result<(), String> {
         }
     }
     write_atomic(&dir.join("report.md"), md.as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use crate::results::{CaseResult, Results, SCHEMA_VERSION};
+
+    fn case(name: &str) -> CaseResult {
+        CaseResult {
+            name: name.into(),
+            title: format!("title of {name}"),
+            paper: "Section 0".into(),
+            choices: Vec::new(),
+            runs: Vec::new(),
+            checks: Vec::new(),
+            tables: Vec::new(),
+            figures: Vec::new(),
+            vtk: Vec::new(),
+            notes: vec![format!("note of {name}")],
+            wall_seconds: 1.0,
+            commit: "test".into(),
+        }
+    }
+
+    #[test]
+    fn a_case_analysis_file_is_rendered_after_its_notes_and_only_there() {
+        let dir = std::env::temp_dir().join(format!("nlbm-report-analysis-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.join("with")).unwrap();
+        let r = Results {
+            schema_version: SCHEMA_VERSION,
+            commit: "test".into(),
+            fidelity: "quick".into(),
+            threads: 1,
+            machine: "test".into(),
+            cases: vec![case("with"), case("without")],
+            passed: true,
+            wall_seconds: 2.0,
+        };
+        std::fs::write(dir.join("results.json"), serde_json::to_string(&r).unwrap()).unwrap();
+        let text = "### Why\n\nmeasured 42 deg";
+        std::fs::write(dir.join("with").join(ANALYSIS_FILE), format!("{text}\n\n")).unwrap();
+        render(&dir).unwrap();
+        let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+        // once, in the case that has it, after that case's notes and
+        // before the next case
+        assert_eq!(md.matches(text).count(), 1, "{md}");
+        let at = md.find(text).unwrap();
+        assert!(md.find("note of with").unwrap() < at, "{md}");
+        assert!(at < md.find("## title of without").unwrap(), "{md}");
+    }
 }

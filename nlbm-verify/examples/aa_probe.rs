@@ -11,7 +11,7 @@
 //!   `AaScene::build`); `axis` is the same physical plate at the same
 //!   spacing turned by +45 deg on the lattice, so that the loading axis is
 //!   the lattice's y axis (a diamond cut from a larger box: its edges are
-//!   staircases, far from the crack);
+//!   staircases, far from the pre-crack's tips);
 //! - `SCHEME`: `step` (one ADR step per increment at `RATE_FACTOR` x the
 //!   paper's 1.7e-9 m/step, default 10, the gated runs' rate) or `qs`
 //!   (relaxed to 1e-4 after every increment of 2 % of the elastic
@@ -21,14 +21,19 @@
 //! 2-4 spacings) and final direction to the loading axis (last 8
 //! spacings); the same with other damage thresholds; an initiation angle
 //! from the broken bonds themselves (no damage field, no tracer); the
-//! broken bonds by lattice family; and an ASCII damage map.
+//! broken bonds by lattice family; the first breakages; where the largest
+//! unbalanced forces sit when a relaxation failed; and an ASCII damage map.
+//!
+//! Environment: `AA_PROBE_DAMAGE=FILE` writes the final damage
+//! (`x_mm,y_mm,damage`); `AA_PROBE_MAX_STEPS=N` caps each relaxation
+//! (default 500,000 ADR steps).
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
 use nlbm_cases::aa_plate::{self, AaPlate, AaScene};
 use nlbm_core::failure::max_bond_energy;
 use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::LoadingReport;
 use nlbm_verify::crack_trace::trace;
-use std::f64::consts::{FRAC_1_SQRT_2, SQRT_2};
+use std::f64::consts::SQRT_2;
 use std::time::Instant;
 
 /// A plate ready to load, in either orientation.
@@ -404,7 +409,7 @@ fn main() {
         "broken bonds by family: x {} y {} (1,1) {} (1,-1) {}",
         fam[0], fam[1], fam[2], fam[3]
     );
-    // the first 12 breakages: where and which family
+    // the first 6 breakages: where and which family
     for b in r.breakages.iter().take(6) {
         let x = lat.position(b.bond.particle);
         let n = lat.normals()[b.bond.bond];
@@ -440,5 +445,4 @@ fn main() {
         }
         println!("{s}");
     }
-    let _ = FRAC_1_SQRT_2;
 }

@@ -314,6 +314,39 @@ mod tests {
     }
 
     #[test]
+    fn both_tips_of_an_inclined_crack_read_in_the_fem_tip_frame() {
+        // the aa-plate's frame: a pre-crack along -45 deg through the
+        // centre, growth kinked by -30 deg at both tips (point-symmetric,
+        // as MTS gives it for K_II > 0 with the tip frame t out of the tip,
+        // n = t turned +90 deg: reference-data/aa-plate/sif.meta.toml);
+        // each tip must read -30 deg in its own frame, not +30 or 150
+        let lat = Lattice::new(&LatticeSpec::boxed(1.0, [80, 80])).unwrap();
+        let c = [40.0, 40.0];
+        let t = [
+            std::f64::consts::FRAC_1_SQRT_2,
+            -std::f64::consts::FRAC_1_SQRT_2,
+        ];
+        let tips = [
+            [c[0] + 12.0 * t[0], c[1] + 12.0 * t[1]],
+            [c[0] - 12.0 * t[0], c[1] - 12.0 * t[1]],
+        ];
+        let kink = |tip: [f64; 2], out: [f64; 2]| {
+            let (s, co) = (-30.0f64).to_radians().sin_cos();
+            let d = [co * out[0] - s * out[1], s * out[0] + co * out[1]];
+            [tip[0] + 15.0 * d[0], tip[1] + 15.0 * d[1]]
+        };
+        let ends = [kink(tips[0], t), kink(tips[1], [-t[0], -t[1]])];
+        let damage = damaged_along(&lat, &[ends[1], tips[1], tips[0], ends[0]]);
+        for k in 0..2 {
+            let tr = trace(&lat, &damage, 0.3, tips, tips[k], &|_| false);
+            // tolerance as above: the damaged band is 1.5 spacings wide,
+            // a staircase on these diagonal directions
+            let init = tr.initiation_angle(8.0);
+            assert!((init - -30.0).abs() < 5.0, "tip {k}: initiation {init}");
+        }
+    }
+
+    #[test]
     fn no_growth_gives_only_the_tip() {
         let lat = Lattice::new(&LatticeSpec::boxed(1.0, [40, 40])).unwrap();
         let damage = damaged_along(&lat, &[[10.0, 20.0], [20.0, 20.0]]);

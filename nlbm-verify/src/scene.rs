@@ -261,13 +261,16 @@ where
     meter.finish();
     let wall = t0.elapsed().as_secs_f64();
     b.state.update_fields(&b.model);
-    let finite = b.state.u.iter().flatten().all(|x| x.is_finite())
-        && b.state
-            .strain
-            .iter()
-            .flatten()
-            .flatten()
-            .all(|x| x.is_finite());
+    // every number particles.csv and particles.vtu would hold: a diverged
+    // state can have finite displacements whose stress overflows
+    let finite = (0..b.model.len()).all(|i| {
+        b.state.u[i].iter().all(|x| x.is_finite())
+            && b.state.strain[i].iter().flatten().all(|x| x.is_finite())
+            && hooke_stress(&b.elastic, b.section, &b.state.strain[i])
+                .iter()
+                .flatten()
+                .all(|x| x.is_finite())
+    });
     let mut solved = solved;
     if !finite && solved.error.is_none() {
         solved.error = Some("the final state holds a non-finite number".into());
@@ -401,7 +404,9 @@ where
         s.residual = r.history.last().map(|h| h.residual).unwrap_or(f64::NAN);
         s.broken_in_run = r.breakages.len();
         match &r.stop {
-            Stop::SolverFailed(e) => s.error = Some(e.to_string()),
+            // the relaxation's step count restarts every increment in the
+            // quasi-static scheme: name the increment too
+            Stop::SolverFailed(e) => s.error = Some(format!("increment {}: {e}", r.increments + 1)),
             Stop::Interrupted => s.interrupted = true,
             // a loading run that ended normally is in equilibrium only if
             // its last state relaxed to the tolerance: one ADR step per

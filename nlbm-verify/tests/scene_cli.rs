@@ -699,3 +699,213 @@ fn a_run_resumed_from_its_checkpoint_is_bit_identical_to_an_uninterrupted_one() 
     assert!(String::from_utf8_lossy(&o.stderr).contains("a static scene has no checkpoint"));
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// A 3D bar (8 x 4 x 4 cells of 1 mm) at nu = 0.49, clamped on `x_min` and
+/// pulled on `x_max`: inside the calibration and stable as an infinite
+/// lattice, but in the band where free surfaces destabilise finite 3D
+/// lattices of the paper's tangential form (README, "Valid ranges"), so
+/// ADR diverges. `NU` is replaced for the stable control.
+const UNSTABLE_BAR: &str = r#"
+[lattice]
+dim = 3
+spacing = 1.0e-3
+extent = [0.008, 0.004, 0.004]
+
+[material]
+youngs_modulus = 70e9
+poisson_ratio = NU
+density = 2700
+
+[[boundary]]
+select = { face = "x_min" }
+fix = ["x", "y", "z"]
+
+[[boundary]]
+select = { face = "x_max" }
+LOAD
+"#;
+
+/// Every cell of a CSV file (after the header) parsed as a finite number.
+fn all_finite_csv(path: &Path) -> usize {
+    let (_, rows) = read_csv(path);
+    for (k, r) in rows.iter().enumerate() {
+        assert!(
+            r.iter().all(|x| x.is_finite()),
+            "{}: row {} holds a non-finite number: {r:?}",
+            path.display(),
+            k + 1
+        );
+    }
+    rows.len()
+}
+
+/// A `.vtu` read back by vtkio: the point count and every point-data array
+/// as `(name, values)`.
+fn vtu_point_data(path: &Path) -> (usize, Vec<(String, Vec<f64>)>) {
+    use vtkio::model::{Attribute, DataSet};
+    let vtk = vtkio::Vtk::import(path).unwrap();
+    let DataSet::UnstructuredGrid { pieces, .. } = vtk.data else {
+        panic!("{}: not an unstructured grid", path.display())
+    };
+    let piece = pieces
+        .into_iter()
+        .next()
+        .unwrap()
+        .into_loaded_piece_data(None)
+        .unwrap();
+    let points = piece.points.cast_into::<f64>().unwrap().len() / 3;
+    let data = piece
+        .data
+        .point
+        .into_iter()
+        .map(|a| match a {
+            Attribute::DataArray(d) => (d.name, d.data.cast_into::<f64>().unwrap()),
+            Attribute::Field { name, .. } => (name, Vec::new()),
+        })
+        .collect();
+    (points, data)
+}
+
+/// `(increment, step, particle)` from `nlbm run: increment N: diverged at
+/// step S: ... at particle P (reference position [..] m); ...`.
+fn divergence_site(err: &str) -> (usize, usize, usize) {
+    let num = |after: &str| -> usize {
+        let i = err
+            .find(after)
+            .unwrap_or_else(|| panic!("`{after}` in {err}"))
+            + after.len();
+        err[i..]
+            .chars()
+            .take_while(char::is_ascii_digit)
+            .collect::<String>()
+            .parse()
+            .unwrap()
+    };
+    (
+        num("increment "),
+        num("diverged at step "),
+        num("at particle "),
+    )
+}
+
+#[test]
+fn a_diverging_run_names_step_and_particle_keeps_its_checkpoint_and_writes_no_nan() {
+    let d = tmp("diverge");
+    let loaded = |nu: &str| {
+        UNSTABLE_BAR
+            .replace("NU", nu)
+            .replace("LOAD", "rate = { x = 1e-9 }")
+            + "\n[loading]\nscheme = \"step_per_increment\"\nincrements = 3000\n\
+               \n[output]\ncheckpoint_every = 20\n"
+    };
+    // control: the same bar at nu = 0.3 takes all 3000 increments, so the
+    // divergence below is the lattice's instability at nu = 0.49, not the
+    // loading or the solver settings
+    let control = d.join("control.toml");
+    std::fs::write(&control, loaded("0.3")).unwrap();
+    let o = run(&control, &d.join("control"));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(summary(&d.join("control"))["loading"]["stop"], "completed");
+
+    let scene = d.join("bar.toml");
+    std::fs::write(&scene, loaded("0.49")).unwrap();
+    let out = d.join("out");
+    let o = run(&scene, &out);
+    let err = String::from_utf8_lossy(&o.stderr).trim().to_string();
+    eprintln!("{err}");
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.starts_with("nlbm run: increment "), "{err}");
+    assert!(err.contains("(reference position ["), "{err}");
+    assert!(err.contains("the lattice may be unstable"), "{err}");
+    let (inc, step, particle) = divergence_site(&err);
+    // one ADR step per increment, counted from 0
+    assert_eq!(step + 1, inc, "{err}");
+    assert!(particle < 8 * 4 * 4, "{err}");
+    // it diverges after some checkpoints and before the control's end
+    assert!(inc > 20 && inc < 3000, "{err}");
+
+    let text = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    let s: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(s["status"], "failed");
+    assert_eq!(s["converged"], false);
+    let e = s["error"].as_str().unwrap();
+    assert!(err.contains(e), "summary error `{e}` not in the message");
+    assert_eq!(s["loading"]["increments"], inc - 1);
+    assert!(
+        s["warnings"][0]
+            .as_str()
+            .unwrap()
+            .contains("free surfaces destabilise"),
+        "the scene was warned about: {}",
+        s["warnings"]
+    );
+    // every number written is finite: history rows up to the last good
+    // increment, the particles of the last finite state
+    assert_eq!(all_finite_csv(&out.join("history.csv")), inc - 1);
+    assert_eq!(all_finite_csv(&out.join("particles.csv")), 8 * 4 * 4);
+    // (summary.json parsed above: JSON has no NaN; the writer maps a
+    // non-finite number to null)
+    let (points, data) = vtu_point_data(&out.join("particles.vtu"));
+    assert_eq!(points, 8 * 4 * 4);
+    assert_eq!(data.len(), 4, "displacement, strain, stress, damage");
+    for (name, v) in &data {
+        assert!(v.iter().all(|x| x.is_finite()), "particles.vtu: {name}");
+    }
+    // the last good checkpoint is kept and resumes: from it the run
+    // diverges again at the same increment, step and particle, with the
+    // same history (bit-identical continuation)
+    let c = d.join("resume");
+    std::fs::create_dir_all(&c).unwrap();
+    for f in ["scene.toml", "checkpoint.bin"] {
+        std::fs::copy(out.join(f), c.join(f)).unwrap();
+    }
+    let o = nlbm()
+        .args(["run", "--quiet", "--resume"])
+        .arg(&c)
+        .output()
+        .unwrap();
+    let err2 = String::from_utf8_lossy(&o.stderr).trim().to_string();
+    assert_eq!(o.status.code(), Some(1), "{err2}");
+    assert_eq!(
+        err2.replace(&c.display().to_string(), "DIR"),
+        err.replace(&out.display().to_string(), "DIR")
+    );
+    let r = summary(&c);
+    assert_eq!(r["resumed_from_increment"], (inc - 1) / 20 * 20);
+    for f in ["history.csv", "particles.csv"] {
+        assert!(
+            std::fs::read(out.join(f)).unwrap() == std::fs::read(c.join(f)).unwrap(),
+            "{f}: the resumed divergence differs"
+        );
+    }
+
+    // a static scene: the relaxation's growth test stops it early
+    let st = d.join("static.toml");
+    std::fs::write(
+        &st,
+        UNSTABLE_BAR
+            .replace("NU", "0.49")
+            .replace("LOAD", "traction = [1e6, 0.0, 0.0]"),
+    )
+    .unwrap();
+    let so = d.join("static");
+    let o = run(&st, &so);
+    let err = String::from_utf8_lossy(&o.stderr).trim().to_string();
+    eprintln!("{err}");
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.starts_with("nlbm run: diverged at step ")
+            && err.contains("the free residual grew")
+            && err.contains("at particle "),
+        "{err}"
+    );
+    assert_eq!(summary(&so)["status"], "failed");
+    assert_eq!(all_finite_csv(&so.join("particles.csv")), 8 * 4 * 4);
+    assert!(!so.join("checkpoint.bin").exists());
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -569,12 +569,16 @@ where
     ) -> Result<(), SolveError> {
         if rel > self.params.divergence_limit || !rel.is_finite() {
             let p = largest_force(&state.force);
-            return Err(diverged(
-                model,
-                self.step,
-                p,
-                &format!("relative residual {rel:e}"),
-            ));
+            let reason = if rel.is_finite() {
+                format!(
+                    "relative residual {rel:e} above the divergence limit {:e}",
+                    self.params.divergence_limit
+                )
+            } else {
+                // the squared force norms overflowed (forces beyond ~1e154)
+                format!("the force norms overflowed (relative residual {rel:e})")
+            };
+            return Err(diverged(model, self.step, p, &reason));
         }
         Ok(())
     }
@@ -720,7 +724,7 @@ fn first_non_finite<const D: usize>(f: &[Vector<D>]) -> Option<usize> {
         .position_first(|x| x.iter().any(|c| !c.is_finite()))
 }
 
-fn largest_force<const D: usize>(f: &[Vector<D>]) -> usize {
+pub(super) fn largest_force<const D: usize>(f: &[Vector<D>]) -> usize {
     let mut best = (0, -1.0);
     for (i, x) in f.iter().enumerate() {
         let m: f64 = x.iter().map(|c| c * c).sum();
@@ -731,7 +735,12 @@ fn largest_force<const D: usize>(f: &[Vector<D>]) -> usize {
     best.0
 }
 
-fn diverged<const D: usize>(model: &Model<D>, step: usize, p: usize, reason: &str) -> SolveError
+pub(super) fn diverged<const D: usize>(
+    model: &Model<D>,
+    step: usize,
+    p: usize,
+    reason: &str,
+) -> SolveError
 where
     Dim<D>: Space<D>,
 {

@@ -390,11 +390,32 @@ where
 /// Residual against the run's force scale (module docs).
 fn scaled_residual(info: &super::adr::StepInfo, peak_norm: f64) -> f64 {
     let scale = info.load_norm.max(info.reaction_norm).max(peak_norm);
+    if !(info.free_norm.is_finite() && scale.is_finite()) {
+        // the squared norms overflowed while every force is still finite:
+        // the state has diverged (a finite ratio here would read as 0)
+        return f64::INFINITY;
+    }
     if scale > 0.0 {
         info.free_norm / scale
     } else {
         info.residual
     }
+}
+
+/// [`SolveError::Diverged`] for a measured quantity (`what`) that overflowed,
+/// at the particle with the largest force.
+fn overflowed<const D: usize>(
+    model: &Model<D>,
+    state: &State<D>,
+    adr: &Adr<D>,
+    what: &str,
+) -> SolveError
+where
+    Dim<D>: Space<D>,
+{
+    let p = super::adr::largest_force(&state.force);
+    // measured after the evaluation, before the stepper's update
+    super::adr::diverged(model, adr.steps(), p, &format!("the {what} is not finite"))
 }
 
 /// Keeps the bonds one check broke.
@@ -696,8 +717,12 @@ where
             }
         };
         let broke_now = report.breakages.len() > before;
-        report.increments = inc;
         let reaction = grip.reaction(model, state);
+        if !reaction.is_finite() {
+            report.stop = Stop::SolverFailed(overflowed(model, state, &adr, "reaction"));
+            break;
+        }
+        report.increments = inc;
         report.peak_reaction = report.peak_reaction.max(reaction);
         // the first increment too: a specimen that starts without a load
         // path (every bond broken) must say so, not complete with R = 0
@@ -726,13 +751,21 @@ where
             });
         let last = stop.is_some() || interrupted || inc == params.increments;
         if inc % params.record_every == 0 || last {
+            let stored_energy = model.stored_energy(&state.bonds, &state.u, &state.strain);
+            if !(stored_energy.is_finite() && report.dissipated_energy.is_finite()) {
+                // the history keeps only finite numbers: end at the last
+                // recorded increment
+                report.increments = inc - 1;
+                report.stop = Stop::SolverFailed(overflowed(model, state, &adr, "energy"));
+                break;
+            }
             report.history.push(HistoryRow {
                 increment: inc,
                 steps: report.steps,
                 displacement: inc as f64 * grip.r_ref,
                 reaction,
                 broken: all_bonds - state.bonds.intact_count(),
-                stored_energy: model.stored_energy(&state.bonds, &state.u, &state.strain),
+                stored_energy,
                 dissipated_energy: report.dissipated_energy,
                 residual,
             });

@@ -19,12 +19,13 @@ use crate::checkpoint;
 use crate::io::write_atomic;
 use crate::vtk::write_vtu;
 use indicatif::{ProgressBar, ProgressStyle};
-use nlbm_cases::scene::{Built, BuiltScene, Field, Scene, SceneError};
+use nlbm_cases::scene::{Built, BuiltScene, Field, OutputDef, Scene, SceneError};
 use nlbm_core::failure::break_overloaded;
 use nlbm_core::material::hooke_stress;
 use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::{run_resumable, Checkpoint, Hooks, IncrementInfo, LoadingReport};
 use serde_json::{json, Value};
+use std::cell::Cell;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -205,6 +206,10 @@ struct Solved<const D: usize> {
     broken_in_run: usize,
     /// Increment of the checkpoint the run resumed from.
     resumed_from: Option<usize>,
+    /// Checkpoints written by this process [-].
+    checkpoints: usize,
+    /// Increment of the last of them.
+    last_checkpoint: Option<usize>,
 }
 
 fn run_d<const D: usize>(
@@ -251,13 +256,7 @@ where
             ""
         }
     ));
-    let solved = solve(
-        &mut b,
-        opts,
-        &mut meter,
-        scene.output.checkpoint_every,
-        resume,
-    );
+    let solved = solve(&mut b, opts, &mut meter, &scene.output, resume);
     meter.finish();
     let wall = t0.elapsed().as_secs_f64();
     b.state.update_fields(&b.model);
@@ -324,7 +323,7 @@ fn solve<const D: usize>(
     b: &mut Built<D>,
     opts: &RunOptions,
     meter: &mut Meter,
-    checkpoint_every: usize,
+    output: &OutputDef,
     resume: Option<Checkpoint<D>>,
 ) -> Solved<D>
 where
@@ -340,6 +339,8 @@ where
         loading: None,
         broken_in_run: 0,
         resumed_from: resume.as_ref().map(|c| c.increment),
+        checkpoints: 0,
+        last_checkpoint: None,
     };
     if let Some(params) = b.loading.clone() {
         let interrupt = opts.interrupt.clone();
@@ -355,10 +356,23 @@ where
         };
         let path = opts.out.join("checkpoint.bin");
         let mut save_error = None;
+        // wall-time schedule: measured from the start (or resume) of this
+        // process and from every checkpoint written
+        let last_save = Cell::new(Instant::now());
+        let period = output
+            .checkpoint_minutes
+            .map(|m| Duration::from_secs_f64(m * 60.0));
+        let mut due = || period.is_some_and(|p| last_save.get().elapsed() >= p);
+        let (mut written, mut last_inc) = (0usize, None);
         let mut save = |c: &Checkpoint<D>| {
-            if let Err(e) = write_atomic(&path, &checkpoint::encode(c)) {
-                save_error = Some(e);
+            match write_atomic(&path, &checkpoint::encode(c)) {
+                Ok(()) => {
+                    written += 1;
+                    last_inc = Some(c.increment);
+                }
+                Err(e) => save_error = Some(e),
             }
+            last_save.set(Instant::now());
         };
         let r = run_resumable(
             &b.model,
@@ -369,10 +383,13 @@ where
             resume,
             &mut Hooks {
                 observe: &mut observe,
-                checkpoint_every,
+                checkpoint_every: output.checkpoint_every,
+                checkpoint_due: &mut due,
                 save: &mut save,
             },
         );
+        s.checkpoints = written;
+        s.last_checkpoint = last_inc;
         if let Some(e) = save_error {
             s.error = Some(format!("writing a checkpoint failed: {e}"));
         }
@@ -608,6 +625,7 @@ where
         "status": if s.interrupted { "interrupted" } else if s.error.is_some() { "failed" } else if s.loading.is_some() { "loaded" } else if s.converged { "converged" } else { "not converged" },
         "interrupted": s.interrupted,
         "resumed_from_increment": s.resumed_from,
+        "checkpoints": { "written": s.checkpoints, "last_increment": s.last_checkpoint },
         "error": s.error,
         "particles": b.model.len(),
         "bonds": bonds,

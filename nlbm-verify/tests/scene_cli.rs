@@ -615,6 +615,17 @@ fn error_a_lattice_too_large_for_memory_is_refused_before_allocation() {
 }
 
 #[test]
+fn error_checkpoint_minutes_not_positive() {
+    rejects(
+        "ckmin",
+        &format!("{PLATE}\n[output]\ncheckpoint_minutes = 0\n"),
+        27,
+        "output.checkpoint_minutes",
+        "value 0e0, allowed: must be a finite number > 0 [min]",
+    );
+}
+
+#[test]
 fn error_not_toml_and_unknown_case() {
     rejects("syntax", "[lattice\ndim = 2\n", 1, "", "not valid TOML");
     let o = nlbm()
@@ -668,6 +679,54 @@ fn a_run_resumed_from_its_checkpoint_is_bit_identical_to_an_uninterrupted_one() 
         assert!(
             a == std::fs::read(c.join(f)).unwrap(),
             "{f}: the resumed run differs"
+        );
+    }
+    // checkpoints by wall time: every 1e-4 min = 6 ms of a run of a few
+    // hundred increments (0.2-1 s): the schedule fires, neither more often
+    // than its period allows nor at every increment, leaves the results
+    // unchanged, and its last checkpoint resumes bit-identically
+    let timed = d.join("timed.toml");
+    std::fs::write(
+        &timed,
+        format!("{text}\n[output]\ncheckpoint_minutes = 1e-4\n"),
+    )
+    .unwrap();
+    assert_eq!(run(&timed, &d.join("t")).status.code(), Some(0));
+    let st = summary(&d.join("t"));
+    let written = st["checkpoints"]["written"].as_u64().unwrap();
+    let increments = st["loading"]["increments"].as_u64().unwrap();
+    let wall = st["wall_seconds"].as_f64().unwrap();
+    eprintln!("timed checkpoints: {written} in {wall} s, {increments} increments");
+    assert!(written >= 1, "no checkpoint by wall time in {wall} s");
+    assert!(
+        written as f64 <= wall / 6e-3,
+        "{written} checkpoints in {wall} s: more than one per 6 ms"
+    );
+    assert!(written < increments, "a checkpoint at every increment");
+    let tc = d.join("tc");
+    std::fs::create_dir_all(&tc).unwrap();
+    for f in ["scene.toml", "checkpoint.bin"] {
+        std::fs::copy(d.join("t").join(f), tc.join(f)).unwrap();
+    }
+    let o = nlbm()
+        .args(["run", "--quiet", "--resume"])
+        .arg(&tc)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0));
+    assert_eq!(
+        summary(&tc)["resumed_from_increment"],
+        st["checkpoints"]["last_increment"]
+    );
+    for f in ["particles.csv", "history.csv"] {
+        let a = std::fs::read(d.join("a").join(f)).unwrap();
+        assert!(
+            a == std::fs::read(d.join("t").join(f)).unwrap(),
+            "{f}: timed checkpoints changed the run"
+        );
+        assert!(
+            a == std::fs::read(tc.join(f)).unwrap(),
+            "{f}: the run resumed from a timed checkpoint differs"
         );
     }
     let s = summary(&c);

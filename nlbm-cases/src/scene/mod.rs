@@ -62,6 +62,8 @@
 //! fields = ["displacement", "damage", "strain", "stress"]   # columns of particles.csv
 //! vtk = true                    # particles.vtu
 //! checkpoint_every = 0          # loading runs: checkpoint every N increments (0: never)
+//! checkpoint_minutes = 30.0     # loading runs, optional: also one this many minutes [min] of
+//!                               # wall time after the last (checked after every increment), > 0
 //! ```
 
 mod build;
@@ -238,6 +240,9 @@ pub struct OutputDef {
     pub vtk: bool,
     /// Checkpoint every N increments of a loading run (0: never) [-].
     pub checkpoint_every: usize,
+    /// Also checkpoint a loading run when this much wall time has passed
+    /// since the last checkpoint (or the start) [min]; `None`: by count only.
+    pub checkpoint_minutes: Option<f64>,
 }
 
 /// A scene, read and checked.

@@ -370,6 +370,7 @@ pub(crate) fn parse(file: &str, text: &str) -> R<Scene> {
             ],
             vtk: true,
             checkpoint_every: 0,
+            checkpoint_minutes: None,
         },
     };
     Ok(Scene {
@@ -957,7 +958,10 @@ fn read_loading(r: &mut Reader, t: &Tab) -> R<LoadingDef> {
 }
 
 fn read_output(r: &mut Reader, t: &Tab) -> R<OutputDef> {
-    r.keys(t, &["fields", "vtk", "checkpoint_every"])?;
+    r.keys(
+        t,
+        &["fields", "vtk", "checkpoint_every", "checkpoint_minutes"],
+    )?;
     let names = ["displacement", "damage", "strain", "stress"];
     let mut fields = Vec::new();
     match t.get("fields") {
@@ -998,9 +1002,14 @@ fn read_output(r: &mut Reader, t: &Tab) -> R<OutputDef> {
         Some(v) => r.count(v, &t.key("checkpoint_every"), 0)?,
         None => 0,
     };
+    let checkpoint_minutes = match t.get("checkpoint_minutes") {
+        Some(v) => Some(r.positive(v, &t.key("checkpoint_minutes"), "min")?),
+        None => None,
+    };
     Ok(OutputDef {
         fields,
         vtk,
         checkpoint_every,
+        checkpoint_minutes,
     })
 }

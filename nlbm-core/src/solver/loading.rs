@@ -541,6 +541,7 @@ where
         &mut Hooks {
             observe,
             checkpoint_every: 0,
+            checkpoint_due: &mut || false,
             save: &mut |_| {},
         },
     )
@@ -581,6 +582,10 @@ pub struct Hooks<'a, const D: usize> {
     pub observe: &'a mut dyn FnMut(&IncrementInfo) -> bool,
     /// Save a checkpoint every this many increments (0: only on interrupt).
     pub checkpoint_every: usize,
+    /// Asked after every increment not checkpointed by count (and not the
+    /// run's last): `true` saves a checkpoint now (e.g. a wall-time
+    /// schedule; it does not change the run's results).
+    pub checkpoint_due: &'a mut dyn FnMut() -> bool,
     /// Receives each checkpoint.
     pub save: &'a mut dyn FnMut(&Checkpoint<D>),
 }
@@ -784,7 +789,10 @@ where
         if params.scheme == Scheme::StepPerIncrement {
             adr.advance(bc, state);
         }
-        if interrupted || (hooks.checkpoint_every > 0 && inc % hooks.checkpoint_every == 0) {
+        let by_count = hooks.checkpoint_every > 0 && inc % hooks.checkpoint_every == 0;
+        // the last increment ends the run: its results are written, no
+        // checkpoint is due
+        if interrupted || by_count || (inc < params.increments && (hooks.checkpoint_due)()) {
             report.increments = inc;
             (hooks.save)(&Checkpoint {
                 increment: inc,

@@ -1,14 +1,14 @@
 //! Checkpoints of loading runs on disk: `checkpoint.bin`, a little-endian
 //! binary image of [`Checkpoint`] (every `f64` by its bits, so a resumed
-//! run continues bit-identically). Snapshots of the report are not stored
-//! (scene runs ask for none).
+//! run continues bit-identically), the fields kept for the `.vtu` series
+//! (the report's snapshots) included.
 
 use nlbm_core::failure::BrokenBond;
 use nlbm_core::solver::adr::AdrState;
-use nlbm_core::solver::loading::{Breakage, Checkpoint, HistoryRow, LoadingReport, Stop};
+use nlbm_core::solver::loading::{Breakage, Checkpoint, HistoryRow, LoadingReport, Snapshot, Stop};
 
-/// File signature and format version.
-const MAGIC: &[u8; 8] = b"NLBMCK01";
+/// File signature and format version (02: with the snapshots).
+const MAGIC: &[u8; 8] = b"NLBMCK02";
 
 struct W(Vec<u8>);
 
@@ -95,6 +95,15 @@ pub fn encode<const D: usize>(c: &Checkpoint<D>) -> Vec<u8> {
         w.f(b.bond.energy);
         w.f(b.bond.stretch);
     }
+    w.u(r.snapshots.len());
+    for s in &r.snapshots {
+        w.u(s.increment);
+        w.fs(
+            s.displacement.iter().flatten().copied(),
+            s.displacement.len(),
+        );
+        w.fs(s.damage.iter().copied(), s.damage.len());
+    }
     let a = &c.adr;
     w.fs(a.lambda.iter().copied(), a.lambda.len());
     w.fs(a.f_old.iter().flatten().copied(), a.f_old.len());
@@ -124,8 +133,16 @@ pub fn encode<const D: usize>(c: &Checkpoint<D>) -> Vec<u8> {
 /// # Errors
 /// A wrong signature, dimension or a truncated file.
 pub fn decode<const D: usize>(bytes: &[u8]) -> Result<Checkpoint<D>, String> {
+    if bytes.len() >= 8 && bytes[..6] == MAGIC[..6] && &bytes[..8] != MAGIC {
+        return Err(format!(
+            "a checkpoint of format {} written by another nlbm version (this one reads {}): \
+             start the run again",
+            String::from_utf8_lossy(&bytes[6..8]),
+            String::from_utf8_lossy(&MAGIC[6..8])
+        ));
+    }
     if bytes.len() < 8 || &bytes[..8] != MAGIC {
-        return Err("not an nlbm checkpoint (signature NLBMCK01)".into());
+        return Err("not an nlbm checkpoint (signature NLBMCK02)".into());
     }
     let mut r = Rd(&bytes[8..]);
     let d = r.u()?;
@@ -164,6 +181,19 @@ pub fn decode<const D: usize>(bytes: &[u8]) -> Result<Checkpoint<D>, String> {
                 energy: r.f()?,
                 stretch: r.f()?,
             },
+        });
+    }
+    let nsn = r.len(1)?;
+    let mut snapshots = Vec::with_capacity(nsn);
+    for _ in 0..nsn {
+        let increment = r.u()?;
+        let displacement = r.vecs::<D>()?;
+        let nd = r.len(1)?;
+        let damage = (0..nd).map(|_| r.f()).collect::<Result<Vec<_>, _>>()?;
+        snapshots.push(Snapshot {
+            increment,
+            displacement,
+            damage,
         });
     }
     let nl = r.len(1)?;
@@ -205,7 +235,7 @@ pub fn decode<const D: usize>(bytes: &[u8]) -> Result<Checkpoint<D>, String> {
             peak_reaction,
             dissipated_energy,
             history,
-            snapshots: Vec::new(),
+            snapshots,
             breakages,
         },
         adr: AdrState {

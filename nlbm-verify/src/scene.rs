@@ -17,13 +17,15 @@
 
 use crate::checkpoint;
 use crate::io::write_atomic;
-use crate::vtk::write_vtu;
+use crate::vtk::{write_series, write_vtu, Frame};
 use indicatif::{ProgressBar, ProgressStyle};
 use nlbm_cases::scene::{Built, BuiltScene, Field, OutputDef, Scene, SceneError};
 use nlbm_core::failure::break_overloaded;
 use nlbm_core::material::hooke_stress;
 use nlbm_core::prelude::*;
-use nlbm_core::solver::loading::{run_resumable, Checkpoint, Hooks, IncrementInfo, LoadingReport};
+use nlbm_core::solver::loading::{
+    run_resumable, Checkpoint, Hooks, IncrementInfo, LoadingReport, Snapshot,
+};
 use serde_json::{json, Value};
 use std::cell::Cell;
 use std::io::IsTerminal;
@@ -221,6 +223,7 @@ where
     Dim<D>: Space<D>,
 {
     let t0 = Instant::now();
+    check_series_memory(scene, &b, opts)?;
     let resume = if opts.resume {
         let path = opts.out.join("checkpoint.bin");
         if b.loading.is_none() {
@@ -297,6 +300,10 @@ where
             files.push("particles.vtu");
         }
     }
+    if let (Some(r), true) = (&solved.loading, scene.output.series_every > 0) {
+        write_run_series(&b, r, solved.error.is_none(), out)?;
+        files.push("series.pvd");
+    }
     let mut summary = summary;
     summary["files"] = json!(files);
     let text =
@@ -342,7 +349,11 @@ where
         checkpoints: 0,
         last_checkpoint: None,
     };
-    if let Some(params) = b.loading.clone() {
+    if let Some(mut params) = b.loading.clone() {
+        if output.series_every > 0 {
+            let n = output.series_every;
+            params.snapshots = (1..=params.increments / n).map(|k| k * n).collect();
+        }
         let interrupt = opts.interrupt.clone();
         let mut observe = |i: &IncrementInfo| {
             meter.say(
@@ -479,6 +490,89 @@ where
         "bonds still break after {MAX_BREAK_ROUNDS} relaxations"
     ));
     s
+}
+
+/// Bytes one kept frame of the series takes: displacement and damage.
+fn frame_bytes<const D: usize>(particles: usize) -> u128 {
+    (particles * (D + 1) * std::mem::size_of::<f64>()) as u128
+}
+
+/// Refuses (as bad input, before anything is written) a series whose kept
+/// frames would not fit in memory: the frames of `[output] series_every`
+/// stay in memory until the end of the run, twice while a checkpoint holding
+/// them is written.
+fn check_series_memory<const D: usize>(
+    scene: &Scene,
+    b: &Built<D>,
+    opts: &RunOptions,
+) -> Result<(), RunError>
+where
+    Dim<D>: Space<D>,
+{
+    let (Some(l), n) = (&b.loading, scene.output.series_every) else {
+        return Ok(());
+    };
+    if n == 0 {
+        return Ok(());
+    }
+    let frames = (l.increments / n + 1) as u128;
+    let need = 2 * frames * frame_bytes::<D>(b.model.len());
+    let limit = opts.memory_limit.unwrap_or_else(memory_limit);
+    if need > limit {
+        let gib = |x: u128| x as f64 / (1u128 << 30) as f64;
+        return Err(RunError::Usage(format!(
+            "{}:{}: key `output.series_every`: value {n} keeps up to {frames} frames of {} \
+             particles, about {:.2} GiB of memory (with the checkpoint copy); the limit is \
+             {:.2} GiB: write a frame every more increments",
+            scene.file,
+            scene.line("output.series_every"),
+            b.model.len(),
+            gib(need),
+            gib(limit)
+        )));
+    }
+    Ok(())
+}
+
+/// Writes `DIR/series.pvd` and `DIR/series/series_<increment>.vtu`: the
+/// frames kept every `series_every` increments and, when the run ended
+/// without a solver failure, its last state; the time of a frame is its
+/// applied displacement [m] (increment times the largest rate).
+fn write_run_series<const D: usize>(
+    b: &Built<D>,
+    r: &LoadingReport<D>,
+    last_is_good: bool,
+    out: &Path,
+) -> Result<(), RunError>
+where
+    Dim<D>: Space<D>,
+{
+    let r_ref =
+        b.bc.prescribed()
+            .iter()
+            .map(|p| p.rate.abs())
+            .fold(0.0, f64::max);
+    let last = (last_is_good
+        && r.increments > 0
+        && r.snapshots.last().map(|s| s.increment) != Some(r.increments))
+    .then(|| Snapshot {
+        increment: r.increments,
+        displacement: b.state.u.clone(),
+        damage: (0..b.model.len())
+            .map(|i| b.state.damage(&b.model, i))
+            .collect(),
+    });
+    let frames: Vec<Frame<'_, D>> = r
+        .snapshots
+        .iter()
+        .chain(last.as_ref())
+        .map(|s| Frame {
+            applied: s.increment as f64 * r_ref,
+            snapshot: s,
+        })
+        .collect();
+    write_series(out, "series", &b.model, &frames).map_err(RunError::Write)?;
+    Ok(())
 }
 
 fn axes<const D: usize>() -> &'static [&'static str]

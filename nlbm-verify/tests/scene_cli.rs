@@ -626,6 +626,32 @@ fn error_checkpoint_minutes_not_positive() {
 }
 
 #[test]
+fn error_series_without_loading_or_beyond_memory() {
+    rejects(
+        "series-static",
+        &format!("{PLATE}\n[output]\nseries_every = 10\n"),
+        27,
+        "output.series_every",
+        "value 10, allowed: 0: a series needs a loading run",
+    );
+    // 3001 frames of 128 particles x 4 numbers x 8 bytes, twice: 24.6 MB
+    let loaded = UNSTABLE_BAR
+        .replace("NU", "0.3")
+        .replace("LOAD", "rate = { x = 1e-9 }")
+        + "\n[loading]\nscheme = \"step_per_increment\"\nincrements = 3000\n\
+           \n[output]\nseries_every = 1\n";
+    rejects_with(
+        "series-memory",
+        &loaded,
+        25,
+        "output.series_every",
+        "value 1 keeps up to 3001 frames of 128 particles, about 0.02 GiB of memory \
+         (with the checkpoint copy); the limit is 0.01 GiB",
+        &[("NLBM_MEMORY_LIMIT", "10000000")],
+    );
+}
+
+#[test]
 fn error_not_toml_and_unknown_case() {
     rejects("syntax", "[lattice\ndim = 2\n", 1, "", "not valid TOML");
     let o = nlbm()
@@ -649,7 +675,13 @@ fn a_run_resumed_from_its_checkpoint_is_bit_identical_to_an_uninterrupted_one() 
     std::fs::write(&plain, &text).unwrap();
     let ck = d.join("ck.toml");
     // the run separates after a few hundred increments: a checkpoint every 50
-    std::fs::write(&ck, format!("{text}\n[output]\ncheckpoint_every = 50\n")).unwrap();
+    // (and a .vtu series, a frame every 50 increments, which a resumed run
+    // must complete from the frames its checkpoint kept)
+    std::fs::write(
+        &ck,
+        format!("{text}\n[output]\ncheckpoint_every = 50\nseries_every = 50\n"),
+    )
+    .unwrap();
     assert_eq!(run(&plain, &d.join("a")).status.code(), Some(0));
     assert_eq!(run(&ck, &d.join("b")).status.code(), Some(0));
     // a fresh folder holding only what a stopped run leaves: the scene copy
@@ -733,6 +765,20 @@ fn a_run_resumed_from_its_checkpoint_is_bit_identical_to_an_uninterrupted_one() 
     let total = summary(&d.join("a"))["loading"]["increments"]
         .as_u64()
         .unwrap();
+    check_series(&d.join("b"), total as usize, 50, 2e-6, 24 * 72);
+    let pvd = std::fs::read(d.join("b/series.pvd")).unwrap();
+    assert!(
+        pvd == std::fs::read(c.join("series.pvd")).unwrap(),
+        "the resumed run's series.pvd differs"
+    );
+    for e in std::fs::read_dir(d.join("b/series")).unwrap() {
+        let n = e.unwrap().file_name();
+        assert!(
+            std::fs::read(d.join("b/series").join(&n)).unwrap()
+                == std::fs::read(c.join("series").join(&n)).unwrap(),
+            "{n:?}: the resumed run's frame differs"
+        );
+    }
     let from = s["resumed_from_increment"].as_u64().unwrap_or(0);
     assert!(
         from > 0 && from % 50 == 0 && from < total,
@@ -823,6 +869,57 @@ fn vtu_point_data(path: &Path) -> (usize, Vec<(String, Vec<f64>)>) {
         })
         .collect();
     (points, data)
+}
+
+/// Checks `out/series.pvd` of a loading run of `total` increments with a
+/// frame every `every` and a load rate `rate` [m/increment] on `particles`
+/// particles: one frame per `every` increments and the last, each at time
+/// increment x rate [m]; every frame reads back (vtkio) with the particle
+/// count, a 3-component `displacement` and `damage`; the last frame holds
+/// the displacement and damage of `particles.csv`.
+fn check_series(out: &Path, total: usize, every: usize, rate: f64, particles: usize) {
+    let pvd = std::fs::read_to_string(out.join("series.pvd")).unwrap();
+    let mut want: Vec<usize> = (1..=total / every).map(|k| k * every).collect();
+    if total % every != 0 {
+        want.push(total);
+    }
+    let sets: Vec<(f64, String)> = pvd
+        .lines()
+        .filter(|l| l.trim_start().starts_with("<DataSet"))
+        .map(|l| {
+            let attr = |a: &str| {
+                let i = l.find(&format!("{a}=\"")).unwrap() + a.len() + 2;
+                l[i..i + l[i..].find('"').unwrap()].to_string()
+            };
+            (attr("timestep").parse().unwrap(), attr("file"))
+        })
+        .collect();
+    assert_eq!(sets.len(), want.len(), "{pvd}");
+    for ((t, f), inc) in sets.iter().zip(&want) {
+        // the applied displacement to round-off of increment x rate
+        assert!(
+            (t - *inc as f64 * rate).abs() <= 1e-12 * t.abs(),
+            "{f}: time {t} at increment {inc}"
+        );
+        assert_eq!(f, &format!("series/series_{inc:07}.vtu"));
+    }
+    let (_, rows) = read_csv(&out.join("particles.csv"));
+    for (k, (_, f)) in sets.iter().enumerate() {
+        let (n, data) = vtu_point_data(&out.join(f));
+        assert_eq!(n, particles, "{f}");
+        let names: Vec<&str> = data.iter().map(|d| d.0.as_str()).collect();
+        assert_eq!(names, ["displacement", "damage"], "{f}");
+        assert_eq!(data[0].1.len(), 3 * particles, "{f}");
+        if k + 1 == sets.len() {
+            // particles.csv (2D): x, y, ux, uy, damage; both written from
+            // the same f64 values, exactly
+            for (i, r) in rows.iter().enumerate() {
+                assert_eq!(data[0].1[3 * i], r[2], "{f}: ux of particle {i}");
+                assert_eq!(data[0].1[3 * i + 1], r[3], "{f}: uy of particle {i}");
+                assert_eq!(data[1].1[i], r[4], "{f}: damage of particle {i}");
+            }
+        }
+    }
 }
 
 /// `(increment, step, particle)` from `nlbm run: increment N: diverged at

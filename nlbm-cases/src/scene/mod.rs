@@ -64,6 +64,9 @@
 //! checkpoint_every = 0          # loading runs: checkpoint every N increments (0: never)
 //! checkpoint_minutes = 30.0     # loading runs, optional: also one this many minutes [min] of
 //!                               # wall time after the last (checked after every increment), > 0
+//! series_every = 0              # loading runs: a ParaView series (series.pvd + series/*.vtu,
+//!                               # displacement and damage, time = applied displacement [m])
+//!                               # with a frame every N increments and the last (0: none)
 //! ```
 
 mod build;
@@ -243,6 +246,9 @@ pub struct OutputDef {
     /// Also checkpoint a loading run when this much wall time has passed
     /// since the last checkpoint (or the start) [min]; `None`: by count only.
     pub checkpoint_minutes: Option<f64>,
+    /// A `.vtu` frame of a loading run every N increments, and of its last
+    /// state, listed by `series.pvd` (0: no series) [-].
+    pub series_every: usize,
 }
 
 /// A scene, read and checked.

@@ -359,7 +359,7 @@ pub(crate) fn parse(file: &str, text: &str) -> R<Scene> {
     let output = match root.get("output") {
         Some(v) => {
             let t = r.table(v, "output")?;
-            read_output(&mut r, &t)?
+            read_output(&mut r, &t, loading.is_some())?
         }
         None => OutputDef {
             fields: vec![
@@ -371,6 +371,7 @@ pub(crate) fn parse(file: &str, text: &str) -> R<Scene> {
             vtk: true,
             checkpoint_every: 0,
             checkpoint_minutes: None,
+            series_every: 0,
         },
     };
     Ok(Scene {
@@ -957,10 +958,16 @@ fn read_loading(r: &mut Reader, t: &Tab) -> R<LoadingDef> {
     })
 }
 
-fn read_output(r: &mut Reader, t: &Tab) -> R<OutputDef> {
+fn read_output(r: &mut Reader, t: &Tab, loaded: bool) -> R<OutputDef> {
     r.keys(
         t,
-        &["fields", "vtk", "checkpoint_every", "checkpoint_minutes"],
+        &[
+            "fields",
+            "vtk",
+            "checkpoint_every",
+            "checkpoint_minutes",
+            "series_every",
+        ],
     )?;
     let names = ["displacement", "damage", "strain", "stress"];
     let mut fields = Vec::new();
@@ -1006,10 +1013,26 @@ fn read_output(r: &mut Reader, t: &Tab) -> R<OutputDef> {
         Some(v) => Some(r.positive(v, &t.key("checkpoint_minutes"), "min")?),
         None => None,
     };
+    let series_every = match t.get("series_every") {
+        Some(v) => {
+            let n = r.count(v, &t.key("series_every"), 0)?;
+            if n > 0 && !loaded {
+                return Err(r.range(
+                    v,
+                    &t.key("series_every"),
+                    n.to_string(),
+                    "0: a series needs a loading run (a [loading] table and a `rate`)".into(),
+                ));
+            }
+            n
+        }
+        None => 0,
+    };
     Ok(OutputDef {
         fields,
         vtk,
         checkpoint_every,
         checkpoint_minutes,
+        series_every,
     })
 }

@@ -673,6 +673,11 @@ where
             )
         }
     };
+    // `contains` on a long list at every increment would cost
+    // O(increments x snapshots): look increments up in a sorted copy
+    let mut snapshot_at = params.snapshots.clone();
+    snapshot_at.sort_unstable();
+    snapshot_at.dedup();
     for inc in start..=params.increments {
         bc.advance(1.0);
         let before = report.breakages.len();
@@ -775,7 +780,7 @@ where
                 residual,
             });
         }
-        if params.snapshots.contains(&inc) {
+        if snapshot_at.binary_search(&inc).is_ok() {
             report.snapshots.push(Snapshot {
                 increment: inc,
                 displacement: state.u.clone(),

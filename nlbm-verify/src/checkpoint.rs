@@ -125,6 +125,8 @@ pub fn encode<const D: usize>(c: &Checkpoint<D>) -> Vec<u8> {
         w.u(i);
         w.u(k);
     }
+    // 0: at the end of the increment; b + 1: during it, b breakages before
+    w.u(c.in_progress.map_or(0, |b| b + 1));
     w.0
 }
 
@@ -225,6 +227,7 @@ pub fn decode<const D: usize>(bytes: &[u8]) -> Result<Checkpoint<D>, String> {
     for _ in 0..nk {
         broken.push((r.u()?, r.u()?));
     }
+    let in_progress = r.u()?.checked_sub(1);
     Ok(Checkpoint {
         increment,
         peak_norm,
@@ -253,5 +256,6 @@ pub fn decode<const D: usize>(bytes: &[u8]) -> Result<Checkpoint<D>, String> {
         strain,
         force,
         broken,
+        in_progress,
     })
 }

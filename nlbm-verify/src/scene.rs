@@ -355,6 +355,8 @@ where
             params.snapshots = (1..=params.increments / n).map(|k| k * n).collect();
         }
         let interrupt = opts.interrupt.clone();
+        let stop_flag = opts.interrupt.clone();
+        let mut stop_now = || stop_flag.load(Ordering::SeqCst);
         let mut observe = |i: &IncrementInfo| {
             meter.say(
                 Some(i.increment as u64),
@@ -394,6 +396,7 @@ where
             resume,
             &mut Hooks {
                 observe: &mut observe,
+                stop_now: &mut stop_now,
                 checkpoint_every: output.checkpoint_every,
                 checkpoint_due: &mut due,
                 save: &mut save,
@@ -456,7 +459,10 @@ where
             format!("relaxation {round} ({} steps so far)", s.steps),
         );
         let before = b.state.bonds.broken_log().len();
-        let info = adr::solve(&b.model, &b.bc, &mut b.state, &b.adr);
+        let flag = opts.interrupt.clone();
+        let info = adr::solve_until(&b.model, &b.bc, &mut b.state, &b.adr, &mut || {
+            flag.load(Ordering::SeqCst)
+        });
         let info = match info {
             Ok(i) => i,
             Err(e) => {
@@ -471,6 +477,11 @@ where
         }
         s.steps += info.iterations + 1;
         s.residual = info.residual;
+        if info.interrupted {
+            // Ctrl-C during the relaxation: the last iterate, not converged
+            s.interrupted = true;
+            return s;
+        }
         s.converged = true;
         let found = match &b.failure {
             Some(f) => break_overloaded(&b.model, &mut b.state, f),

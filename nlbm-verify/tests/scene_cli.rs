@@ -1065,3 +1065,142 @@ fn a_diverging_run_names_step_and_particle_keeps_its_checkpoint_and_writes_no_na
     assert!(!so.join("checkpoint.bin").exists());
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// A 60 x 30 mm plate (1,800 particles of 1 mm) pulled quasi-statically in
+/// two increments to a residual of 1e-10: each relaxation takes ~4,100
+/// ADR steps (0.5-1.3 s), long enough to be interrupted in the middle.
+const SLOW_RELAXATION: &str = r#"
+[lattice]
+dim = 2
+spacing = 1.0e-3
+extent = [0.06, 0.03]
+plane = "stress"
+thickness = 1.0e-3
+
+[material]
+youngs_modulus = 70e9
+poisson_ratio = 0.3
+density = 2700
+
+[[boundary]]
+select = { face = "x_min" }
+fix = ["x"]
+
+[[boundary]]
+select = { nearest = [0.0, 0.0] }
+fix = ["y"]
+
+[[boundary]]
+select = { face = "x_max" }
+LOAD
+
+[solver]
+tolerance = 1e-10
+max_steps = 1000000
+"#;
+
+/// Starts `nlbm run` on `scene`, sends SIGINT after `after`, and returns
+/// its output and the seconds from the signal to its exit.
+fn interrupt_after(scene: &Path, out: &Path, after: std::time::Duration) -> (Output, f64) {
+    let child = nlbm()
+        .args(["run", "--quiet", "--out"])
+        .arg(out)
+        .arg(scene)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(after);
+    let t = std::time::Instant::now();
+    let k = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(k.success());
+    let o = child.wait_with_output().unwrap();
+    (o, t.elapsed().as_secs_f64())
+}
+
+#[test]
+fn sigint_during_a_long_relaxation_stops_it_at_once_and_resumes_bit_identically() {
+    let d = tmp("sigint-relax");
+    let scene = d.join("slow.toml");
+    std::fs::write(
+        &scene,
+        SLOW_RELAXATION.replace("LOAD", "rate = { x = 1e-6 }")
+            + "\n[loading]\nscheme = \"quasi_static\"\nincrements = 2\n",
+    )
+    .unwrap();
+    // the uninterrupted run: the step counts at the ends of its increments
+    let a = d.join("a");
+    assert_eq!(run(&scene, &a).status.code(), Some(0));
+    let (_, hist) = read_csv(&a.join("history.csv"));
+    let ends: Vec<f64> = hist.iter().map(|r| r[1]).collect();
+    let b = d.join("b");
+    let (o, lag) = interrupt_after(&scene, &b, std::time::Duration::from_millis(150));
+    eprintln!("quasi-static: exit {lag:.3} s after SIGINT");
+    assert_eq!(
+        o.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let s = summary(&b);
+    assert_eq!(s["status"], "interrupted");
+    let steps = s["steps"].as_f64().unwrap();
+    // stopped inside a relaxation: before the run's end and at no
+    // increment's end (polled only between increments, the run would have
+    // stopped at one of them)
+    assert!(
+        steps < ends[ends.len() - 1] && !ends.contains(&steps),
+        "stopped at step {steps}; increments end at {ends:?}"
+    );
+    assert_eq!(all_finite_csv(&b.join("particles.csv")), 60 * 30);
+    // the checkpoint holds the increment in progress: resuming finishes its
+    // relaxation and the run, bit-identically
+    let o = nlbm()
+        .args(["run", "--quiet", "--resume"])
+        .arg(&b)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    for f in ["particles.csv", "history.csv"] {
+        assert!(
+            std::fs::read(a.join(f)).unwrap() == std::fs::read(b.join(f)).unwrap(),
+            "{f}: the run resumed from inside a relaxation differs"
+        );
+    }
+
+    // a static scene: the relaxation ends at the signal, not converged
+    let st = d.join("static.toml");
+    std::fs::write(
+        &st,
+        SLOW_RELAXATION
+            .replace("LOAD", "traction = [1e6, 0.0]")
+            .replace("tolerance = 1e-10", "tolerance = 1e-14"),
+    )
+    .unwrap();
+    let so = d.join("static");
+    let (o, lag) = interrupt_after(&st, &so, std::time::Duration::from_millis(150));
+    eprintln!("static: exit {lag:.3} s after SIGINT");
+    assert_eq!(
+        o.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let s = summary(&so);
+    assert_eq!(s["status"], "interrupted");
+    assert_eq!(s["converged"], false);
+    assert!(
+        s["residual"].as_f64().unwrap() > 1e-14,
+        "the relaxation ran to convergence: {}",
+        s["residual"]
+    );
+    assert_eq!(all_finite_csv(&so.join("particles.csv")), 60 * 30);
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -108,6 +108,9 @@ pub struct AdrInfo {
     pub history: Vec<f64>,
     /// Damping coefficient of the last step [-].
     pub damping: f64,
+    /// Stopped by the caller ([`solve_until`]) before convergence; the
+    /// state is the last iterate.
+    pub interrupted: bool,
 }
 
 /// The damping coefficient from the Rayleigh quotient `num / den` of the
@@ -610,9 +613,28 @@ pub fn solve<const D: usize>(
 where
     Dim<D>: Space<D>,
 {
+    solve_until(model, bc, state, params, &mut || false)
+}
+
+/// As [`solve`], polling `stop` after every update: when it returns `true`
+/// the relaxation ends at once with [`AdrInfo::interrupted`] set (an
+/// interrupted run: Ctrl-C during a long relaxation).
+///
+/// # Errors
+/// As [`solve`].
+pub fn solve_until<const D: usize>(
+    model: &Model<D>,
+    bc: &Boundary<D>,
+    state: &mut State<D>,
+    params: &AdrParams,
+    stop: &mut dyn FnMut() -> bool,
+) -> Result<AdrInfo, SolveError>
+where
+    Dim<D>: Space<D>,
+{
     params.validate()?;
     let lambda = fictitious_density(model, state, params.density_safety);
-    solve_with_density(model, bc, state, params, &lambda)
+    relax_with_density(model, bc, state, params, &lambda, stop)
 }
 
 /// As [`solve`], with a precomputed fictitious density (see
@@ -630,12 +652,27 @@ pub fn solve_with_density<const D: usize>(
 where
     Dim<D>: Space<D>,
 {
+    relax_with_density(model, bc, state, params, lambda, &mut || false)
+}
+
+fn relax_with_density<const D: usize>(
+    model: &Model<D>,
+    bc: &Boundary<D>,
+    state: &mut State<D>,
+    params: &AdrParams,
+    lambda: &[f64],
+    stop: &mut dyn FnMut() -> bool,
+) -> Result<AdrInfo, SolveError>
+where
+    Dim<D>: Space<D>,
+{
     let mut adr = Adr::with_density(model, state, params, lambda.to_vec())?;
     let mut info = AdrInfo {
         iterations: 0,
         residual: f64::INFINITY,
         history: Vec::new(),
         damping: 0.0,
+        interrupted: false,
     };
     let mut min_free = f64::INFINITY;
     loop {
@@ -670,6 +707,10 @@ where
             break;
         }
         info.damping = adr.advance(bc, state);
+        if stop() {
+            info.interrupted = true;
+            return Ok(info);
+        }
     }
     Err(SolveError::NoConvergence {
         steps: params.max_steps,

@@ -454,8 +454,12 @@ where
     Ok(rel)
 }
 
-/// Relaxes from rest to the tolerance; the state is left at the converged
-/// evaluation (forces and strains of its displacement).
+/// Relaxes to the tolerance, from rest when `restart` (else continuing the
+/// stepper where it stands: a resumed interrupted relaxation); the state is
+/// left at the converged evaluation (forces and strains of its
+/// displacement). `Ok(None)` when `stop_now` asked to stop: polled after
+/// every update, so the stepper and state are where the next step starts.
+#[allow(clippy::too_many_arguments)]
 fn relax<const D: usize>(
     model: &Model<D>,
     bc: &Boundary<D>,
@@ -464,18 +468,22 @@ fn relax<const D: usize>(
     peak_norm: &mut f64,
     steps: &mut usize,
     params: &LoadingParams,
-) -> Result<f64, SolveError>
+    restart: bool,
+    stop_now: &mut dyn FnMut() -> bool,
+) -> Result<Option<f64>, SolveError>
 where
     Dim<D>: Space<D>,
 {
-    adr.restart();
+    if restart {
+        adr.restart();
+    }
     loop {
         let info = adr.evaluate(model, bc, state)?;
         *steps += 1;
         let rel = scaled_residual(&info, *peak_norm);
         if rel <= params.adr.tolerance {
             *peak_norm = peak_norm.max(info.reaction_norm);
-            return Ok(rel);
+            return Ok(Some(rel));
         }
         adr.check_divergence(model, state, rel)?;
         if info.step == params.adr.max_steps {
@@ -486,6 +494,9 @@ where
             });
         }
         adr.advance(bc, state);
+        if stop_now() {
+            return Ok(None);
+        }
     }
 }
 
@@ -540,6 +551,7 @@ where
         None,
         &mut Hooks {
             observe,
+            stop_now: &mut || false,
             checkpoint_every: 0,
             checkpoint_due: &mut || false,
             save: &mut |_| {},
@@ -572,6 +584,11 @@ pub struct Checkpoint<const D: usize> {
     /// The bond log ([`crate::strain::BondState::broken_log`]), pre-cracks
     /// included, in breaking order.
     pub broken: Vec<(usize, usize)>,
+    /// `Some(b)`: taken during the relaxation of increment `increment`
+    /// (interrupted by [`Hooks::stop_now`]; the prescribed values already
+    /// advanced for it, `b` bonds broken by the run before it started);
+    /// resuming continues that relaxation. `None`: at the end of `increment`.
+    pub in_progress: Option<usize>,
 }
 
 /// What [`run_resumable`] calls besides loading.
@@ -580,6 +597,11 @@ pub struct Hooks<'a, const D: usize> {
     /// increment is recorded, a checkpoint is saved and the run ends with
     /// [`Stop::Interrupted`].
     pub observe: &'a mut dyn FnMut(&IncrementInfo) -> bool,
+    /// Polled after every step of a quasi-static relaxation: `true`
+    /// interrupts it where it stands; a checkpoint of the increment in
+    /// progress is saved ([`Checkpoint::in_progress`]), no history row is
+    /// recorded for it and the run ends with [`Stop::Interrupted`].
+    pub stop_now: &'a mut dyn FnMut() -> bool,
     /// Save a checkpoint every this many increments (0: only on interrupt).
     pub checkpoint_every: usize,
     /// Asked after every increment not checkpointed by count (and not the
@@ -616,6 +638,8 @@ where
     let grip = Grip::new(bc).ok_or(LoadingError::NoLoading)?;
     let keys = constraint_keys(bc, model.len());
     let all_bonds = model.lattice.bond_count();
+    // breakages before the increment a checkpoint interrupted mid-relaxation
+    let mut mid = resume.as_ref().and_then(|c| c.in_progress);
     let (mut adr, mut report, mut peak_norm, start) = match resume {
         None => (
             Adr::new(model, state, &params.adr)?,
@@ -669,7 +693,12 @@ where
                 Adr::resume(model, &params.adr, c.adr)?,
                 c.report,
                 c.peak_norm,
-                c.increment + 1,
+                // an interrupted increment continues; otherwise the next
+                if c.in_progress.is_some() {
+                    c.increment
+                } else {
+                    c.increment + 1
+                },
             )
         }
     };
@@ -679,8 +708,14 @@ where
     snapshot_at.sort_unstable();
     snapshot_at.dedup();
     for inc in start..=params.increments {
-        bc.advance(1.0);
-        let before = report.breakages.len();
+        // a resumed interrupted increment: its values are already advanced
+        // and its relaxation continues without a restart
+        let continuing = mid.take();
+        if continuing.is_none() {
+            bc.advance(1.0);
+        }
+        let before = continuing.unwrap_or(report.breakages.len());
+        let mut restart = continuing.is_none();
         let outcome = match params.scheme {
             Scheme::StepPerIncrement => one_step(
                 model,
@@ -690,6 +725,7 @@ where
                 &mut peak_norm,
                 &mut report.steps,
             )
+            .map(Some)
             .inspect(|_| {
                 if let Some(f) = failure {
                     record(model, inc, break_overloaded(model, state, f), &mut report);
@@ -704,23 +740,44 @@ where
                     &mut peak_norm,
                     &mut report.steps,
                     params,
+                    restart,
+                    hooks.stop_now,
                 ) {
                     Err(e) => break Err(e),
-                    Ok(rel) => {
+                    Ok(None) => break Ok(None),
+                    Ok(Some(rel)) => {
                         let found = match failure {
                             Some(f) => break_overloaded(model, state, f),
                             None => Vec::new(),
                         };
                         if found.is_empty() {
-                            break Ok(rel);
+                            break Ok(Some(rel));
                         }
                         record(model, inc, found, &mut report);
+                        restart = true;
                     }
                 }
             },
         };
         let residual = match outcome {
-            Ok(rel) => rel,
+            Ok(Some(rel)) => rel,
+            Ok(None) => {
+                // interrupted mid-relaxation: keep the increment in progress
+                (hooks.save)(&Checkpoint {
+                    increment: inc,
+                    peak_norm,
+                    report: report.clone(),
+                    adr: adr.save(),
+                    u: state.u.clone(),
+                    v: state.v.clone(),
+                    strain: state.strain.clone(),
+                    force: state.force.clone(),
+                    broken: state.bonds.broken_log().to_vec(),
+                    in_progress: Some(before),
+                });
+                report.stop = Stop::Interrupted;
+                break;
+            }
             Err(e) => {
                 report.stop = Stop::SolverFailed(e);
                 break;
@@ -809,6 +866,7 @@ where
                 strain: state.strain.clone(),
                 force: state.force.clone(),
                 broken: state.bonds.broken_log().to_vec(),
+                in_progress: None,
             });
         }
         if interrupted {

@@ -274,7 +274,7 @@ fn scene_command(
         Ok(b) => b,
         Err(e) => return fail(&e),
     };
-    // first SIGINT/SIGTERM: stop after the current increment and write;
+    // first SIGINT/SIGTERM: stop at the next ADR step and write;
     // a second one while that is pending ends the process at once (exit 130)
     let interrupt = Arc::new(AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {

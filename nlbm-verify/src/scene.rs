@@ -79,7 +79,8 @@ pub struct RunOptions {
     pub quiet: bool,
     /// Memory limit [bytes]; `None`: the available memory.
     pub memory_limit: Option<u128>,
-    /// Set when SIGINT/SIGTERM arrived; checked after every increment.
+    /// Set when SIGINT/SIGTERM arrived; checked after every ADR step of a
+    /// relaxation and after every increment.
     pub interrupt: Arc<AtomicBool>,
     /// Continue from `out/checkpoint.bin` (a loading run).
     pub resume: bool,
@@ -212,6 +213,8 @@ struct Solved<const D: usize> {
     checkpoints: usize,
     /// Increment of the last of them.
     last_checkpoint: Option<usize>,
+    /// Interrupted inside a relaxation: the state is between increments.
+    mid_increment: bool,
 }
 
 fn run_d<const D: usize>(
@@ -301,7 +304,7 @@ where
         }
     }
     if let (Some(r), true) = (&solved.loading, scene.output.series_every > 0) {
-        write_run_series(&b, r, solved.error.is_none(), out)?;
+        write_run_series(&b, r, solved.error.is_none() && !solved.mid_increment, out)?;
         files.push("series.pvd");
     }
     let mut summary = summary;
@@ -348,6 +351,7 @@ where
         resumed_from: resume.as_ref().map(|c| c.increment),
         checkpoints: 0,
         last_checkpoint: None,
+        mid_increment: false,
     };
     if let Some(mut params) = b.loading.clone() {
         if output.series_every > 0 {
@@ -376,7 +380,7 @@ where
             .checkpoint_minutes
             .map(|m| Duration::from_secs_f64(m * 60.0));
         let mut due = || period.is_some_and(|p| last_save.get().elapsed() >= p);
-        let (mut written, mut last_inc) = (0usize, None);
+        let (mut written, mut last_inc, mut mid) = (0usize, None, false);
         let mut save = |c: &Checkpoint<D>| {
             match write_atomic(&path, &checkpoint::encode(c)) {
                 Ok(()) => {
@@ -385,6 +389,7 @@ where
                 }
                 Err(e) => save_error = Some(e),
             }
+            mid = c.in_progress.is_some();
             last_save.set(Instant::now());
         };
         let r = run_resumable(
@@ -404,6 +409,7 @@ where
         );
         s.checkpoints = written;
         s.last_checkpoint = last_inc;
+        s.mid_increment = mid;
         if let Some(e) = save_error {
             s.error = Some(format!("writing a checkpoint failed: {e}"));
         }
@@ -546,8 +552,8 @@ where
 }
 
 /// Writes `DIR/series.pvd` and `DIR/series/series_<increment>.vtu`: the
-/// frames kept every `series_every` increments and, when the run ended
-/// without a solver failure, its last state; the time of a frame is its
+/// frames kept every `series_every` increments and, when the run ended at
+/// the end of an increment without a solver failure, its last state; the time of a frame is its
 /// applied displacement [m] (increment times the largest rate).
 fn write_run_series<const D: usize>(
     b: &Built<D>,

@@ -1127,7 +1127,8 @@ fn sigint_during_a_long_relaxation_stops_it_at_once_and_resumes_bit_identically(
     std::fs::write(
         &scene,
         SLOW_RELAXATION.replace("LOAD", "rate = { x = 1e-6 }")
-            + "\n[loading]\nscheme = \"quasi_static\"\nincrements = 2\n",
+            + "\n[loading]\nscheme = \"quasi_static\"\nincrements = 2\n\
+               \n[output]\nseries_every = 1\n",
     )
     .unwrap();
     // the uninterrupted run: the step counts at the ends of its increments
@@ -1155,6 +1156,13 @@ fn sigint_during_a_long_relaxation_stops_it_at_once_and_resumes_bit_identically(
         "stopped at step {steps}; increments end at {ends:?}"
     );
     assert_eq!(all_finite_csv(&b.join("particles.csv")), 60 * 30);
+    // the series holds the completed increments only, not the state caught
+    // inside a relaxation
+    let frames = std::fs::read_to_string(b.join("series.pvd"))
+        .unwrap()
+        .matches("<DataSet")
+        .count();
+    assert_eq!(frames as u64, s["loading"]["increments"].as_u64().unwrap());
     // the checkpoint holds the increment in progress: resuming finishes its
     // relaxation and the run, bit-identically
     let o = nlbm()
@@ -1168,7 +1176,10 @@ fn sigint_during_a_long_relaxation_stops_it_at_once_and_resumes_bit_identically(
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    for f in ["particles.csv", "history.csv"] {
+    check_series(&a, 2, 1, 1e-6, 60 * 30);
+    let mut files = vec!["particles.csv", "history.csv", "series.pvd"];
+    files.extend(["series/series_0000001.vtu", "series/series_0000002.vtu"]);
+    for f in files {
         assert!(
             std::fs::read(a.join(f)).unwrap() == std::fs::read(b.join(f)).unwrap(),
             "{f}: the run resumed from inside a relaxation differs"

@@ -394,6 +394,21 @@ fn sigint_writes_an_interrupted_summary_and_exits_130() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
+/// Copies what a stopped run leaves for resuming (`scene.toml`,
+/// `checkpoint.bin`) from `from` into a fresh folder `to` and runs
+/// `nlbm run --resume to`.
+fn resume_copy(from: &Path, to: &Path) -> Output {
+    std::fs::create_dir_all(to).unwrap();
+    for f in ["scene.toml", "checkpoint.bin"] {
+        std::fs::copy(from.join(f), to.join(f)).unwrap();
+    }
+    nlbm()
+        .args(["run", "--quiet", "--resume"])
+        .arg(to)
+        .output()
+        .unwrap()
+}
+
 /// Runs `text` as `bad.toml`, expects exit 2, no output folder, and a
 /// message starting `bad.toml:LINE: key `KEY`:` that contains `needle`.
 fn rejects(name: &str, text: &str, line: usize, key: &str, needle: &str) -> String {
@@ -687,15 +702,7 @@ fn a_run_resumed_from_its_checkpoint_is_bit_identical_to_an_uninterrupted_one() 
     // a fresh folder holding only what a stopped run leaves: the scene copy
     // and the last checkpoint
     let c = d.join("c");
-    std::fs::create_dir_all(&c).unwrap();
-    for f in ["scene.toml", "checkpoint.bin"] {
-        std::fs::copy(d.join("b").join(f), c.join(f)).unwrap();
-    }
-    let o = nlbm()
-        .args(["run", "--quiet", "--resume"])
-        .arg(&c)
-        .output()
-        .unwrap();
+    let o = resume_copy(&d.join("b"), &c);
     assert_eq!(
         o.status.code(),
         Some(0),
@@ -736,15 +743,7 @@ fn a_run_resumed_from_its_checkpoint_is_bit_identical_to_an_uninterrupted_one() 
     );
     assert!(written < increments, "a checkpoint at every increment");
     let tc = d.join("tc");
-    std::fs::create_dir_all(&tc).unwrap();
-    for f in ["scene.toml", "checkpoint.bin"] {
-        std::fs::copy(d.join("t").join(f), tc.join(f)).unwrap();
-    }
-    let o = nlbm()
-        .args(["run", "--quiet", "--resume"])
-        .arg(&tc)
-        .output()
-        .unwrap();
+    let o = resume_copy(&d.join("t"), &tc);
     assert_eq!(o.status.code(), Some(0));
     assert_eq!(
         summary(&tc)["resumed_from_increment"],
@@ -1016,15 +1015,7 @@ fn a_diverging_run_names_step_and_particle_keeps_its_checkpoint_and_writes_no_na
     // diverges again at the same increment, step and particle, with the
     // same history (bit-identical continuation)
     let c = d.join("resume");
-    std::fs::create_dir_all(&c).unwrap();
-    for f in ["scene.toml", "checkpoint.bin"] {
-        std::fs::copy(out.join(f), c.join(f)).unwrap();
-    }
-    let o = nlbm()
-        .args(["run", "--quiet", "--resume"])
-        .arg(&c)
-        .output()
-        .unwrap();
+    let o = resume_copy(&out, &c);
     let err2 = String::from_utf8_lossy(&o.stderr).trim().to_string();
     assert_eq!(o.status.code(), Some(1), "{err2}");
     assert_eq!(

@@ -591,6 +591,32 @@ pub struct Checkpoint<const D: usize> {
     pub in_progress: Option<usize>,
 }
 
+/// The checkpoint of the run as it stands (see [`Checkpoint`]).
+fn checkpoint<const D: usize>(
+    increment: usize,
+    peak_norm: f64,
+    report: &LoadingReport<D>,
+    adr: &Adr<D>,
+    state: &State<D>,
+    in_progress: Option<usize>,
+) -> Checkpoint<D>
+where
+    Dim<D>: Space<D>,
+{
+    Checkpoint {
+        increment,
+        peak_norm,
+        report: report.clone(),
+        adr: adr.save(),
+        u: state.u.clone(),
+        v: state.v.clone(),
+        strain: state.strain.clone(),
+        force: state.force.clone(),
+        broken: state.bonds.broken_log().to_vec(),
+        in_progress,
+    }
+}
+
 /// What [`run_resumable`] calls besides loading.
 pub struct Hooks<'a, const D: usize> {
     /// Called after every increment; `false` interrupts the run: the
@@ -763,18 +789,14 @@ where
             Ok(Some(rel)) => rel,
             Ok(None) => {
                 // interrupted mid-relaxation: keep the increment in progress
-                (hooks.save)(&Checkpoint {
-                    increment: inc,
+                (hooks.save)(&checkpoint(
+                    inc,
                     peak_norm,
-                    report: report.clone(),
-                    adr: adr.save(),
-                    u: state.u.clone(),
-                    v: state.v.clone(),
-                    strain: state.strain.clone(),
-                    force: state.force.clone(),
-                    broken: state.bonds.broken_log().to_vec(),
-                    in_progress: Some(before),
-                });
+                    &report,
+                    &adr,
+                    state,
+                    Some(before),
+                ));
                 report.stop = Stop::Interrupted;
                 break;
             }
@@ -856,18 +878,7 @@ where
         // checkpoint is due
         if interrupted || by_count || (inc < params.increments && (hooks.checkpoint_due)()) {
             report.increments = inc;
-            (hooks.save)(&Checkpoint {
-                increment: inc,
-                peak_norm,
-                report: report.clone(),
-                adr: adr.save(),
-                u: state.u.clone(),
-                v: state.v.clone(),
-                strain: state.strain.clone(),
-                force: state.force.clone(),
-                broken: state.bonds.broken_log().to_vec(),
-                in_progress: None,
-            });
+            (hooks.save)(&checkpoint(inc, peak_norm, &report, &adr, state, None));
         }
         if interrupted {
             report.stop = Stop::Interrupted;

@@ -23,6 +23,7 @@
 
 mod common {
     pub mod cputime;
+    pub mod model;
 }
 
 use common::cputime::{cpu_clock, CpuTime};
@@ -45,19 +46,7 @@ fn model<const D: usize>(n: usize) -> Model<D>
 where
     Dim<D>: Space<D>,
 {
-    let lattice = Lattice::new(&LatticeSpec::boxed(SPACING, [n; D])).unwrap();
-    let section = if D == 3 {
-        Section::Solid
-    } else {
-        Section::PlaneStress { thickness: SPACING }
-    };
-    let elastic = Elastic {
-        youngs_modulus: E,
-        poisson_ratio: NU,
-        density: 7850.0,
-    };
-    let k = calibrate::<D>(&elastic, section, SPACING, BondModel::Nlbm).unwrap();
-    Model::new(lattice, k)
+    common::model::block(n, SPACING, E, NU)
 }
 
 /// A smooth non-affine displacement field (so that no force cancels

@@ -1057,38 +1057,15 @@ fn a_diverging_run_names_step_and_particle_keeps_its_checkpoint_and_writes_no_na
     std::fs::remove_dir_all(&d).unwrap();
 }
 
-/// A 60 x 30 mm plate (1,800 particles of 1 mm) pulled quasi-statically in
-/// two increments to a residual of 1e-10: each relaxation takes ~4,100
-/// ADR steps (0.5-1.3 s), long enough to be interrupted in the middle.
-const SLOW_RELAXATION: &str = r#"
-[lattice]
-dim = 2
-spacing = 1.0e-3
-extent = [0.06, 0.03]
-plane = "stress"
-thickness = 1.0e-3
-
-[material]
-youngs_modulus = 70e9
-poisson_ratio = 0.3
-density = 2700
-
-[[boundary]]
-select = { face = "x_min" }
-fix = ["x"]
-
-[[boundary]]
-select = { nearest = [0.0, 0.0] }
-fix = ["y"]
-
-[[boundary]]
-select = { face = "x_max" }
-LOAD
-
-[solver]
-tolerance = 1e-10
-max_steps = 1000000
-"#;
+/// `PLATE` made 60 x 30 mm (1,800 particles of 1 mm), its traction
+/// replaced by `load`, relaxed to a residual of 1e-10: pulled
+/// quasi-statically, each relaxation takes ~4,100 ADR steps (0.5-1.3 s),
+/// long enough to be interrupted in the middle.
+fn slow_relaxation(load: &str) -> String {
+    plate_with("extent = [0.04, 0.02]", "extent = [0.06, 0.03]")
+        .replace("traction = [100e6, 0.0]", load)
+        + "\n[solver]\ntolerance = 1e-10\nmax_steps = 1000000\n"
+}
 
 /// Starts `nlbm run` on `scene`, sends SIGINT after `after`, and returns
 /// its output and the seconds from the signal to its exit.
@@ -1117,7 +1094,7 @@ fn sigint_during_a_long_relaxation_stops_it_at_once_and_resumes_bit_identically(
     let scene = d.join("slow.toml");
     std::fs::write(
         &scene,
-        SLOW_RELAXATION.replace("LOAD", "rate = { x = 1e-6 }")
+        slow_relaxation("rate = { x = 1e-6 }")
             + "\n[loading]\nscheme = \"quasi_static\"\nincrements = 2\n\
                \n[output]\nseries_every = 1\n",
     )
@@ -1181,9 +1158,7 @@ fn sigint_during_a_long_relaxation_stops_it_at_once_and_resumes_bit_identically(
     let st = d.join("static.toml");
     std::fs::write(
         &st,
-        SLOW_RELAXATION
-            .replace("LOAD", "traction = [1e6, 0.0]")
-            .replace("tolerance = 1e-10", "tolerance = 1e-14"),
+        slow_relaxation("traction = [1e6, 0.0]").replace("tolerance = 1e-10", "tolerance = 1e-14"),
     )
     .unwrap();
     let so = d.join("static");

@@ -304,7 +304,11 @@ where
         }
     }
     if let (Some(r), true) = (&solved.loading, scene.output.series_every > 0) {
-        write_run_series(&b, r, solved.error.is_none() && !solved.mid_increment, out)?;
+        // the displacement applied before the first increment [m]: 0 here
+        // (an elastic preload, where it exists, goes in here)
+        let start = 0.0;
+        let last_is_good = solved.error.is_none() && !solved.mid_increment;
+        write_run_series(&b, r, start, last_is_good, out)?;
         files.push("series.pvd");
     }
     let mut summary = summary;
@@ -554,10 +558,12 @@ where
 /// Writes `DIR/series.pvd` and `DIR/series/series_<increment>.vtu`: the
 /// frames kept every `series_every` increments and, when the run ended at
 /// the end of an increment without a solver failure, its last state; the time of a frame is its
-/// applied displacement [m] (increment times the largest rate).
+/// applied displacement [m]: `start` plus the increment times the largest
+/// rate.
 fn write_run_series<const D: usize>(
     b: &Built<D>,
     r: &LoadingReport<D>,
+    start: f64,
     last_is_good: bool,
     out: &Path,
 ) -> Result<(), RunError>
@@ -584,7 +590,7 @@ where
         .iter()
         .chain(last.as_ref())
         .map(|s| Frame {
-            applied: s.increment as f64 * r_ref,
+            applied: start + s.increment as f64 * r_ref,
             snapshot: s,
         })
         .collect();

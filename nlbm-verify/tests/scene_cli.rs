@@ -1067,8 +1067,10 @@ fn slow_relaxation(load: &str) -> String {
         + "\n[solver]\ntolerance = 1e-10\nmax_steps = 1000000\n"
 }
 
-/// Starts `nlbm run` on `scene`, sends SIGINT after `after`, and returns
-/// its output and the seconds from the signal to its exit.
+/// Starts `nlbm run` on `scene`, sends SIGINT `after` the run has started
+/// (its `scene.toml` copy is written once the signal handlers are in
+/// place), and returns its output and the seconds from the signal to its
+/// exit.
 fn interrupt_after(scene: &Path, out: &Path, after: std::time::Duration) -> (Output, f64) {
     let child = nlbm()
         .args(["run", "--quiet", "--out"])
@@ -1077,6 +1079,11 @@ fn interrupt_after(scene: &Path, out: &Path, after: std::time::Duration) -> (Out
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
+    let t0 = std::time::Instant::now();
+    while !out.join("scene.toml").exists() {
+        assert!(t0.elapsed().as_secs() < 30, "the run did not start");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
     std::thread::sleep(after);
     let t = std::time::Instant::now();
     let k = Command::new("kill")
@@ -1105,7 +1112,7 @@ fn sigint_during_a_long_relaxation_stops_it_at_once_and_resumes_bit_identically(
     let (_, hist) = read_csv(&a.join("history.csv"));
     let ends: Vec<f64> = hist.iter().map(|r| r[1]).collect();
     let b = d.join("b");
-    let (o, lag) = interrupt_after(&scene, &b, std::time::Duration::from_millis(150));
+    let (o, lag) = interrupt_after(&scene, &b, std::time::Duration::from_millis(100));
     eprintln!("quasi-static: exit {lag:.3} s after SIGINT");
     assert_eq!(
         o.status.code(),
@@ -1162,7 +1169,7 @@ fn sigint_during_a_long_relaxation_stops_it_at_once_and_resumes_bit_identically(
     )
     .unwrap();
     let so = d.join("static");
-    let (o, lag) = interrupt_after(&st, &so, std::time::Duration::from_millis(150));
+    let (o, lag) = interrupt_after(&st, &so, std::time::Duration::from_millis(100));
     eprintln!("static: exit {lag:.3} s after SIGINT");
     assert_eq!(
         o.status.code(),

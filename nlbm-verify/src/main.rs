@@ -300,7 +300,7 @@ fn scene_command(
         }
         Ok(sc::Outcome::Failed(e)) => {
             eprintln!(
-                "nlbm {cmd}: {e} (results of the last good state in {})",
+                "nlbm {cmd}: {e} (results of the last finite state in {})",
                 out.display()
             );
             ExitCode::from(1)

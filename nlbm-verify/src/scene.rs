@@ -48,7 +48,7 @@ pub const LINE_INTERVAL: Duration = Duration::from_secs(5);
 pub enum Outcome {
     /// Converged or completed (exit 0).
     Done,
-    /// The solver failed; results of the last good state were written
+    /// The solver failed; results of the last finite state were written
     /// (exit 1).
     Failed(String),
     /// SIGINT or SIGTERM: results written, summary marked interrupted

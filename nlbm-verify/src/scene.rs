@@ -17,16 +17,19 @@
 
 use crate::checkpoint;
 use crate::io::write_atomic;
-use crate::vtk::write_vtu;
+use crate::vtk::{write_series, write_vtu, Frame};
 use indicatif::{ProgressBar, ProgressStyle};
-use nlbm_cases::scene::{Built, BuiltScene, Field, Scene, SceneError};
+use nlbm_cases::scene::{Built, BuiltScene, Field, OutputDef, Scene, SceneError};
 use nlbm_core::failure::break_overloaded;
 use nlbm_core::material::hooke_stress;
 use nlbm_core::prelude::*;
-use nlbm_core::solver::loading::{run_resumable, Checkpoint, Hooks, IncrementInfo, LoadingReport};
+use nlbm_core::solver::loading::{
+    run_resumable, Checkpoint, Hooks, IncrementInfo, LoadingReport, Snapshot,
+};
 use nlbm_core::solver::statics::{self, Method, Preconditioner};
 use nlbm_core::stability::TangentialForm;
 use serde_json::{json, Value};
+use std::cell::Cell;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -47,7 +50,7 @@ pub const LINE_INTERVAL: Duration = Duration::from_secs(5);
 pub enum Outcome {
     /// Converged or completed (exit 0).
     Done,
-    /// The solver failed; results of the last good state were written
+    /// The solver failed; results of the last finite state were written
     /// (exit 1).
     Failed(String),
     /// SIGINT or SIGTERM: results written, summary marked interrupted
@@ -78,7 +81,8 @@ pub struct RunOptions {
     pub quiet: bool,
     /// Memory limit [bytes]; `None`: the available memory.
     pub memory_limit: Option<u128>,
-    /// Set when SIGINT/SIGTERM arrived; checked after every increment.
+    /// Set when SIGINT/SIGTERM arrived; checked after every ADR step of a
+    /// relaxation and after every increment.
     pub interrupt: Arc<AtomicBool>,
     /// Continue from `out/checkpoint.bin` (a loading run).
     pub resume: bool,
@@ -209,6 +213,12 @@ struct Solved<const D: usize> {
     resumed_from: Option<usize>,
     /// Particles per multigrid level of a static solve (finest first).
     levels: Vec<usize>,
+    /// Checkpoints written by this process [-].
+    checkpoints: usize,
+    /// Increment of the last of them.
+    last_checkpoint: Option<usize>,
+    /// Interrupted inside a relaxation: the state is between increments.
+    mid_increment: bool,
 }
 
 fn run_d<const D: usize>(
@@ -220,6 +230,7 @@ where
     Dim<D>: Space<D>,
 {
     let t0 = Instant::now();
+    check_series_memory(scene, &b, opts)?;
     let resume = if opts.resume {
         let path = opts.out.join("checkpoint.bin");
         if b.loading.is_none() {
@@ -255,23 +266,20 @@ where
             ""
         }
     ));
-    let solved = solve(
-        &mut b,
-        opts,
-        &mut meter,
-        scene.output.checkpoint_every,
-        resume,
-    );
+    let solved = solve(&mut b, opts, &mut meter, &scene.output, resume);
     meter.finish();
     let wall = t0.elapsed().as_secs_f64();
     b.state.update_fields(&b.model);
-    let finite = b.state.u.iter().flatten().all(|x| x.is_finite())
-        && b.state
-            .strain
-            .iter()
-            .flatten()
-            .flatten()
-            .all(|x| x.is_finite());
+    // every number particles.csv and particles.vtu would hold: a diverged
+    // state can have finite displacements whose stress overflows
+    let finite = (0..b.model.len()).all(|i| {
+        b.state.u[i].iter().all(|x| x.is_finite())
+            && b.state.strain[i].iter().flatten().all(|x| x.is_finite())
+            && hooke_stress(&b.elastic, b.section, &b.state.strain[i])
+                .iter()
+                .flatten()
+                .all(|x| x.is_finite())
+    });
     let mut solved = solved;
     if !finite && solved.error.is_none() {
         solved.error = Some("the final state holds a non-finite number".into());
@@ -298,6 +306,14 @@ where
             .map_err(RunError::Write)?;
             files.push("particles.vtu");
         }
+    }
+    if let (Some(r), true) = (&solved.loading, scene.output.series_every > 0) {
+        // the displacement applied before the first increment [m]: that of
+        // an elastic start ([loading] preload_fraction), else 0
+        let start = b.preload.map_or(0.0, |p| p.displacement);
+        let last_is_good = solved.error.is_none() && !solved.mid_increment;
+        write_run_series(&b, r, start, last_is_good, out)?;
+        files.push("series.pvd");
     }
     let mut summary = summary;
     summary["files"] = json!(files);
@@ -326,7 +342,7 @@ fn solve<const D: usize>(
     b: &mut Built<D>,
     opts: &RunOptions,
     meter: &mut Meter,
-    checkpoint_every: usize,
+    output: &OutputDef,
     resume: Option<Checkpoint<D>>,
 ) -> Solved<D>
 where
@@ -343,12 +359,21 @@ where
         broken_in_run: 0,
         resumed_from: resume.as_ref().map(|c| c.increment),
         levels: Vec::new(),
+        checkpoints: 0,
+        last_checkpoint: None,
+        mid_increment: false,
     };
-    if let Some(params) = b.loading.clone() {
+    if let Some(mut params) = b.loading.clone() {
+        if output.series_every > 0 {
+            let n = output.series_every;
+            params.snapshots = (1..=params.increments / n).map(|k| k * n).collect();
+        }
         // an elastic start ([loading] preload_fraction) already applied
         // this displacement [m]; the driver counts from it
         let start = b.preload.map_or(0.0, |p| p.displacement);
         let interrupt = opts.interrupt.clone();
+        let stop_flag = opts.interrupt.clone();
+        let mut stop_now = || stop_flag.load(Ordering::SeqCst);
         let mut observe = |i: &IncrementInfo| {
             meter.say(
                 Some(i.increment as u64),
@@ -366,10 +391,24 @@ where
         };
         let path = opts.out.join("checkpoint.bin");
         let mut save_error = None;
+        // wall-time schedule: measured from the start (or resume) of this
+        // process and from every checkpoint written
+        let last_save = Cell::new(Instant::now());
+        let period = output
+            .checkpoint_minutes
+            .map(|m| Duration::from_secs_f64(m * 60.0));
+        let mut due = || period.is_some_and(|p| last_save.get().elapsed() >= p);
+        let (mut written, mut last_inc, mut mid) = (0usize, None, false);
         let mut save = |c: &Checkpoint<D>| {
-            if let Err(e) = write_atomic(&path, &checkpoint::encode(c)) {
-                save_error = Some(e);
+            match write_atomic(&path, &checkpoint::encode(c)) {
+                Ok(()) => {
+                    written += 1;
+                    last_inc = Some(c.increment);
+                }
+                Err(e) => save_error = Some(e),
             }
+            mid = c.in_progress.is_some();
+            last_save.set(Instant::now());
         };
         let r = run_resumable(
             &b.model,
@@ -380,10 +419,15 @@ where
             resume,
             &mut Hooks {
                 observe: &mut observe,
-                checkpoint_every,
+                stop_now: &mut stop_now,
+                checkpoint_every: output.checkpoint_every,
+                checkpoint_due: &mut due,
                 save: &mut save,
             },
         );
+        s.checkpoints = written;
+        s.last_checkpoint = last_inc;
+        s.mid_increment = mid;
         if let Some(e) = save_error {
             s.error = Some(format!("writing a checkpoint failed: {e}"));
         }
@@ -415,7 +459,9 @@ where
         s.residual = r.history.last().map(|h| h.residual).unwrap_or(f64::NAN);
         s.broken_in_run = r.breakages.len();
         match &r.stop {
-            Stop::SolverFailed(e) => s.error = Some(e.to_string()),
+            // the relaxation's step count restarts every increment in the
+            // quasi-static scheme: name the increment too
+            Stop::SolverFailed(e) => s.error = Some(format!("increment {}: {e}", r.increments + 1)),
             Stop::Interrupted => s.interrupted = true,
             // a loading run that ended normally is in equilibrium only if
             // its last state relaxed to the tolerance: one ADR step per
@@ -457,7 +503,10 @@ where
             format!("relaxation {round} ({} steps so far)", s.steps),
         );
         let before = b.state.bonds.broken_log().len();
-        let info = adr::solve(&b.model, &b.bc, &mut b.state, &b.adr);
+        let flag = opts.interrupt.clone();
+        let info = adr::solve_until(&b.model, &b.bc, &mut b.state, &b.adr, &mut || {
+            flag.load(Ordering::SeqCst)
+        });
         let info = match info {
             Ok(i) => i,
             Err(e) => {
@@ -472,6 +521,11 @@ where
         }
         s.steps += info.iterations + 1;
         s.residual = info.residual;
+        if info.interrupted {
+            // Ctrl-C during the relaxation: the last iterate, not converged
+            s.interrupted = true;
+            return s;
+        }
         s.converged = true;
         let found = match &b.failure {
             Some(f) => break_overloaded(&b.model, &mut b.state, f),
@@ -528,6 +582,91 @@ fn solver_summary<const D: usize>(b: &Built<D>, s: &Solved<D>) -> Value {
             "multigrid_levels": s.levels,
         }),
     }
+}
+
+/// Bytes one kept frame of the series takes: displacement and damage.
+fn frame_bytes<const D: usize>(particles: usize) -> u128 {
+    (particles * (D + 1) * std::mem::size_of::<f64>()) as u128
+}
+
+/// Refuses (as bad input, before anything is written) a series whose kept
+/// frames would not fit in memory: the frames of `[output] series_every`
+/// stay in memory until the end of the run, twice while a checkpoint holding
+/// them is written.
+fn check_series_memory<const D: usize>(
+    scene: &Scene,
+    b: &Built<D>,
+    opts: &RunOptions,
+) -> Result<(), RunError>
+where
+    Dim<D>: Space<D>,
+{
+    let (Some(l), n) = (&b.loading, scene.output.series_every) else {
+        return Ok(());
+    };
+    if n == 0 {
+        return Ok(());
+    }
+    let frames = (l.increments / n + 1) as u128;
+    let need = 2 * frames * frame_bytes::<D>(b.model.len());
+    let limit = opts.memory_limit.unwrap_or_else(memory_limit);
+    if need > limit {
+        let gib = |x: u128| x as f64 / (1u128 << 30) as f64;
+        return Err(RunError::Usage(format!(
+            "{}:{}: key `output.series_every`: value {n} keeps up to {frames} frames of {} \
+             particles, about {:.2} GiB of memory (with the checkpoint copy); the limit is \
+             {:.2} GiB: write a frame every more increments",
+            scene.file,
+            scene.line("output.series_every"),
+            b.model.len(),
+            gib(need),
+            gib(limit)
+        )));
+    }
+    Ok(())
+}
+
+/// Writes `DIR/series.pvd` and `DIR/series/series_<increment>.vtu`: the
+/// frames kept every `series_every` increments and, when the run ended at
+/// the end of an increment without a solver failure, its last state; the time of a frame is its
+/// applied displacement [m]: `start` plus the increment times the largest
+/// rate.
+fn write_run_series<const D: usize>(
+    b: &Built<D>,
+    r: &LoadingReport<D>,
+    start: f64,
+    last_is_good: bool,
+    out: &Path,
+) -> Result<(), RunError>
+where
+    Dim<D>: Space<D>,
+{
+    let r_ref =
+        b.bc.prescribed()
+            .iter()
+            .map(|p| p.rate.abs())
+            .fold(0.0, f64::max);
+    let last = (last_is_good
+        && r.increments > 0
+        && r.snapshots.last().map(|s| s.increment) != Some(r.increments))
+    .then(|| Snapshot {
+        increment: r.increments,
+        displacement: b.state.u.clone(),
+        damage: (0..b.model.len())
+            .map(|i| b.state.damage(&b.model, i))
+            .collect(),
+    });
+    let frames: Vec<Frame<'_, D>> = r
+        .snapshots
+        .iter()
+        .chain(last.as_ref())
+        .map(|s| Frame {
+            applied: start + s.increment as f64 * r_ref,
+            snapshot: s,
+        })
+        .collect();
+    write_series(out, "series", &b.model, &frames).map_err(RunError::Write)?;
+    Ok(())
 }
 
 fn axes<const D: usize>() -> &'static [&'static str]
@@ -681,6 +820,7 @@ where
         "status": if s.interrupted { "interrupted" } else if s.error.is_some() { "failed" } else if s.loading.is_some() { "loaded" } else if s.converged { "converged" } else { "not converged" },
         "interrupted": s.interrupted,
         "resumed_from_increment": s.resumed_from,
+        "checkpoints": { "written": s.checkpoints, "last_increment": s.last_checkpoint },
         "error": s.error,
         "particles": b.model.len(),
         "bonds": bonds,

@@ -394,6 +394,21 @@ fn sigint_writes_an_interrupted_summary_and_exits_130() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
+/// Copies what a stopped run leaves for resuming (`scene.toml`,
+/// `checkpoint.bin`) from `from` into a fresh folder `to` and runs
+/// `nlbm run --resume to`.
+fn resume_copy(from: &Path, to: &Path) -> Output {
+    std::fs::create_dir_all(to).unwrap();
+    for f in ["scene.toml", "checkpoint.bin"] {
+        std::fs::copy(from.join(f), to.join(f)).unwrap();
+    }
+    nlbm()
+        .args(["run", "--quiet", "--resume"])
+        .arg(to)
+        .output()
+        .unwrap()
+}
+
 /// Runs `text` as `bad.toml`, expects exit 2, no output folder, and a
 /// message starting `bad.toml:LINE: key `KEY`:` that contains `needle`.
 fn rejects(name: &str, text: &str, line: usize, key: &str, needle: &str) -> String {
@@ -615,6 +630,43 @@ fn error_a_lattice_too_large_for_memory_is_refused_before_allocation() {
 }
 
 #[test]
+fn error_checkpoint_minutes_not_positive() {
+    rejects(
+        "ckmin",
+        &format!("{PLATE}\n[output]\ncheckpoint_minutes = 0\n"),
+        27,
+        "output.checkpoint_minutes",
+        "value 0e0, allowed: must be a finite number > 0 [min]",
+    );
+}
+
+#[test]
+fn error_series_without_loading_or_beyond_memory() {
+    rejects(
+        "series-static",
+        &format!("{PLATE}\n[output]\nseries_every = 10\n"),
+        27,
+        "output.series_every",
+        "value 10, allowed: 0: a series needs a loading run",
+    );
+    // 3001 frames of 128 particles x 4 numbers x 8 bytes, twice: 24.6 MB
+    let loaded = UNSTABLE_BAR
+        .replace("NU", "0.3")
+        .replace("LOAD", "rate = { x = 1e-9 }")
+        + "\n[loading]\nscheme = \"step_per_increment\"\nincrements = 3000\n\
+           \n[output]\nseries_every = 1\n";
+    rejects_with(
+        "series-memory",
+        &loaded,
+        25,
+        "output.series_every",
+        "value 1 keeps up to 3001 frames of 128 particles, about 0.02 GiB of memory \
+         (with the checkpoint copy); the limit is 0.01 GiB",
+        &[("NLBM_MEMORY_LIMIT", "10000000")],
+    );
+}
+
+#[test]
 fn error_not_toml_and_unknown_case() {
     rejects("syntax", "[lattice\ndim = 2\n", 1, "", "not valid TOML");
     let o = nlbm()
@@ -638,21 +690,19 @@ fn a_run_resumed_from_its_checkpoint_is_bit_identical_to_an_uninterrupted_one() 
     std::fs::write(&plain, &text).unwrap();
     let ck = d.join("ck.toml");
     // the run separates after a few hundred increments: a checkpoint every 50
-    std::fs::write(&ck, format!("{text}\n[output]\ncheckpoint_every = 50\n")).unwrap();
+    // (and a .vtu series, a frame every 50 increments, which a resumed run
+    // must complete from the frames its checkpoint kept)
+    std::fs::write(
+        &ck,
+        format!("{text}\n[output]\ncheckpoint_every = 50\nseries_every = 50\n"),
+    )
+    .unwrap();
     assert_eq!(run(&plain, &d.join("a")).status.code(), Some(0));
     assert_eq!(run(&ck, &d.join("b")).status.code(), Some(0));
     // a fresh folder holding only what a stopped run leaves: the scene copy
     // and the last checkpoint
     let c = d.join("c");
-    std::fs::create_dir_all(&c).unwrap();
-    for f in ["scene.toml", "checkpoint.bin"] {
-        std::fs::copy(d.join("b").join(f), c.join(f)).unwrap();
-    }
-    let o = nlbm()
-        .args(["run", "--quiet", "--resume"])
-        .arg(&c)
-        .output()
-        .unwrap();
+    let o = resume_copy(&d.join("b"), &c);
     assert_eq!(
         o.status.code(),
         Some(0),
@@ -670,10 +720,64 @@ fn a_run_resumed_from_its_checkpoint_is_bit_identical_to_an_uninterrupted_one() 
             "{f}: the resumed run differs"
         );
     }
+    // checkpoints by wall time: every 1e-4 min = 6 ms of a run of a few
+    // hundred increments (0.2-1 s): the schedule fires, neither more often
+    // than its period allows nor at every increment, leaves the results
+    // unchanged, and its last checkpoint resumes bit-identically
+    let timed = d.join("timed.toml");
+    std::fs::write(
+        &timed,
+        format!("{text}\n[output]\ncheckpoint_minutes = 1e-4\n"),
+    )
+    .unwrap();
+    assert_eq!(run(&timed, &d.join("t")).status.code(), Some(0));
+    let st = summary(&d.join("t"));
+    let written = st["checkpoints"]["written"].as_u64().unwrap();
+    let increments = st["loading"]["increments"].as_u64().unwrap();
+    let wall = st["wall_seconds"].as_f64().unwrap();
+    eprintln!("timed checkpoints: {written} in {wall} s, {increments} increments");
+    assert!(written >= 1, "no checkpoint by wall time in {wall} s");
+    assert!(
+        written as f64 <= wall / 6e-3,
+        "{written} checkpoints in {wall} s: more than one per 6 ms"
+    );
+    assert!(written < increments, "a checkpoint at every increment");
+    let tc = d.join("tc");
+    let o = resume_copy(&d.join("t"), &tc);
+    assert_eq!(o.status.code(), Some(0));
+    assert_eq!(
+        summary(&tc)["resumed_from_increment"],
+        st["checkpoints"]["last_increment"]
+    );
+    for f in ["particles.csv", "history.csv"] {
+        let a = std::fs::read(d.join("a").join(f)).unwrap();
+        assert!(
+            a == std::fs::read(d.join("t").join(f)).unwrap(),
+            "{f}: timed checkpoints changed the run"
+        );
+        assert!(
+            a == std::fs::read(tc.join(f)).unwrap(),
+            "{f}: the run resumed from a timed checkpoint differs"
+        );
+    }
     let s = summary(&c);
     let total = summary(&d.join("a"))["loading"]["increments"]
         .as_u64()
         .unwrap();
+    check_series(&d.join("b"), total as usize, 50, 2e-6, 24 * 72);
+    let pvd = std::fs::read(d.join("b/series.pvd")).unwrap();
+    assert!(
+        pvd == std::fs::read(c.join("series.pvd")).unwrap(),
+        "the resumed run's series.pvd differs"
+    );
+    for e in std::fs::read_dir(d.join("b/series")).unwrap() {
+        let n = e.unwrap().file_name();
+        assert!(
+            std::fs::read(d.join("b/series").join(&n)).unwrap()
+                == std::fs::read(c.join("series").join(&n)).unwrap(),
+            "{n:?}: the resumed run's frame differs"
+        );
+    }
     let from = s["resumed_from_increment"].as_u64().unwrap_or(0);
     assert!(
         from > 0 && from % 50 == 0 && from < total,
@@ -697,6 +801,391 @@ fn a_run_resumed_from_its_checkpoint_is_bit_identical_to_an_uninterrupted_one() 
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("a static scene has no checkpoint"));
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// A 3D bar (8 x 4 x 4 cells of 1 mm) at nu = 0.49, clamped on `x_min` and
+/// pulled on `x_max`: inside the calibration and stable as an infinite
+/// lattice, but in the band where free surfaces destabilise finite 3D
+/// lattices of the paper's tangential form (README, "Valid ranges"), so
+/// ADR diverges. `NU` is replaced for the stable control.
+const UNSTABLE_BAR: &str = r#"
+[lattice]
+dim = 3
+spacing = 1.0e-3
+extent = [0.008, 0.004, 0.004]
+
+[material]
+youngs_modulus = 70e9
+poisson_ratio = NU
+density = 2700
+
+[[boundary]]
+select = { face = "x_min" }
+fix = ["x", "y", "z"]
+
+[[boundary]]
+select = { face = "x_max" }
+LOAD
+"#;
+
+/// Every cell of a CSV file (after the header) parsed as a finite number.
+fn all_finite_csv(path: &Path) -> usize {
+    let (_, rows) = read_csv(path);
+    for (k, r) in rows.iter().enumerate() {
+        assert!(
+            r.iter().all(|x| x.is_finite()),
+            "{}: row {} holds a non-finite number: {r:?}",
+            path.display(),
+            k + 1
+        );
+    }
+    rows.len()
+}
+
+/// A `.vtu` read back by vtkio: the point count and every point-data array
+/// as `(name, values)`.
+fn vtu_point_data(path: &Path) -> (usize, Vec<(String, Vec<f64>)>) {
+    use vtkio::model::{Attribute, DataSet};
+    let vtk = vtkio::Vtk::import(path).unwrap();
+    let DataSet::UnstructuredGrid { pieces, .. } = vtk.data else {
+        panic!("{}: not an unstructured grid", path.display())
+    };
+    let piece = pieces
+        .into_iter()
+        .next()
+        .unwrap()
+        .into_loaded_piece_data(None)
+        .unwrap();
+    let points = piece.points.cast_into::<f64>().unwrap().len() / 3;
+    let data = piece
+        .data
+        .point
+        .into_iter()
+        .map(|a| match a {
+            Attribute::DataArray(d) => (d.name, d.data.cast_into::<f64>().unwrap()),
+            Attribute::Field { name, .. } => (name, Vec::new()),
+        })
+        .collect();
+    (points, data)
+}
+
+/// Checks `out/series.pvd` of a loading run of `total` increments with a
+/// frame every `every` and a load rate `rate` [m/increment] on `particles`
+/// particles: one frame per `every` increments and the last, each at time
+/// increment x rate [m]; every frame reads back (vtkio) with the particle
+/// count, a 3-component `displacement` and `damage`; the last frame holds
+/// the displacement and damage of `particles.csv`.
+fn check_series(out: &Path, total: usize, every: usize, rate: f64, particles: usize) {
+    let pvd = std::fs::read_to_string(out.join("series.pvd")).unwrap();
+    let mut want: Vec<usize> = (1..=total / every).map(|k| k * every).collect();
+    if total % every != 0 {
+        want.push(total);
+    }
+    let sets: Vec<(f64, String)> = pvd
+        .lines()
+        .filter(|l| l.trim_start().starts_with("<DataSet"))
+        .map(|l| {
+            let attr = |a: &str| {
+                let i = l.find(&format!("{a}=\"")).unwrap() + a.len() + 2;
+                l[i..i + l[i..].find('"').unwrap()].to_string()
+            };
+            (attr("timestep").parse().unwrap(), attr("file"))
+        })
+        .collect();
+    assert_eq!(sets.len(), want.len(), "{pvd}");
+    for ((t, f), inc) in sets.iter().zip(&want) {
+        // the applied displacement to round-off of increment x rate
+        assert!(
+            (t - *inc as f64 * rate).abs() <= 1e-12 * t.abs(),
+            "{f}: time {t} at increment {inc}"
+        );
+        assert_eq!(f, &format!("series/series_{inc:07}.vtu"));
+    }
+    let (_, rows) = read_csv(&out.join("particles.csv"));
+    for (k, (_, f)) in sets.iter().enumerate() {
+        let (n, data) = vtu_point_data(&out.join(f));
+        assert_eq!(n, particles, "{f}");
+        let names: Vec<&str> = data.iter().map(|d| d.0.as_str()).collect();
+        assert_eq!(names, ["displacement", "damage"], "{f}");
+        assert_eq!(data[0].1.len(), 3 * particles, "{f}");
+        if k + 1 == sets.len() {
+            // particles.csv (2D): x, y, ux, uy, damage; both written from
+            // the same f64 values, exactly
+            for (i, r) in rows.iter().enumerate() {
+                assert_eq!(data[0].1[3 * i], r[2], "{f}: ux of particle {i}");
+                assert_eq!(data[0].1[3 * i + 1], r[3], "{f}: uy of particle {i}");
+                assert_eq!(data[1].1[i], r[4], "{f}: damage of particle {i}");
+            }
+        }
+    }
+}
+
+/// `(increment, step, particle)` from `nlbm run: increment N: diverged at
+/// step S: ... at particle P (reference position [..] m); ...`.
+fn divergence_site(err: &str) -> (usize, usize, usize) {
+    let num = |after: &str| -> usize {
+        let i = err
+            .find(after)
+            .unwrap_or_else(|| panic!("`{after}` in {err}"))
+            + after.len();
+        err[i..]
+            .chars()
+            .take_while(char::is_ascii_digit)
+            .collect::<String>()
+            .parse()
+            .unwrap()
+    };
+    (
+        num("increment "),
+        num("diverged at step "),
+        num("at particle "),
+    )
+}
+
+#[test]
+fn a_diverging_run_names_step_and_particle_keeps_its_checkpoint_and_writes_no_nan() {
+    let d = tmp("diverge");
+    let loaded = |nu: &str| {
+        UNSTABLE_BAR
+            .replace("NU", nu)
+            .replace("LOAD", "rate = { x = 1e-9 }")
+            + "\n[loading]\nscheme = \"step_per_increment\"\nincrements = 3000\n\
+               \n[output]\ncheckpoint_every = 20\n"
+    };
+    // control: the same bar at nu = 0.3 takes all 3000 increments, so the
+    // divergence below is the lattice's instability at nu = 0.49, not the
+    // loading or the solver settings
+    let control = d.join("control.toml");
+    std::fs::write(&control, loaded("0.3")).unwrap();
+    let o = run(&control, &d.join("control"));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(summary(&d.join("control"))["loading"]["stop"], "completed");
+
+    let scene = d.join("bar.toml");
+    std::fs::write(&scene, loaded("0.49")).unwrap();
+    let out = d.join("out");
+    let o = run(&scene, &out);
+    let err = String::from_utf8_lossy(&o.stderr).trim().to_string();
+    eprintln!("{err}");
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.starts_with("nlbm run: increment "), "{err}");
+    assert!(err.contains("(reference position ["), "{err}");
+    assert!(err.contains("the lattice may be unstable"), "{err}");
+    let (inc, step, particle) = divergence_site(&err);
+    // one ADR step per increment, counted from 0
+    assert_eq!(step + 1, inc, "{err}");
+    assert!(particle < 8 * 4 * 4, "{err}");
+    // it diverges after some checkpoints and before the control's end
+    assert!(inc > 20 && inc < 3000, "{err}");
+
+    let text = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    let s: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(s["status"], "failed");
+    assert_eq!(s["converged"], false);
+    let e = s["error"].as_str().unwrap();
+    assert!(err.contains(e), "summary error `{e}` not in the message");
+    assert_eq!(s["loading"]["increments"], inc - 1);
+    assert!(
+        s["warnings"][0]
+            .as_str()
+            .unwrap()
+            .contains("free surfaces destabilise"),
+        "the scene was warned about: {}",
+        s["warnings"]
+    );
+    // every number written is finite: history rows up to the last good
+    // increment, the particles of the last finite state
+    assert_eq!(all_finite_csv(&out.join("history.csv")), inc - 1);
+    assert_eq!(all_finite_csv(&out.join("particles.csv")), 8 * 4 * 4);
+    // (summary.json parsed above: JSON has no NaN; the writer maps a
+    // non-finite number to null)
+    let (points, data) = vtu_point_data(&out.join("particles.vtu"));
+    assert_eq!(points, 8 * 4 * 4);
+    assert_eq!(data.len(), 4, "displacement, strain, stress, damage");
+    for (name, v) in &data {
+        assert!(v.iter().all(|x| x.is_finite()), "particles.vtu: {name}");
+    }
+    // the last good checkpoint is kept and resumes: from it the run
+    // diverges again at the same increment, step and particle, with the
+    // same history (bit-identical continuation)
+    let c = d.join("resume");
+    let o = resume_copy(&out, &c);
+    let err2 = String::from_utf8_lossy(&o.stderr).trim().to_string();
+    assert_eq!(o.status.code(), Some(1), "{err2}");
+    assert_eq!(
+        err2.replace(&c.display().to_string(), "DIR"),
+        err.replace(&out.display().to_string(), "DIR")
+    );
+    let r = summary(&c);
+    assert_eq!(r["resumed_from_increment"], (inc - 1) / 20 * 20);
+    for f in ["history.csv", "particles.csv"] {
+        assert!(
+            std::fs::read(out.join(f)).unwrap() == std::fs::read(c.join(f)).unwrap(),
+            "{f}: the resumed divergence differs"
+        );
+    }
+
+    // a static scene: the relaxation's growth test stops it early
+    let st = d.join("static.toml");
+    std::fs::write(
+        &st,
+        UNSTABLE_BAR
+            .replace("NU", "0.49")
+            .replace("LOAD", "traction = [1e6, 0.0, 0.0]"),
+    )
+    .unwrap();
+    let so = d.join("static");
+    let o = run(&st, &so);
+    let err = String::from_utf8_lossy(&o.stderr).trim().to_string();
+    eprintln!("{err}");
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.starts_with("nlbm run: diverged at step ")
+            && err.contains("the free residual grew")
+            && err.contains("at particle "),
+        "{err}"
+    );
+    assert_eq!(summary(&so)["status"], "failed");
+    assert_eq!(all_finite_csv(&so.join("particles.csv")), 8 * 4 * 4);
+    assert!(!so.join("checkpoint.bin").exists());
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// `PLATE` made 60 x 30 mm (1,800 particles of 1 mm), its traction
+/// replaced by `load`, relaxed to a residual of 1e-10: pulled
+/// quasi-statically, each relaxation takes ~4,100 ADR steps (0.5-1.3 s),
+/// long enough to be interrupted in the middle.
+fn slow_relaxation(load: &str) -> String {
+    plate_with("extent = [0.04, 0.02]", "extent = [0.06, 0.03]")
+        .replace("traction = [100e6, 0.0]", load)
+        + "\n[solver]\ntolerance = 1e-10\nmax_steps = 1000000\n"
+}
+
+/// Starts `nlbm run` on `scene`, sends SIGINT `after` the run has started
+/// (its `scene.toml` copy is written once the signal handlers are in
+/// place), and returns its output and the seconds from the signal to its
+/// exit.
+fn interrupt_after(scene: &Path, out: &Path, after: std::time::Duration) -> (Output, f64) {
+    let child = nlbm()
+        .args(["run", "--quiet", "--out"])
+        .arg(out)
+        .arg(scene)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    while !out.join("scene.toml").exists() {
+        assert!(t0.elapsed().as_secs() < 30, "the run did not start");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    std::thread::sleep(after);
+    let t = std::time::Instant::now();
+    let k = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(k.success());
+    let o = child.wait_with_output().unwrap();
+    (o, t.elapsed().as_secs_f64())
+}
+
+#[test]
+fn sigint_during_a_long_relaxation_stops_it_at_once_and_resumes_bit_identically() {
+    let d = tmp("sigint-relax");
+    let scene = d.join("slow.toml");
+    std::fs::write(
+        &scene,
+        slow_relaxation("rate = { x = 1e-6 }")
+            + "\n[loading]\nscheme = \"quasi_static\"\nincrements = 2\n\
+               \n[output]\nseries_every = 1\n",
+    )
+    .unwrap();
+    // the uninterrupted run: the step counts at the ends of its increments
+    let a = d.join("a");
+    assert_eq!(run(&scene, &a).status.code(), Some(0));
+    let (_, hist) = read_csv(&a.join("history.csv"));
+    let ends: Vec<f64> = hist.iter().map(|r| r[1]).collect();
+    let b = d.join("b");
+    let (o, lag) = interrupt_after(&scene, &b, std::time::Duration::from_millis(100));
+    eprintln!("quasi-static: exit {lag:.3} s after SIGINT");
+    assert_eq!(
+        o.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let s = summary(&b);
+    assert_eq!(s["status"], "interrupted");
+    let steps = s["steps"].as_f64().unwrap();
+    // stopped inside a relaxation: before the run's end and at no
+    // increment's end (polled only between increments, the run would have
+    // stopped at one of them)
+    assert!(
+        steps < ends[ends.len() - 1] && !ends.contains(&steps),
+        "stopped at step {steps}; increments end at {ends:?}"
+    );
+    assert_eq!(all_finite_csv(&b.join("particles.csv")), 60 * 30);
+    // the series holds the completed increments only, not the state caught
+    // inside a relaxation
+    let frames = std::fs::read_to_string(b.join("series.pvd"))
+        .unwrap()
+        .matches("<DataSet")
+        .count();
+    assert_eq!(frames as u64, s["loading"]["increments"].as_u64().unwrap());
+    // the checkpoint holds the increment in progress: resuming finishes its
+    // relaxation and the run, bit-identically
+    let o = nlbm()
+        .args(["run", "--quiet", "--resume"])
+        .arg(&b)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    check_series(&a, 2, 1, 1e-6, 60 * 30);
+    let mut files = vec!["particles.csv", "history.csv", "series.pvd"];
+    files.extend(["series/series_0000001.vtu", "series/series_0000002.vtu"]);
+    for f in files {
+        assert!(
+            std::fs::read(a.join(f)).unwrap() == std::fs::read(b.join(f)).unwrap(),
+            "{f}: the run resumed from inside a relaxation differs"
+        );
+    }
+
+    // a static scene: the relaxation ends at the signal, not converged
+    let st = d.join("static.toml");
+    std::fs::write(
+        &st,
+        slow_relaxation("traction = [1e6, 0.0]").replace("tolerance = 1e-10", "tolerance = 1e-14"),
+    )
+    .unwrap();
+    let so = d.join("static");
+    let (o, lag) = interrupt_after(&st, &so, std::time::Duration::from_millis(100));
+    eprintln!("static: exit {lag:.3} s after SIGINT");
+    assert_eq!(
+        o.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let s = summary(&so);
+    assert_eq!(s["status"], "interrupted");
+    assert_eq!(s["converged"], false);
+    assert!(
+        s["residual"].as_f64().unwrap() > 1e-14,
+        "the relaxation ran to convergence: {}",
+        s["residual"]
+    );
+    assert_eq!(all_finite_csv(&so.join("particles.csv")), 60 * 30);
     std::fs::remove_dir_all(&d).unwrap();
 }
 

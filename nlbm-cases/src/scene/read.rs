@@ -376,7 +376,7 @@ pub(crate) fn parse(file: &str, text: &str) -> R<Scene> {
     let output = match root.get("output") {
         Some(v) => {
             let t = r.table(v, "output")?;
-            read_output(&mut r, &t)?
+            read_output(&mut r, &t, loading.is_some())?
         }
         None => OutputDef {
             fields: vec![
@@ -387,6 +387,8 @@ pub(crate) fn parse(file: &str, text: &str) -> R<Scene> {
             ],
             vtk: true,
             checkpoint_every: 0,
+            checkpoint_minutes: None,
+            series_every: 0,
         },
     };
     Ok(Scene {
@@ -1173,8 +1175,17 @@ fn read_loading(r: &mut Reader, t: &Tab, fractures: bool) -> R<LoadingDef> {
     })
 }
 
-fn read_output(r: &mut Reader, t: &Tab) -> R<OutputDef> {
-    r.keys(t, &["fields", "vtk", "checkpoint_every"])?;
+fn read_output(r: &mut Reader, t: &Tab, loaded: bool) -> R<OutputDef> {
+    r.keys(
+        t,
+        &[
+            "fields",
+            "vtk",
+            "checkpoint_every",
+            "checkpoint_minutes",
+            "series_every",
+        ],
+    )?;
     let names = ["displacement", "damage", "strain", "stress"];
     let mut fields = Vec::new();
     match t.get("fields") {
@@ -1215,9 +1226,30 @@ fn read_output(r: &mut Reader, t: &Tab) -> R<OutputDef> {
         Some(v) => r.count(v, &t.key("checkpoint_every"), 0)?,
         None => 0,
     };
+    let checkpoint_minutes = match t.get("checkpoint_minutes") {
+        Some(v) => Some(r.positive(v, &t.key("checkpoint_minutes"), "min")?),
+        None => None,
+    };
+    let series_every = match t.get("series_every") {
+        Some(v) => {
+            let n = r.count(v, &t.key("series_every"), 0)?;
+            if n > 0 && !loaded {
+                return Err(r.range(
+                    v,
+                    &t.key("series_every"),
+                    n.to_string(),
+                    "0: a series needs a loading run (a [loading] table and a `rate`)".into(),
+                ));
+            }
+            n
+        }
+        None => 0,
+    };
     Ok(OutputDef {
         fields,
         vtk,
         checkpoint_every,
+        checkpoint_minutes,
+        series_every,
     })
 }

@@ -108,6 +108,9 @@ pub struct AdrInfo {
     pub history: Vec<f64>,
     /// Damping coefficient of the last step [-].
     pub damping: f64,
+    /// Stopped by the caller ([`solve_until`]) before convergence; the
+    /// state is the last iterate.
+    pub interrupted: bool,
 }
 
 /// The damping coefficient from the Rayleigh quotient `num / den` of the
@@ -569,12 +572,16 @@ where
     ) -> Result<(), SolveError> {
         if rel > self.params.divergence_limit || !rel.is_finite() {
             let p = largest_force(&state.force);
-            return Err(diverged(
-                model,
-                self.step,
-                p,
-                &format!("relative residual {rel:e}"),
-            ));
+            let reason = if rel.is_finite() {
+                format!(
+                    "relative residual {rel:e} above the divergence limit {:e}",
+                    self.params.divergence_limit
+                )
+            } else {
+                // the squared force norms overflowed (forces beyond ~1e154)
+                format!("the force norms overflowed (relative residual {rel:e})")
+            };
+            return Err(diverged(model, self.step, p, &reason));
         }
         Ok(())
     }
@@ -606,9 +613,28 @@ pub fn solve<const D: usize>(
 where
     Dim<D>: Space<D>,
 {
+    solve_until(model, bc, state, params, &mut || false)
+}
+
+/// As [`solve`], polling `stop` after every update: when it returns `true`
+/// the relaxation ends at once with [`AdrInfo::interrupted`] set (an
+/// interrupted run: Ctrl-C during a long relaxation).
+///
+/// # Errors
+/// As [`solve`].
+pub fn solve_until<const D: usize>(
+    model: &Model<D>,
+    bc: &Boundary<D>,
+    state: &mut State<D>,
+    params: &AdrParams,
+    stop: &mut dyn FnMut() -> bool,
+) -> Result<AdrInfo, SolveError>
+where
+    Dim<D>: Space<D>,
+{
     params.validate()?;
     let lambda = fictitious_density(model, state, params.density_safety);
-    solve_with_density(model, bc, state, params, &lambda)
+    relax_with_density(model, bc, state, params, &lambda, stop)
 }
 
 /// As [`solve`], with a precomputed fictitious density (see
@@ -626,12 +652,27 @@ pub fn solve_with_density<const D: usize>(
 where
     Dim<D>: Space<D>,
 {
+    relax_with_density(model, bc, state, params, lambda, &mut || false)
+}
+
+fn relax_with_density<const D: usize>(
+    model: &Model<D>,
+    bc: &Boundary<D>,
+    state: &mut State<D>,
+    params: &AdrParams,
+    lambda: &[f64],
+    stop: &mut dyn FnMut() -> bool,
+) -> Result<AdrInfo, SolveError>
+where
+    Dim<D>: Space<D>,
+{
     let mut adr = Adr::with_density(model, state, params, lambda.to_vec())?;
     let mut info = AdrInfo {
         iterations: 0,
         residual: f64::INFINITY,
         history: Vec::new(),
         damping: 0.0,
+        interrupted: false,
     };
     let mut min_free = f64::INFINITY;
     loop {
@@ -666,6 +707,10 @@ where
             break;
         }
         info.damping = adr.advance(bc, state);
+        if stop() {
+            info.interrupted = true;
+            return Ok(info);
+        }
     }
     Err(SolveError::NoConvergence {
         steps: params.max_steps,
@@ -720,7 +765,7 @@ fn first_non_finite<const D: usize>(f: &[Vector<D>]) -> Option<usize> {
         .position_first(|x| x.iter().any(|c| !c.is_finite()))
 }
 
-fn largest_force<const D: usize>(f: &[Vector<D>]) -> usize {
+pub(super) fn largest_force<const D: usize>(f: &[Vector<D>]) -> usize {
     let mut best = (0, -1.0);
     for (i, x) in f.iter().enumerate() {
         let m: f64 = x.iter().map(|c| c * c).sum();
@@ -731,7 +776,12 @@ fn largest_force<const D: usize>(f: &[Vector<D>]) -> usize {
     best.0
 }
 
-fn diverged<const D: usize>(model: &Model<D>, step: usize, p: usize, reason: &str) -> SolveError
+pub(super) fn diverged<const D: usize>(
+    model: &Model<D>,
+    step: usize,
+    p: usize,
+    reason: &str,
+) -> SolveError
 where
     Dim<D>: Space<D>,
 {

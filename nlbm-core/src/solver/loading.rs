@@ -386,11 +386,32 @@ where
 /// Residual against the run's force scale (module docs).
 fn scaled_residual(info: &super::adr::StepInfo, peak_norm: f64) -> f64 {
     let scale = info.load_norm.max(info.reaction_norm).max(peak_norm);
+    if !(info.free_norm.is_finite() && scale.is_finite()) {
+        // the squared norms overflowed while every force is still finite:
+        // the state has diverged (a finite ratio here would read as 0)
+        return f64::INFINITY;
+    }
     if scale > 0.0 {
         info.free_norm / scale
     } else {
         info.residual
     }
+}
+
+/// [`SolveError::Diverged`] for a measured quantity (`what`) that overflowed,
+/// at the particle with the largest force.
+fn overflowed<const D: usize>(
+    model: &Model<D>,
+    state: &State<D>,
+    adr: &Adr<D>,
+    what: &str,
+) -> SolveError
+where
+    Dim<D>: Space<D>,
+{
+    let p = super::adr::largest_force(&state.force);
+    // measured after the evaluation, before the stepper's update
+    super::adr::diverged(model, adr.steps(), p, &format!("the {what} is not finite"))
 }
 
 /// Keeps the bonds one check broke.
@@ -429,8 +450,12 @@ where
     Ok(rel)
 }
 
-/// Relaxes from rest to the tolerance; the state is left at the converged
-/// evaluation (forces and strains of its displacement).
+/// Relaxes to the tolerance, from rest when `restart` (else continuing the
+/// stepper where it stands: a resumed interrupted relaxation); the state is
+/// left at the converged evaluation (forces and strains of its
+/// displacement). `Ok(None)` when `stop_now` asked to stop: polled after
+/// every update, so the stepper and state are where the next step starts.
+#[allow(clippy::too_many_arguments)]
 fn relax<const D: usize>(
     model: &Model<D>,
     bc: &Boundary<D>,
@@ -439,18 +464,22 @@ fn relax<const D: usize>(
     peak_norm: &mut f64,
     steps: &mut usize,
     params: &LoadingParams,
-) -> Result<f64, SolveError>
+    restart: bool,
+    stop_now: &mut dyn FnMut() -> bool,
+) -> Result<Option<f64>, SolveError>
 where
     Dim<D>: Space<D>,
 {
-    adr.restart();
+    if restart {
+        adr.restart();
+    }
     loop {
         let info = adr.evaluate(model, bc, state)?;
         *steps += 1;
         let rel = scaled_residual(&info, *peak_norm);
         if rel <= params.adr.tolerance {
             *peak_norm = peak_norm.max(info.reaction_norm);
-            return Ok(rel);
+            return Ok(Some(rel));
         }
         adr.check_divergence(model, state, rel)?;
         if info.step == params.adr.max_steps {
@@ -461,6 +490,9 @@ where
             });
         }
         adr.advance(bc, state);
+        if stop_now() {
+            return Ok(None);
+        }
     }
 }
 
@@ -515,7 +547,9 @@ where
         None,
         &mut Hooks {
             observe,
+            stop_now: &mut || false,
             checkpoint_every: 0,
+            checkpoint_due: &mut || false,
             save: &mut |_| {},
         },
     )
@@ -546,6 +580,37 @@ pub struct Checkpoint<const D: usize> {
     /// The bond log ([`crate::strain::BondState::broken_log`]), pre-cracks
     /// included, in breaking order.
     pub broken: Vec<(usize, usize)>,
+    /// `Some(b)`: taken during the relaxation of increment `increment`
+    /// (interrupted by [`Hooks::stop_now`]; the prescribed values already
+    /// advanced for it, `b` bonds broken by the run before it started);
+    /// resuming continues that relaxation. `None`: at the end of `increment`.
+    pub in_progress: Option<usize>,
+}
+
+/// The checkpoint of the run as it stands (see [`Checkpoint`]).
+fn checkpoint<const D: usize>(
+    increment: usize,
+    peak_norm: f64,
+    report: &LoadingReport<D>,
+    adr: &Adr<D>,
+    state: &State<D>,
+    in_progress: Option<usize>,
+) -> Checkpoint<D>
+where
+    Dim<D>: Space<D>,
+{
+    Checkpoint {
+        increment,
+        peak_norm,
+        report: report.clone(),
+        adr: adr.save(),
+        u: state.u.clone(),
+        v: state.v.clone(),
+        strain: state.strain.clone(),
+        force: state.force.clone(),
+        broken: state.bonds.broken_log().to_vec(),
+        in_progress,
+    }
 }
 
 /// What [`run_resumable`] calls besides loading.
@@ -554,8 +619,17 @@ pub struct Hooks<'a, const D: usize> {
     /// increment is recorded, a checkpoint is saved and the run ends with
     /// [`Stop::Interrupted`].
     pub observe: &'a mut dyn FnMut(&IncrementInfo) -> bool,
+    /// Polled after every step of a quasi-static relaxation: `true`
+    /// interrupts it where it stands; a checkpoint of the increment in
+    /// progress is saved ([`Checkpoint::in_progress`]), no history row is
+    /// recorded for it and the run ends with [`Stop::Interrupted`].
+    pub stop_now: &'a mut dyn FnMut() -> bool,
     /// Save a checkpoint every this many increments (0: only on interrupt).
     pub checkpoint_every: usize,
+    /// Asked after every increment not checkpointed by count (and not the
+    /// run's last): `true` saves a checkpoint now (e.g. a wall-time
+    /// schedule; it does not change the run's results).
+    pub checkpoint_due: &'a mut dyn FnMut() -> bool,
     /// Receives each checkpoint.
     pub save: &'a mut dyn FnMut(&Checkpoint<D>),
 }
@@ -586,6 +660,8 @@ where
     let grip = Grip::new(bc).ok_or(LoadingError::NoLoading)?;
     let keys = constraint_keys(bc, model.len());
     let all_bonds = model.lattice.bond_count();
+    // breakages before the increment a checkpoint interrupted mid-relaxation
+    let mut mid = resume.as_ref().and_then(|c| c.in_progress);
     let (mut adr, mut report, mut peak_norm, start) = match resume {
         None => (
             Adr::new(model, state, &params.adr)?,
@@ -639,13 +715,29 @@ where
                 Adr::resume(model, &params.adr, c.adr)?,
                 c.report,
                 c.peak_norm,
-                c.increment + 1,
+                // an interrupted increment continues; otherwise the next
+                if c.in_progress.is_some() {
+                    c.increment
+                } else {
+                    c.increment + 1
+                },
             )
         }
     };
+    // `contains` on a long list at every increment would cost
+    // O(increments x snapshots): look increments up in a sorted copy
+    let mut snapshot_at = params.snapshots.clone();
+    snapshot_at.sort_unstable();
+    snapshot_at.dedup();
     for inc in start..=params.increments {
-        bc.advance(1.0);
-        let before = report.breakages.len();
+        // a resumed interrupted increment: its values are already advanced
+        // and its relaxation continues without a restart
+        let continuing = mid.take();
+        if continuing.is_none() {
+            bc.advance(1.0);
+        }
+        let before = continuing.unwrap_or(report.breakages.len());
+        let mut restart = continuing.is_none();
         let outcome = match params.scheme {
             Scheme::StepPerIncrement => one_step(
                 model,
@@ -655,6 +747,7 @@ where
                 &mut peak_norm,
                 &mut report.steps,
             )
+            .map(Some)
             .inspect(|_| {
                 if let Some(f) = failure {
                     record(model, inc, break_overloaded(model, state, f), &mut report);
@@ -669,31 +762,52 @@ where
                     &mut peak_norm,
                     &mut report.steps,
                     params,
+                    restart,
+                    hooks.stop_now,
                 ) {
                     Err(e) => break Err(e),
-                    Ok(rel) => {
+                    Ok(None) => break Ok(None),
+                    Ok(Some(rel)) => {
                         let found = match failure {
                             Some(f) => break_overloaded(model, state, f),
                             None => Vec::new(),
                         };
                         if found.is_empty() {
-                            break Ok(rel);
+                            break Ok(Some(rel));
                         }
                         record(model, inc, found, &mut report);
+                        restart = true;
                     }
                 }
             },
         };
         let residual = match outcome {
-            Ok(rel) => rel,
+            Ok(Some(rel)) => rel,
+            Ok(None) => {
+                // interrupted mid-relaxation: keep the increment in progress
+                (hooks.save)(&checkpoint(
+                    inc,
+                    peak_norm,
+                    &report,
+                    &adr,
+                    state,
+                    Some(before),
+                ));
+                report.stop = Stop::Interrupted;
+                break;
+            }
             Err(e) => {
                 report.stop = Stop::SolverFailed(e);
                 break;
             }
         };
         let broke_now = report.breakages.len() > before;
-        report.increments = inc;
         let reaction = grip.reaction(model, state);
+        if !reaction.is_finite() {
+            report.stop = Stop::SolverFailed(overflowed(model, state, &adr, "reaction"));
+            break;
+        }
+        report.increments = inc;
         report.peak_reaction = report.peak_reaction.max(reaction);
         // the first increment too: a specimen that starts without a load
         // path (every bond broken) must say so, not complete with R = 0
@@ -722,18 +836,26 @@ where
             });
         let last = stop.is_some() || interrupted || inc == params.increments;
         if inc % params.record_every == 0 || last {
+            let stored_energy = model.stored_energy(&state.bonds, &state.u, &state.strain);
+            if !(stored_energy.is_finite() && report.dissipated_energy.is_finite()) {
+                // the history keeps only finite numbers: end at the last
+                // recorded increment
+                report.increments = inc - 1;
+                report.stop = Stop::SolverFailed(overflowed(model, state, &adr, "energy"));
+                break;
+            }
             report.history.push(HistoryRow {
                 increment: inc,
                 steps: report.steps,
                 displacement: inc as f64 * grip.r_ref,
                 reaction,
                 broken: all_bonds - state.bonds.intact_count(),
-                stored_energy: model.stored_energy(&state.bonds, &state.u, &state.strain),
+                stored_energy,
                 dissipated_energy: report.dissipated_energy,
                 residual,
             });
         }
-        if params.snapshots.contains(&inc) {
+        if snapshot_at.binary_search(&inc).is_ok() {
             report.snapshots.push(Snapshot {
                 increment: inc,
                 displacement: state.u.clone(),
@@ -747,19 +869,12 @@ where
         if params.scheme == Scheme::StepPerIncrement {
             adr.advance(bc, state);
         }
-        if interrupted || (hooks.checkpoint_every > 0 && inc % hooks.checkpoint_every == 0) {
+        let by_count = hooks.checkpoint_every > 0 && inc % hooks.checkpoint_every == 0;
+        // the last increment ends the run: its results are written, no
+        // checkpoint is due
+        if interrupted || by_count || (inc < params.increments && (hooks.checkpoint_due)()) {
             report.increments = inc;
-            (hooks.save)(&Checkpoint {
-                increment: inc,
-                peak_norm,
-                report: report.clone(),
-                adr: adr.save(),
-                u: state.u.clone(),
-                v: state.v.clone(),
-                strain: state.strain.clone(),
-                force: state.force.clone(),
-                broken: state.bonds.broken_log().to_vec(),
-            });
+            (hooks.save)(&checkpoint(inc, peak_norm, &report, &adr, state, None));
         }
         if interrupted {
             report.stop = Stop::Interrupted;

@@ -9,10 +9,12 @@
 #![allow(clippy::unwrap_used)] // test helpers: a failed unwrap is a failed test
 
 use nlbm_cases::aa_plate::{self, AaPlate, AaScene};
+use nlbm_cases::block;
 use nlbm_cases::jenq_shah::BeamScene;
 use nlbm_cases::preload::elastic_start;
 use nlbm_cases::scene::{self, builtin, Built, BuiltScene, Scene};
 use nlbm_cases::sen::SenScene;
+use nlbm_cases::solver::Solver;
 use nlbm_cases::Fidelity;
 use nlbm_core::failure::{max_bond_energy, Compression};
 use nlbm_core::prelude::*;
@@ -92,16 +94,24 @@ fn block(name: &str) {
     let mut state = State::new(&m);
     same_model(&m, &bc, &state, &b);
     assert!(b.failure.is_none() && b.loading.is_none());
-    // the first 30 ADR steps of both, bit for bit (a full solve is the
-    // harness's job; identical inputs and one code path make the rest follow)
-    let p = AdrParams {
-        max_steps: 30,
-        ..b.adr.clone()
+    // the file names the harness's solver for this case, and solving both
+    // with it gives the same displacements bit for bit
+    let Some(Solver::Static(params)) = builtin::block_solver(name) else {
+        panic!("{name}: the harness solves this block statically");
     };
-    let e1 = adr::solve(&m, &bc, &mut state, &p).unwrap_err();
-    let e2 = adr::solve(&b.model, &b.bc, &mut b.state, &p).unwrap_err();
-    assert_eq!(e1, e2);
+    assert_eq!(b.statics.as_ref(), Some(&params), "{name}: [solver]");
+    let solver = Solver::Static(params);
+    let r1 = solver.solve(&m, &bc, &mut state).unwrap();
+    let r2 = solver.solve(&b.model, &b.bc, &mut b.state).unwrap();
+    assert_eq!(r1, r2);
     assert!(state.u == b.state.u, "displacements differ");
+    // and the lattice is the finest of the harness's study at quick
+    let cells = (block::SIZE[0] / b.model.lattice.spacing()).round() as usize;
+    let want = match name {
+        "poisson-block" => block::poisson_cells(Fidelity::Quick),
+        _ => *block::hole_cells(Fidelity::Quick).last().unwrap(),
+    };
+    assert_eq!(cells, want, "{name}: cells along x");
 }
 
 #[test]

@@ -12,8 +12,11 @@ use crate::aa_plate::{self, AaScene};
 use crate::block::{self, Hole, Support};
 use crate::jenq_shah::{self, BeamScene};
 use crate::sen::{self, SenScene};
+use crate::solver::Solver;
 use crate::Fidelity;
 use nlbm_core::prelude::{AdrParams, Crack, Selection};
+use nlbm_core::solver::statics::{Method, Preconditioner};
+use nlbm_core::stability::TangentialForm;
 
 /// Names of the built-in cases with a scene: the AA plate once per crack
 /// angle `beta` [deg] of [`aa_plate::BETAS_DEG`], `aa-plate-beta-{beta}`
@@ -54,31 +57,66 @@ pub const AA_TOLERANCE: f64 = 1e-5;
 /// SEN case (`MAX_INCREMENTS` there); a run stops long before on
 /// separation or the post-peak drop.
 pub const SEN_MAX_INCREMENTS: usize = 400_000;
-/// ADR tolerance of the block cases [-] (the harness's block cases).
-pub const BLOCK_TOLERANCE: f64 = 1e-8;
 /// ADR tolerance of the SEN plate [-] (the harness's quasi-static
 /// reference tolerance; the step-per-increment scheme does not stop on it).
 pub const SEN_TOLERANCE: f64 = 1e-5;
 /// ADR step limit of every built-in case [-].
 pub const MAX_STEPS: usize = 200_000;
 
-/// Cells along x of the Poisson block (the harness's `PoissonBlock`).
+/// Cells along x of the Poisson block: the harness's
+/// ([`block::poisson_cells`]).
 pub fn poisson_block_cells(f: Fidelity) -> usize {
-    match f {
-        Fidelity::Quick => 50,
-        Fidelity::Standard => 64,
-        Fidelity::Paper => 100,
+    block::poisson_cells(f)
+}
+
+/// Cells along x of the block with a hole: the finest lattice of the
+/// harness's convergence study at each fidelity ([`block::hole_cells`],
+/// chosen from the measured speed-accuracy front).
+pub fn block_hole_cells(f: Fidelity) -> usize {
+    // a non-empty constant list at every fidelity (a test reads them all)
+    block::hole_cells(f).last().copied().unwrap_or(0)
+}
+
+/// The solver of a block scene: the harness's for the same run (the
+/// static BiCGSTAB + multigrid solve at the case's tolerance:
+/// [`block::poisson_solver`] at the FEM comparison's nu,
+/// [`block::hole_solver`]).
+pub fn block_solver(name: &str) -> Option<Solver> {
+    match name {
+        "poisson-block" => Some(block::poisson_solver(block::NU_FEM)),
+        "block-hole" => Some(block::hole_solver()),
+        _ => None,
     }
 }
 
-/// Cells along x of the block with a hole in the built-in scene (ADR).
-/// The harness's convergence study now goes finer with the static solver
-/// ([`block::hole_cells`]: 64, 104, 128); these scenes keep their sizes.
-pub fn block_hole_cells(f: Fidelity) -> usize {
-    match f {
-        Fidelity::Quick => 40,
-        Fidelity::Standard => 64,
-        Fidelity::Paper => 100,
+/// The `[solver]` table of `solver`.
+fn solver_table(solver: &Solver) -> String {
+    match solver {
+        Solver::Relaxation(p) => format!(
+            "[solver]\ntolerance = {:?}\nmax_steps = {}\n",
+            p.tolerance, p.max_steps
+        ),
+        Solver::Static(p) => format!(
+            "[solver]    # the harness's static solve (nlbm_cases::block)\nmethod = \"static\"\nkrylov = \"{}\"\npreconditioner = \"{}\"\nform = \"{}\"\ntolerance = {:?}\nmax_iterations = {}\n",
+            match p.method {
+                Method::Cg => "cg",
+                Method::BiCgStab => "bicgstab",
+                Method::Direct => "direct",
+            },
+            match p.preconditioner {
+                Preconditioner::Multigrid => "multigrid",
+                Preconditioner::Jacobi => "jacobi",
+                Preconditioner::Identity => "none",
+            },
+            match p.form {
+                TangentialForm::Variational => "variational",
+                // the block solvers use the paper's form; a scene cannot
+                // name another, and the parse test would catch one
+                _ => "paper",
+            },
+            p.tolerance,
+            p.max_iterations
+        ),
     }
 }
 
@@ -133,13 +171,13 @@ pub fn scene_text(name: &str, f: Fidelity) -> Result<String, String> {
              {hole}\
              \n[[boundary]]\nselect = {{ face = \"x_min\" }}\nfix = [\"x\", \"y\", \"z\"]\n\
              \n[[boundary]]\nselect = {{ face = \"x_max\" }}\ntraction = [{:?}, 0.0, 0.0]    # [Pa]\n\
-             \n[solver]\ntolerance = {:?}\nmax_steps = {MAX_STEPS}\n",
+             \n{}",
             s.spacing(),
             block::YOUNGS_MODULUS,
             s.nu,
             block::DENSITY,
             block::TRACTION,
-            BLOCK_TOLERANCE,
+            block_solver(name).map_or_else(String::new, |p| solver_table(&p)),
         ));
     }
     if name == "sen-plate" {

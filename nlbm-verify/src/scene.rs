@@ -641,11 +641,7 @@ fn write_run_series<const D: usize>(
 where
     Dim<D>: Space<D>,
 {
-    let r_ref =
-        b.bc.prescribed()
-            .iter()
-            .map(|p| p.rate.abs())
-            .fold(0.0, f64::max);
+    let r_ref = b.bc.reference_rate();
     let last = (last_is_good
         && r.increments > 0
         && r.snapshots.last().map(|s| s.increment) != Some(r.increments))

@@ -45,7 +45,10 @@ fn numbers(text: &str) -> Vec<f64> {
 
 #[test]
 fn kept_cases_keep_every_number_through_a_read_and_write() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../reports/standard/results.json");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../reports/standard/results.json"
+    );
     let text = std::fs::read_to_string(path).unwrap();
     let r: Results = serde_json::from_str(&text).unwrap();
     let again = serde_json::to_string_pretty(&r).unwrap();

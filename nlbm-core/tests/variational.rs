@@ -7,7 +7,6 @@
 #![allow(clippy::unwrap_used)] // test helpers: a failed unwrap is a failed test
 mod common;
 use common::*;
-use nlbm_core::analysis::affine_gradient;
 use nlbm_core::prelude::*;
 use nlbm_core::solver::statics::{self, StaticParams};
 use nlbm_core::solver::stiffness::for_each_entry_of;
@@ -154,44 +153,14 @@ fn uniaxial_variational<const D: usize>(m: &Model<D>) -> (Apparent, usize)
 where
     Dim<D>: Space<D>,
 {
-    let sigma = 200e6;
-    let lat = &m.lattice;
-    let a = lat.spacing();
-    let ext: [f64; D] = std::array::from_fn(|d| lat.counts()[d] as f64 * a);
-    let mut bc = Boundary::new(lat);
-    bc.fix(lat, &Selection::Face(Face::min(0)), &[0]).unwrap();
-    let mut t = [0.0; D];
-    t[0] = sigma;
-    bc.traction(lat, Face::max(0), t).unwrap();
-    let mid: [f64; D] = std::array::from_fn(|d| if d == 0 { 0.0 } else { ext[d] / 2.0 });
-    let lateral: Vec<usize> = (1..D).collect();
-    bc.fix(lat, &Selection::Nearest(mid), &lateral).unwrap();
-    if D == 3 {
-        let mut p = mid;
-        p[2] = ext[2];
-        bc.fix(lat, &Selection::Nearest(p), &[1]).unwrap();
-    }
-    let mut state = State::new(m);
     let params = StaticParams {
         tolerance: 1e-10,
         ..StaticParams::default()
     };
-    let info = statics::solve(m, &bc, &mut state, &params).unwrap();
-    let region = Selection::Box {
-        min: std::array::from_fn(|d| 0.25 * ext[d]),
-        max: std::array::from_fn(|d| 0.75 * ext[d]),
-    };
-    let g = affine_gradient(lat, &state.u, &region).unwrap();
-    let exx = g[0][0];
-    let lat_strain: f64 = (1..D).map(|d| g[d][d]).sum::<f64>() / (D - 1) as f64;
-    (
-        Apparent {
-            youngs: sigma / exx,
-            poisson: -lat_strain / exx,
-            iterations: info.iterations,
-        },
-        info.iterations,
-    )
+    let a = uniaxial_with(m, |m, bc, state| {
+        statics::solve(m, bc, state, &params).unwrap().iterations
+    });
+    (a, a.iterations)
 }
 
 #[test]

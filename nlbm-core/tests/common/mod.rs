@@ -74,6 +74,22 @@ pub fn uniaxial<const D: usize>(model: &Model<D>, params: &AdrParams) -> Apparen
 where
     Dim<D>: Space<D>,
 {
+    uniaxial_with(model, |m, bc, state| {
+        adr::solve(m, bc, state, params)
+            .expect("ADR converges")
+            .iterations
+    })
+}
+
+/// [`uniaxial`] with the equilibrium found by `solve` (returns its
+/// iteration count) instead of ADR.
+pub fn uniaxial_with<const D: usize>(
+    model: &Model<D>,
+    solve: impl FnOnce(&Model<D>, &Boundary<D>, &mut State<D>) -> usize,
+) -> Apparent
+where
+    Dim<D>: Space<D>,
+{
     let sigma = 200e6;
     let lat = &model.lattice;
     let a = lat.spacing();
@@ -93,7 +109,7 @@ where
         bc.fix(lat, &Selection::Nearest(p), &[1]).unwrap();
     }
     let mut state = State::new(model);
-    let info = adr::solve(model, &bc, &mut state, params).expect("ADR converges");
+    let iterations = solve(model, &bc, &mut state);
     let region = Selection::Box {
         min: std::array::from_fn(|d| 0.25 * ext[d]),
         max: std::array::from_fn(|d| 0.75 * ext[d]),
@@ -104,7 +120,7 @@ where
     Apparent {
         youngs: sigma / exx,
         poisson: -lat_strain / exx,
-        iterations: info.iterations,
+        iterations,
     }
 }
 

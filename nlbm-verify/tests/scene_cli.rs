@@ -402,9 +402,14 @@ fn resume_copy(from: &Path, to: &Path) -> Output {
     for f in ["scene.toml", "checkpoint.bin"] {
         std::fs::copy(from.join(f), to.join(f)).unwrap();
     }
+    resume(to)
+}
+
+/// `nlbm run --quiet --resume dir`.
+fn resume(dir: &Path) -> Output {
     nlbm()
         .args(["run", "--quiet", "--resume"])
-        .arg(to)
+        .arg(dir)
         .output()
         .unwrap()
 }
@@ -794,11 +799,7 @@ fn a_run_resumed_from_its_checkpoint_is_bit_identical_to_an_uninterrupted_one() 
     let st = d.join("static");
     std::fs::create_dir_all(&st).unwrap();
     std::fs::write(st.join("scene.toml"), PLATE).unwrap();
-    let o = nlbm()
-        .args(["run", "--quiet", "--resume"])
-        .arg(&st)
-        .output()
-        .unwrap();
+    let o = resume(&st);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("a static scene has no checkpoint"));
     std::fs::remove_dir_all(&d).unwrap();
@@ -1140,11 +1141,7 @@ fn sigint_during_a_long_relaxation_stops_it_at_once_and_resumes_bit_identically(
     assert_eq!(frames as u64, s["loading"]["increments"].as_u64().unwrap());
     // the checkpoint holds the increment in progress: resuming finishes its
     // relaxation and the run, bit-identically
-    let o = nlbm()
-        .args(["run", "--quiet", "--resume"])
-        .arg(&b)
-        .output()
-        .unwrap();
+    let o = resume(&b);
     assert_eq!(
         o.status.code(),
         Some(0),
@@ -1348,15 +1345,7 @@ fn a_preloaded_run_starts_at_its_preload_and_resumes_bit_identically() {
     assert!(s["broken_in_run"].as_u64().unwrap() > 0);
     // resumed from its last checkpoint: the same files
     let c = d.join("c");
-    std::fs::create_dir_all(&c).unwrap();
-    for f in ["scene.toml", "checkpoint.bin"] {
-        std::fs::copy(d.join("a").join(f), c.join(f)).unwrap();
-    }
-    let o = nlbm()
-        .args(["run", "--quiet", "--resume"])
-        .arg(&c)
-        .output()
-        .unwrap();
+    let o = resume_copy(&d.join("a"), &c);
     assert_eq!(
         o.status.code(),
         Some(0),

@@ -37,28 +37,29 @@ pub const NAMES: [&str; 9] = [
 pub const AA_PREFIX: &str = "aa-plate-beta-";
 
 /// Increments of a Jenq-Shah beam run at most [-]: the bound of the
-/// harness's beam case (`MAX_INCREMENTS` there); the run stops on the
-/// post-peak drop.
+/// harness's beam case, which reads it from here (`MAX_INCREMENTS` there,
+/// with the reason); the run stops on the post-peak drop.
 pub const JENQ_SHAH_MAX_INCREMENTS: usize = 100_000;
 /// History row every N increments of the beam [-] (the harness's
-/// `RECORD_EVERY`).
+/// `RECORD_EVERY`, read from here).
 pub const JENQ_SHAH_RECORD_EVERY: usize = 10;
 /// Increments of an AA plate run at most [-] (the harness's
-/// `MAX_INCREMENTS`); the run stops on separation or the post-peak drop.
+/// `MAX_INCREMENTS`, read from here); the run stops on separation or the post-peak drop.
 pub const AA_MAX_INCREMENTS: usize = 600_000;
 /// History row every N increments of the AA plate [-] (the harness's
-/// step-per-increment runs).
+/// step-per-increment runs read it from here).
 pub const AA_RECORD_EVERY: usize = 50;
-/// ADR tolerance of the AA plate [-] (the harness's; the step-per-increment
+/// ADR tolerance of the AA plate [-] (the harness's `QS_TOLERANCE`, read
+/// from here; the step-per-increment
 /// scheme does not stop on it).
 pub const AA_TOLERANCE: f64 = 1e-5;
 
 /// Increments of a SEN plate run at most [-]: the bound of the harness's
-/// SEN case (`MAX_INCREMENTS` there); a run stops long before on
+/// SEN case (`MAX_INCREMENTS` there, read from here); a run stops long before on
 /// separation or the post-peak drop.
 pub const SEN_MAX_INCREMENTS: usize = 400_000;
 /// ADR tolerance of the SEN plate [-] (the harness's quasi-static
-/// reference tolerance; the step-per-increment scheme does not stop on it).
+/// reference tolerance `QS_TOLERANCE`, read from here; the step-per-increment scheme does not stop on it).
 pub const SEN_TOLERANCE: f64 = 1e-5;
 /// ADR step limit of every built-in case [-].
 pub const MAX_STEPS: usize = 200_000;

@@ -24,7 +24,7 @@ pub struct AaPlateCase;
 
 /// Safety bound on the increments of one run [-]: at the paper's rate the
 /// runs of the standard fidelity need a few 10^4 after the preload.
-const MAX_INCREMENTS: usize = 600_000;
+const MAX_INCREMENTS: usize = nlbm_cases::scene::builtin::AA_MAX_INCREMENTS;
 /// Displacement per step of the gated runs at the quick and standard
 /// fidelities [m/step]: ten times the paper's. At the paper's rate a
 /// 40x40 run needs about 2.3e5 steps after the preload (the crack grows
@@ -43,7 +43,7 @@ const UNIT_DISPLACEMENT: f64 = 1e-5;
 /// about 2 % of its displacement.
 const QS_INCREMENT_FRACTION: f64 = 0.02;
 /// Relaxation tolerance of the quasi-static scheme [-] (as the SEN plate).
-const QS_TOLERANCE: f64 = 1e-5;
+const QS_TOLERANCE: f64 = nlbm_cases::scene::builtin::AA_TOLERANCE;
 /// Radius of the ring of the initiation angle [spacings]: the chord to the
 /// path points 2 to 4 spacings from the tip ("the first few spacings").
 const INITIATION_SPACINGS: f64 = 4.0;
@@ -171,7 +171,11 @@ fn params(scheme: Scheme, snapshots: bool) -> LoadingParams {
             ..AdrParams::default()
         },
         drop_fraction: aa_plate::DROP_FRACTION,
-        record_every: if scheme == Scheme::QuasiStatic { 1 } else { 50 },
+        record_every: if scheme == Scheme::QuasiStatic {
+            1
+        } else {
+            nlbm_cases::scene::builtin::AA_RECORD_EVERY
+        },
         snapshots,
     }
 }

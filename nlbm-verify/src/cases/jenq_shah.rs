@@ -19,7 +19,7 @@ pub struct JenqShahBeamCase;
 /// Safety bound on the increments of one run [-]: 1 mm of load-line travel
 /// at the paper's 1e-5 mm/step; the runs measured stop (reaction below 5 %
 /// of the peak) after 0.1-0.2 mm.
-const MAX_INCREMENTS: usize = 100_000;
+const MAX_INCREMENTS: usize = nlbm_cases::scene::builtin::JENQ_SHAH_MAX_INCREMENTS;
 /// The slow step-per-increment rate of the speed-accuracy table [m/step]:
 /// a quarter of the paper's, to show how far the paper's rate is from the
 /// quasi-static limit.
@@ -33,7 +33,7 @@ const ANGLE_TOLERANCE: f64 = 5.0;
 /// Record a history row every this many increments [-]: the stored energy
 /// of a row costs a pass over the lattice, and 10 increments (1e-4 mm at
 /// the paper's rate) resolve the load-displacement curve finely enough.
-const RECORD_EVERY: usize = 10;
+const RECORD_EVERY: usize = nlbm_cases::scene::builtin::JENQ_SHAH_RECORD_EVERY;
 /// Cells over the depth of the coarse lattice of the rate and offset
 /// studies [-]: the quick lattice at quick fidelity (its main run is
 /// reused, which keeps the CI time down), 16 at standard (12 cells leave

@@ -17,11 +17,11 @@ pub struct SenPlateCase;
 
 /// Safety bound on the increments of one run [-]: at 0.0002 mm/step the
 /// slowest run of the table needs about 10^4.
-const MAX_INCREMENTS: usize = 400_000;
+const MAX_INCREMENTS: usize = nlbm_cases::scene::builtin::SEN_MAX_INCREMENTS;
 /// Relaxation tolerance of the quasi-static reference run [-]: the scaled
 /// residual of `loading` (force over the peak reaction); 1e-5 keeps the
 /// reaction to about 1e-5 of its peak.
-const QS_TOLERANCE: f64 = 1e-5;
+const QS_TOLERANCE: f64 = nlbm_cases::scene::builtin::SEN_TOLERANCE;
 /// Displacement per increment of the quasi-static reference [m]: 1/50 of
 /// the per-edge displacement at the first break of the 24-cell plate
 /// (0.26 mm, measured), so the peak is resolved to about 2 %.

@@ -10,14 +10,21 @@
 //! geometry) is missing: the holes, the sense of `beta` and the pin model
 //! are chosen here (each constant says why) and listed by [`choices`].
 //!
-//! Coordinates: the plate spans `[0, W] x [0, W]`, axis-aligned with the
-//! lattice; the loaded diagonal runs from the lower-left to the upper-right
-//! corner, and the loading axis is `e_L = (1, 1) / sqrt(2)` (the "y" of the
-//! paper's Fig. 15, which draws the specimen with its loaded diagonal
-//! vertical). The crack runs through the centre at direction angle
-//! `-45 deg + beta` from +x: at `beta = 0` it lies on the unloaded
-//! diagonal, perpendicular to `e_L` (pure mode I), and `beta` turns it
-//! towards the loading axis.
+//! Plate coordinates: the plate spans `[0, W] x [0, W]`; the loaded diagonal
+//! runs from the lower-left to the upper-right corner, and the loading axis
+//! is `e_L = (1, 1) / sqrt(2)` (the "y" of the paper's Fig. 15, which draws
+//! the specimen with its loaded diagonal vertical). The crack runs through
+//! the centre at direction angle `-45 deg + beta` from +x: at `beta = 0` it
+//! lies on the unloaded diagonal, perpendicular to `e_L` (pure mode I), and
+//! `beta` turns it towards the loading axis.
+//!
+//! How the plate sits on the lattice is an [`Orientation`]: the case (and
+//! every scene file) puts the plate's edges on the lattice axes, so the
+//! load runs along the lattice diagonal; [`Orientation::LoadOnAxis`] turns
+//! the same plate by 45 deg so that the load runs along the lattice's y
+//! axis. The free functions below ([`crack_tips`], [`hole_centres`], ...)
+//! are in plate coordinates, which are the lattice's for the case; an
+//! [`AaPlate`] carries its own in lattice coordinates.
 
 use crate::{invalid, Choice, Fidelity};
 use nlbm_core::material::critical_bond_energy;
@@ -91,6 +98,27 @@ pub const LOAD_AXIS: [f64; 2] = [
     std::f64::consts::FRAC_1_SQRT_2,
 ];
 
+/// How the plate sits on the square lattice. Fig. 15 is missing; the
+/// paper applies the pins' velocity "in the y direction" on a "150 x 150"
+/// lattice, which fits either reading. The cracks follow the lattice's
+/// rows (`reports/standard/aa-plate/analysis.md`), so the choice moves the
+/// crack angles: both are built here so that the difference can be
+/// measured (`nlbm-verify --example aa_probe`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Orientation {
+    /// The plate's edges along the lattice axes (a `cells x cells` box),
+    /// the load along the lattice diagonal `(1, 1) / sqrt 2`: the case as
+    /// gated and as written in the scene files.
+    #[default]
+    EdgesOnAxes,
+    /// The same plate at the same spacing turned by +45 deg about its
+    /// centre, so that the load runs along the lattice's +y axis: a diamond
+    /// cut from a larger box, its edges staircases (far from the crack
+    /// tips). No scene file describes it (a scene removes boxes, and the
+    /// diamond would need two per lattice row).
+    LoadOnAxis,
+}
+
 /// Plane-stress fracture toughness `K_Ic = sqrt(Gc E)` [Pa sqrt(m)].
 pub fn toughness() -> f64 {
     (FRACTURE_ENERGY * YOUNGS_MODULUS).sqrt()
@@ -139,6 +167,8 @@ pub struct AaScene {
     pub beta_deg: f64,
     /// Displacement per step of each pin along the loading axis [m/step].
     pub rate: f64,
+    /// How the plate sits on the lattice.
+    pub orientation: Orientation,
 }
 
 /// A built plate, ready to load.
@@ -160,8 +190,15 @@ pub struct AaPlate {
     pub crack_bonds: usize,
     /// Particles of the lower-left and the upper-right pin.
     pub pins: [Vec<usize>; 2],
-    /// The crack tips [m] ([`crack_tips`]).
+    /// The crack tips [m] ([`crack_tips`], in lattice coordinates).
     pub tips: [[f64; 2]; 2],
+    /// Hole centres [m] ([`hole_centres`], in lattice coordinates).
+    pub holes: [[f64; 2]; 2],
+    /// Loading axis `e_L` in lattice coordinates (unit vector): the
+    /// upper-right pin moves along `+e_L`.
+    pub axis: [f64; 2],
+    /// How the plate sits on the lattice.
+    pub orientation: Orientation,
 }
 
 impl AaScene {
@@ -171,6 +208,7 @@ impl AaScene {
             cells: cells(fidelity),
             beta_deg,
             rate: RATE,
+            orientation: Orientation::EdgesOnAxes,
         }
     }
 
@@ -224,7 +262,8 @@ impl AaScene {
             ));
         }
         let a = self.spacing();
-        let lattice = Lattice::new(&LatticeSpec::boxed(a, [self.cells, self.cells]))?;
+        let place = Placement::new(self.orientation, self.cells, a);
+        let lattice = Lattice::new(&place.spec())?;
         let elastic = Elastic {
             youngs_modulus: YOUNGS_MODULUS,
             poisson_ratio: POISSON_RATIO,
@@ -238,8 +277,10 @@ impl AaScene {
         let lat = &model.lattice;
         let mut bc = Boundary::new(lat);
         let r = 0.5 * HOLE_DIAMETER;
+        let holes = hole_centres().map(|x| place.map(x));
+        let axis = place.axis();
         let mut pins: [Vec<usize>; 2] = [Vec::new(), Vec::new()];
-        for (side, (c, sign)) in hole_centres().iter().zip([-1.0, 1.0]).enumerate() {
+        for (side, (c, sign)) in holes.iter().zip([-1.0, 1.0]).enumerate() {
             pins[side] = (0..lat.len())
                 .filter(|&i| {
                     let x = lat.position(i);
@@ -258,14 +299,14 @@ impl AaScene {
             for &i in &pins[side] {
                 let sel = Selection::Nearest(lat.position(i));
                 for d in 0..2 {
-                    bc.prescribe(lat, &sel, d, 0.0, sign * self.rate * LOAD_AXIS[d])?;
+                    bc.prescribe(lat, &sel, d, 0.0, sign * self.rate * axis[d])?;
                 }
             }
         }
         let mut state = State::new(&model);
         for i in 0..lat.len() {
             let x = lat.position(i);
-            let near = hole_centres().iter().any(|c| {
+            let near = holes.iter().any(|c| {
                 (x[0] - c[0]).powi(2) + (x[1] - c[1]).powi(2) < PROTECT_RADIUS * PROTECT_RADIUS
             });
             if near {
@@ -274,7 +315,7 @@ impl AaScene {
                 }
             }
         }
-        let tips = crack_tips(self.beta_deg);
+        let tips = crack_tips(self.beta_deg).map(|x| place.map(x));
         let crack_bonds = insert_crack(
             lat,
             &mut state.bonds,
@@ -295,24 +336,145 @@ impl AaScene {
             crack_bonds,
             pins,
             tips,
+            holes,
+            axis,
+            orientation: self.orientation,
         })
     }
 }
 
+/// Where the plate's points sit on the lattice.
+struct Placement {
+    orientation: Orientation,
+    /// Plate side in cells [-].
+    cells: usize,
+    /// Lattice spacing [m].
+    spacing: f64,
+    /// Cells along each side of the lattice box [-].
+    box_cells: usize,
+}
+
+impl Placement {
+    fn new(orientation: Orientation, cells: usize, spacing: f64) -> Self {
+        let box_cells = match orientation {
+            Orientation::EdgesOnAxes => cells,
+            Orientation::LoadOnAxis => {
+                // the turned plate's diagonal, plus a cell; even, so that
+                // the box centre is a cell corner
+                let n = (cells as f64 * std::f64::consts::SQRT_2).ceil() as usize + 1;
+                n + n % 2
+            }
+        };
+        Self {
+            orientation,
+            cells,
+            spacing,
+            box_cells,
+        }
+    }
+
+    /// Rotation angle of the plate on the lattice [rad].
+    fn angle(&self) -> f64 {
+        match self.orientation {
+            Orientation::EdgesOnAxes => 0.0,
+            Orientation::LoadOnAxis => std::f64::consts::FRAC_PI_4,
+        }
+    }
+
+    /// Plate point [m] to lattice point [m]: turned about the plate's
+    /// centre, which goes to the box centre.
+    fn map(&self, x: [f64; 2]) -> [f64; 2] {
+        if self.orientation == Orientation::EdgesOnAxes {
+            return x;
+        }
+        let (c, h) = (0.5 * WIDTH, 0.5 * self.box_cells as f64 * self.spacing);
+        let r = rotate([x[0] - c, x[1] - c], self.angle());
+        [r[0] + h, r[1] + h]
+    }
+
+    /// Whether lattice point `x` [m] lies inside the plate.
+    fn inside(&self, x: [f64; 2]) -> bool {
+        let (c, h) = (0.5 * WIDTH, 0.5 * self.box_cells as f64 * self.spacing);
+        let r = rotate([x[0] - h, x[1] - h], -self.angle());
+        let (u, v) = (r[0] + c, r[1] + c);
+        u > 0.0 && u < WIDTH && v > 0.0 && v < WIDTH
+    }
+
+    /// Loading axis in lattice coordinates (unit vector).
+    fn axis(&self) -> [f64; 2] {
+        match self.orientation {
+            Orientation::EdgesOnAxes => LOAD_AXIS,
+            Orientation::LoadOnAxis => [0.0, 1.0],
+        }
+    }
+
+    /// The lattice: the box, less, row by row, the cells outside the
+    /// turned plate (the plate is convex, so each row keeps one run).
+    fn spec(&self) -> LatticeSpec<2> {
+        let (a, nb) = (self.spacing, self.box_cells);
+        let mut spec = LatticeSpec::boxed(a, [nb, nb]);
+        if self.orientation == Orientation::EdgesOnAxes {
+            debug_assert_eq!(nb, self.cells);
+            return spec;
+        }
+        let lbox = nb as f64 * a;
+        for j in 0..nb {
+            let y = (j as f64 + 0.5) * a;
+            let kept: Vec<usize> = (0..nb)
+                .filter(|&i| self.inside([(i as f64 + 0.5) * a, y]))
+                .collect();
+            let (lo, hi) = match (kept.first(), kept.last()) {
+                (Some(&f), Some(&l)) => (f as f64 * a, (l + 1) as f64 * a),
+                _ => (lbox, lbox),
+            };
+            // a box a half spacing high about the row's centres
+            let (y0, y1) = (j as f64 * a + 0.25 * a, (j + 1) as f64 * a - 0.25 * a);
+            if lo > 0.0 {
+                spec = spec.remove(Shape::Box {
+                    min: [0.0, y0],
+                    max: [lo, y1],
+                });
+            }
+            if hi < lbox {
+                spec = spec.remove(Shape::Box {
+                    min: [hi, y0],
+                    max: [lbox, y1],
+                });
+            }
+        }
+        spec
+    }
+}
+
+/// `p` turned counter-clockwise by `phi` [rad].
+fn rotate(p: [f64; 2], phi: f64) -> [f64; 2] {
+    let (s, c) = phi.sin_cos();
+    [c * p[0] - s * p[1], s * p[0] + c * p[1]]
+}
+
 impl AaPlate {
-    /// Pin load [N] from the loading driver's reaction `R` [N]: the driver
-    /// projects on the driven components (rate `r / sqrt 2` each, reference
-    /// rate `r / sqrt 2`), so `R = sqrt 2` times the sum of both pin forces
-    /// along their drive directions, `2 P`.
-    pub fn pin_load(reaction: f64) -> f64 {
-        reaction / (2.0 * std::f64::consts::SQRT_2)
+    /// Pin load `P` [N] from the loading driver's reaction `R` [N]. The
+    /// driver sums the forces on the driven components weighted by their
+    /// rate over its reference rate, the largest component's: with the
+    /// edges on the lattice axes both components move at `rate / sqrt 2`,
+    /// so `R = sqrt 2` times the sum of both pin forces along `e_L`,
+    /// `2 sqrt 2 P`; with the load on the y axis `R = 2 P`.
+    pub fn pin_load(&self, reaction: f64) -> f64 {
+        match self.orientation {
+            Orientation::EdgesOnAxes => reaction / (2.0 * std::f64::consts::SQRT_2),
+            Orientation::LoadOnAxis => 0.5 * reaction,
+        }
     }
 
     /// Pin displacement along the loading axis [m] from the driver's
-    /// applied displacement `delta` [m] (the largest component, `1/sqrt 2`
-    /// of the axial one).
-    pub fn pin_displacement(delta: f64) -> f64 {
-        delta * std::f64::consts::SQRT_2
+    /// applied displacement `delta` [m] (its largest component: `1/sqrt 2`
+    /// of the axial one with the edges on the lattice axes, all of it with
+    /// the load on the y axis).
+    pub fn pin_displacement(&self, delta: f64) -> f64 {
+        match self.orientation {
+            Orientation::EdgesOnAxes => delta * std::f64::consts::SQRT_2,
+            Orientation::LoadOnAxis => delta,
+        }
     }
 }
 
@@ -321,8 +483,8 @@ pub fn choices() -> Vec<Choice> {
     vec![
         Choice {
             name: "loading axis",
-            value: "the plate's diagonal from the lower-left to the upper-right corner, e_L = (1, 1)/sqrt 2; the lattice is aligned with the plate's edges".into(),
-            why: "a diagonally loaded square plate on the paper's 150 x 150 square lattice: the paper's 'y direction' is read as the loading axis of Fig. 15 (missing), which draws the loaded diagonal vertical",
+            value: "the plate's diagonal from the lower-left to the upper-right corner, e_L = (1, 1)/sqrt 2; the lattice is aligned with the plate's edges (Orientation::EdgesOnAxes)".into(),
+            why: "a diagonally loaded square plate on the paper's 150 x 150 square lattice: the paper's 'y direction' is read as the loading axis of Fig. 15 (missing), which draws the loaded diagonal vertical. The other reading, the same plate turned so that the load runs along the lattice's y axis (Orientation::LoadOnAxis, a diamond with staircase edges), is measured beside it by the aa_probe example (analysis.md): the cracks follow the lattice rows, so the orientation moves the angles",
         },
         Choice {
             name: "holes",

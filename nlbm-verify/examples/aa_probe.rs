@@ -8,10 +8,11 @@
 //! - `CELLS`: lattice cells along the plate's side (40 quick, 75 standard);
 //! - `ORIENT`: `diag` is the `aa-plate` case itself (lattice along the
 //!   plate's edges, load along the lattice diagonal, built by
-//!   `AaScene::build`); `axis` is the same physical plate at the same
-//!   spacing turned by +45 deg on the lattice, so that the loading axis is
-//!   the lattice's y axis (a diamond cut from a larger box: its edges are
-//!   staircases, far from the pre-crack's tips);
+//!   `AaScene::build`); `axis` is `Orientation::LoadOnAxis`, the same
+//!   physical plate at the same spacing turned by +45 deg on the lattice,
+//!   so that the loading axis is the lattice's y axis (a diamond cut from
+//!   a larger box: its edges are staircases, far from the pre-crack's
+//!   tips);
 //! - `SCHEME`: `step` (one ADR step per increment at `RATE_FACTOR` x the
 //!   paper's 1.7e-9 m/step, default 10, the gated runs' rate) or `qs`
 //!   (relaxed to 1e-4 after every increment of 2 % of the elastic
@@ -28,160 +29,33 @@
 //! (`x_mm,y_mm,damage`); `AA_PROBE_MAX_STEPS=N` caps each relaxation
 //! (default 500,000 ADR steps).
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
-use nlbm_cases::aa_plate::{self, AaPlate, AaScene};
+use nlbm_cases::aa_plate::{self, AaPlate, AaScene, Orientation};
 use nlbm_core::failure::max_bond_energy;
 use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::LoadingReport;
 use nlbm_verify::crack_trace::trace;
-use std::f64::consts::SQRT_2;
 use std::time::Instant;
 
 /// A plate ready to load, in either orientation.
 struct Probe {
     plate: AaPlate,
-    /// Loading axis (unit) in lattice coordinates.
-    axis: [f64; 2],
-    /// Hole centres in lattice coordinates [m].
-    holes: [[f64; 2]; 2],
-    /// Pin load [N] from the driver's reaction [N].
-    load_of: fn(f64) -> f64,
 }
 
-fn rot(p: [f64; 2], phi: f64) -> [f64; 2] {
-    let (s, c) = phi.sin_cos();
-    [c * p[0] - s * p[1], s * p[0] + c * p[1]]
-}
-
-/// The `aa-plate` scene turned by +45 deg on the lattice: the same plate,
-/// holes, pins, crack and protected zones as `AaScene::build`, with every
-/// point `X` of the case's plate mapped to `Rot45 (X - c) + c'`.
-fn rotated(scene: &AaScene) -> Probe {
-    let a = scene.spacing();
-    let w = aa_plate::WIDTH;
-    let phi = std::f64::consts::FRAC_PI_4;
-    // even, so that the centre is a cell corner as in the case
-    let mut nb = (scene.cells as f64 * SQRT_2).ceil() as usize + 1;
-    nb += nb % 2;
-    let lbox = nb as f64 * a;
-    let cc = [0.5 * lbox, 0.5 * lbox];
-    let map = |x: [f64; 2]| {
-        let r = rot([x[0] - 0.5 * w, x[1] - 0.5 * w], phi);
-        [r[0] + cc[0], r[1] + cc[1]]
-    };
-    let inside = |x: [f64; 2]| {
-        let r = rot([x[0] - cc[0], x[1] - cc[1]], -phi);
-        let (u, v) = (r[0] + 0.5 * w, r[1] + 0.5 * w);
-        u > 0.0 && u < w && v > 0.0 && v < w
-    };
-    let mut spec = LatticeSpec::boxed(a, [nb, nb]);
-    for j in 0..nb {
-        let y = (j as f64 + 0.5) * a;
-        let kept: Vec<usize> = (0..nb)
-            .filter(|&i| inside([(i as f64 + 0.5) * a, y]))
-            .collect();
-        let (lo, hi) = match (kept.first(), kept.last()) {
-            (Some(&f), Some(&l)) => (f as f64 * a, (l + 1) as f64 * a),
-            _ => (lbox, lbox),
-        };
-        let (y0, y1) = (j as f64 * a + 0.25 * a, (j + 1) as f64 * a - 0.25 * a);
-        if lo > 0.0 {
-            spec = spec.remove(Shape::Box {
-                min: [0.0, y0],
-                max: [lo, y1],
-            });
-        }
-        if hi < lbox {
-            spec = spec.remove(Shape::Box {
-                min: [hi, y0],
-                max: [lbox, y1],
-            });
-        }
-    }
-    let lattice = Lattice::new(&spec).unwrap();
-    let elastic = Elastic {
-        youngs_modulus: aa_plate::YOUNGS_MODULUS,
-        poisson_ratio: aa_plate::POISSON_RATIO,
-        density: aa_plate::DENSITY,
-    };
-    let section = Section::PlaneStress {
-        thickness: aa_plate::THICKNESS,
-    };
-    let k = calibrate::<2>(&elastic, section, a, BondModel::Nlbm).unwrap();
-    let model = Model::new(lattice, k);
-    let lat = &model.lattice;
-    let holes = aa_plate::hole_centres().map(map);
-    let axis = [0.0, 1.0];
-    let mut bc = Boundary::new(lat);
-    let r = 0.5 * aa_plate::HOLE_DIAMETER;
-    let mut pins: [Vec<usize>; 2] = [Vec::new(), Vec::new()];
-    for (side, (c, sign)) in holes.iter().zip([-1.0, 1.0]).enumerate() {
-        pins[side] = (0..lat.len())
-            .filter(|&i| {
-                let x = lat.position(i);
-                (x[0] - c[0]).powi(2) + (x[1] - c[1]).powi(2) < r * r
-            })
-            .collect();
-        for &i in &pins[side] {
-            let sel = Selection::Nearest(lat.position(i));
-            for d in 0..2 {
-                bc.prescribe(lat, &sel, d, 0.0, sign * scene.rate * axis[d])
-                    .unwrap();
-            }
-        }
-    }
-    let mut state = State::new(&model);
-    let pr = aa_plate::PROTECT_RADIUS;
-    for i in 0..lat.len() {
-        let x = lat.position(i);
-        if holes
-            .iter()
-            .any(|c| (x[0] - c[0]).powi(2) + (x[1] - c[1]).powi(2) < pr * pr)
-        {
-            for k in 0..8 {
-                state.bonds.make_unbreakable(lat, i, k);
-            }
-        }
-    }
-    let tips = aa_plate::crack_tips(scene.beta_deg).map(map);
-    let crack_bonds = insert_crack(
-        lat,
-        &mut state.bonds,
-        &Crack::Segment {
-            start: tips[1],
-            end: tips[0],
-        },
-    )
-    .unwrap();
-    let failure = Failure::new(scene.critical_energy().unwrap()).unwrap();
-    Probe {
-        plate: AaPlate {
-            model,
-            bc,
-            state,
-            failure,
-            section,
-            elastic,
-            crack_bonds,
-            pins,
-            tips,
-        },
-        axis,
-        holes,
-        // one driven component per pin particle at the reference rate
-        load_of: |r| 0.5 * r,
-    }
-}
-
+/// The case's plate (`diag`) or the same plate turned on the lattice
+/// (`axis`), both built by `AaScene::build`.
 fn build(scene: &AaScene, orient: &str) -> Probe {
-    match orient {
-        "diag" => Probe {
-            plate: scene.build().unwrap(),
-            axis: aa_plate::LOAD_AXIS,
-            holes: aa_plate::hole_centres(),
-            load_of: AaPlate::pin_load,
-        },
-        "axis" => rotated(scene),
+    let orientation = match orient {
+        "diag" => Orientation::EdgesOnAxes,
+        "axis" => Orientation::LoadOnAxis,
         o => panic!("ORIENT must be diag or axis, not {o}"),
+    };
+    Probe {
+        plate: AaScene {
+            orientation,
+            ..*scene
+        }
+        .build()
+        .unwrap(),
     }
 }
 
@@ -267,6 +141,7 @@ fn main() {
         cells,
         beta_deg: beta,
         rate: step_rate,
+        orientation: Orientation::EdgesOnAxes,
     };
     let rate = if qs {
         let mut p = build(&probe_scene, orient);
@@ -341,14 +216,14 @@ fn main() {
     let axial = |inc: usize| (n0 + inc as f64) * rate;
     println!(
         "peak pin load {:.3} kN at {:.4} mm (first break elastic {:.4} mm); broken {} bonds; pre-crack {} bonds",
-        (p.load_of)(r.peak_reaction) * 1e-3,
+        p.plate.pin_load(r.peak_reaction) * 1e-3,
         axial(peak.increment) * 1e3,
         first_break * 1e3,
         r.breakages.len(),
         p.plate.crack_bonds
     );
     let damage: Vec<f64> = (0..m.len()).map(|i| p.plate.state.damage(m, i)).collect();
-    let holes = p.holes;
+    let holes = p.plate.holes;
     let excl = move |x: [f64; 2]| {
         holes.iter().any(|c| {
             ((x[0] - c[0]).powi(2) + (x[1] - c[1]).powi(2)).sqrt() < aa_plate::PROTECT_RADIUS
@@ -362,13 +237,13 @@ fn main() {
             let init8 = t.initiation_angle(8.0 * a);
             let fin = t
                 .final_direction(8.0 * a)
-                .map_or(f64::NAN, |d| angle_to_axis(d, p.axis));
+                .map_or(f64::NAN, |d| angle_to_axis(d, p.plate.axis));
             // the stretch before the last 8 spacings: the path's end
             // without its last turn at the free edge
             let total = t.length();
             let fin2 = t
                 .direction(total - 16.0 * a, total - 8.0 * a)
-                .map_or(f64::NAN, |d| angle_to_axis(d, p.axis));
+                .map_or(f64::NAN, |d| angle_to_axis(d, p.plate.axis));
             line += &format!(
                 "  tip {}: init(2-4) {init4:6.1} init(4-8) {init8:6.1} final-to-axis {fin:5.1} (8-16 before the end {fin2:5.1}) length {:5.1} mm",
                 k + 1,

@@ -130,8 +130,10 @@ struct Measured {
     stop: String,
 }
 
-fn near_pin(x: [f64; 2]) -> bool {
-    aa_plate::hole_centres()
+/// Whether `x` [m] lies in one of the plate's unbreakable pin zones.
+fn near_pin(plate: &AaPlate, x: [f64; 2]) -> bool {
+    plate
+        .holes
         .iter()
         .any(|c| ((x[0] - c[0]).powi(2) + (x[1] - c[1]).powi(2)).sqrt() < aa_plate::PROTECT_RADIUS)
 }
@@ -197,11 +199,11 @@ fn measure(
             aa_plate::DAMAGE_THRESHOLD,
             plate.tips,
             plate.tips[k],
-            &near_pin,
+            &|x| near_pin(plate, x),
         )
     };
     let traces = [tr(0), tr(1)];
-    let e = aa_plate::LOAD_AXIS;
+    let e = plate.axis;
     let initiation = [0, 1].map(|k| traces[k].initiation_angle(INITIATION_SPACINGS * a));
     let final_to_axis = [0, 1].map(|k| {
         traces[k]
@@ -230,7 +232,7 @@ fn measure(
         f64::NAN
     };
     Measured {
-        peak_load: AaPlate::pin_load(r.peak_reaction),
+        peak_load: plate.pin_load(r.peak_reaction),
         peak_displacement: peak.map_or(f64::NAN, |h| (preload + h.increment as f64) * rate),
         first_break,
         traces,
@@ -246,14 +248,14 @@ fn measure(
 /// The history table: pin displacement along the loading axis, counting
 /// the `preload` increments of the scaled elastic start at `rate` [m/step],
 /// and the pin load.
-fn aa_history(name: &str, r: &LoadingReport<2>, rate: f64, preload: f64) -> Table {
+fn aa_history(name: &str, plate: &AaPlate, r: &LoadingReport<2>, rate: f64, preload: f64) -> Table {
     history_table(
         name,
         r,
         ("pin_displacement_mm", &|h| {
             (preload + h.increment as f64) * rate
         }),
-        ("load_kN", &AaPlate::pin_load),
+        ("load_kN", &|reaction| plate.pin_load(reaction)),
     )
 }
 
@@ -300,6 +302,7 @@ fn run_one(
         cells,
         beta_deg: beta,
         rate: step_rate,
+        orientation: aa_plate::Orientation::EdgesOnAxes,
     };
     let rate = if scheme == Scheme::QuasiStatic {
         // the increment follows the elastic first-break displacement
@@ -427,6 +430,7 @@ impl VerifyCase for AaPlateCase {
             let b = label(beta);
             ctx.table(&aa_history(
                 &format!("load_beta{b}"),
+                &run.plate,
                 &run.report,
                 run.rate,
                 run.preload,
@@ -460,7 +464,7 @@ impl VerifyCase for AaPlateCase {
                     .iter()
                     .rev()
                     .find(|h| h.increment <= inc)
-                    .map_or(f64::NAN, |h| AaPlate::pin_load(h.reaction) * 1e-3)
+                    .map_or(f64::NAN, |h| run.plate.pin_load(h.reaction) * 1e-3)
             };
             ctx.figure(Figure::Maps {
                 file: format!("{c}/fig16_damage_beta{b}.png"),
@@ -693,7 +697,7 @@ impl VerifyCase for AaPlateCase {
                     },
                     label(beta)
                 );
-                ctx.table(&aa_history(&name, &r.report, r.rate, r.preload))?;
+                ctx.table(&aa_history(&name, &r.plate, &r.report, r.rate, r.preload))?;
                 rate_series.push(Series {
                     table: format!("{c}/{name}.csv"),
                     x: "pin_displacement_mm".into(),

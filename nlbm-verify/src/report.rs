@@ -79,8 +79,15 @@ pub fn render(dir: &Path) -> Result<(), String> {
         let _ = writeln!(md, "## {} (`{}`)\n", c.title, c.name);
         let _ = writeln!(
             md,
-            "{} · case wall time {:.1} s · commit `{}`\n",
-            c.paper, c.wall_seconds, c.commit
+            "{} · case wall time {:.1} s · commit `{}`{}\n",
+            c.paper,
+            c.wall_seconds,
+            c.commit,
+            if c.machine.is_empty() {
+                String::new()
+            } else {
+                format!(" · {}", c.machine)
+            }
         );
         if !c.choices.is_empty() {
             let _ = writeln!(md, "### Choices where the paper is silent\n");
@@ -185,6 +192,7 @@ mod tests {
             notes: vec![format!("note of {name}")],
             wall_seconds: 1.0,
             commit: "test".into(),
+            machine: String::new(),
         }
     }
 

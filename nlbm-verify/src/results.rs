@@ -59,6 +59,11 @@ pub struct CaseResult {
     /// case can mix commits).
     #[serde(default)]
     pub commit: String,
+    /// CPU and core count of the machine that ran this case ([`machine`]);
+    /// empty in results written before it was recorded per case, whose
+    /// machine is the file's.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub machine: String,
 }
 
 /// A [`Choice`] as stored.
@@ -94,7 +99,8 @@ pub struct Results {
     pub fidelity: String,
     /// Rayon threads.
     pub threads: usize,
-    /// CPU and core count of the machine.
+    /// CPU and core count of the machine; several, `; `-separated, when
+    /// the cases of an updated report ran on different machines.
     pub machine: String,
     /// Cases, in run order.
     pub cases: Vec<CaseResult>,

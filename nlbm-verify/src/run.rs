@@ -97,6 +97,7 @@ impl<'a> Context<'a> {
                 notes: Vec::new(),
                 wall_seconds: 0.0,
                 commit: commit(),
+                machine: machine(),
             },
         }
     }
@@ -442,7 +443,13 @@ pub fn verify(opts: &VerifyOptions, progress: &Progress) -> Result<Results, Stri
                 if let Some(c) = results.iter().find(|c| c.name == case.name()) {
                     merged.push(c.clone());
                 } else if let Some(c) = old.cases.iter().find(|c| c.name == case.name()) {
-                    merged.push(c.clone());
+                    let mut c = c.clone();
+                    // a case kept from a file written before machines were
+                    // recorded per case ran on that file's machine
+                    if c.machine.is_empty() {
+                        c.machine.clone_from(&old.machine);
+                    }
+                    merged.push(c);
                 }
             }
             results = merged;
@@ -450,11 +457,15 @@ pub fn verify(opts: &VerifyOptions, progress: &Progress) -> Result<Results, Stri
     }
     let passed = results.iter().all(|c| c.checks.iter().all(|k| k.passed));
     // a report updated case by case: its time is the sum of its cases', its
-    // commit every commit that ran one of them
+    // commit and machine every commit and machine that ran one of them
     let mut commits: Vec<String> = Vec::new();
+    let mut machines: Vec<String> = Vec::new();
     for c in &results {
         if !commits.contains(&c.commit) {
             commits.push(c.commit.clone());
+        }
+        if !c.machine.is_empty() && !machines.contains(&c.machine) {
+            machines.push(c.machine.clone());
         }
     }
     let wall = if opts.update {
@@ -471,7 +482,11 @@ pub fn verify(opts: &VerifyOptions, progress: &Progress) -> Result<Results, Stri
         },
         fidelity: opts.fidelity.name().into(),
         threads: rayon::current_num_threads(),
-        machine: machine(),
+        machine: if machines.is_empty() {
+            machine()
+        } else {
+            machines.join("; ")
+        },
         cases: results,
         passed,
         wall_seconds: wall,

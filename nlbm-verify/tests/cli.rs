@@ -1,8 +1,9 @@
 //! The `nlbm` command: usage errors of `verify` and `render` (exit code 2 and
 //! a message that says what is allowed), and `nlbm stability`: exit codes 0
 //! stable / 1 unstable / 2 bad usage, a known stable and a known unstable
-//! point (model notes, "Stability"), the sweep's files, and usage messages
-//! that name the flag, the value and the range.
+//! point (model notes, "Stability"), the sweep's files, usage messages
+//! that name the flag, the value and the range, and `verify --update`
+//! keeping the machine each case ran on.
 
 use std::process::Command;
 
@@ -200,5 +201,49 @@ fn a_sweep_writes_a_table_and_a_plot_per_form() {
         .map(|l| l.split(',').nth(4).unwrap_or(""))
         .collect();
     assert_eq!(stable, ["-1e0", "-1e0", "1e0", "1e0"], "{csv}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn an_updated_report_keeps_the_machine_of_each_case() {
+    // a results file from before machines were recorded per case: its one
+    // case ran on the file's machine
+    let dir = std::env::temp_dir().join(format!("nlbm-cli-update-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let old = format!(
+        r#"{{"schema_version": {}, "commit": "old", "fidelity": "quick", "threads": 1,
+        "machine": "Old CPU, 1 cores", "passed": true, "wall_seconds": 1.0,
+        "cases": [{{"name": "sen-plate", "title": "t", "paper": "p", "choices": [], "runs": [],
+        "checks": [], "tables": [], "figures": [], "vtk": [], "notes": [], "wall_seconds": 1.0,
+        "commit": "old"}}]}}"#,
+        nlbm_verify::results::SCHEMA_VERSION
+    );
+    std::fs::write(dir.join("results.json"), old).unwrap();
+    let (code, text) = nlbm(&[
+        "verify",
+        "--case",
+        "stability",
+        "--update",
+        "--quiet",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{text}");
+    let r: nlbm_verify::results::Results =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap();
+    let kept = r.cases.iter().find(|c| c.name == "sen-plate").unwrap();
+    let new = r.cases.iter().find(|c| c.name == "stability").unwrap();
+    assert_eq!(kept.machine, "Old CPU, 1 cores");
+    assert_eq!(new.machine, nlbm_verify::results::machine());
+    // in report order: the registry's (sen-plate before stability)
+    assert_eq!(
+        r.machine,
+        format!("Old CPU, 1 cores; {}", nlbm_verify::results::machine())
+    );
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(
+        report.contains("commit `old` · Old CPU, 1 cores"),
+        "{report}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -119,6 +119,24 @@ pub enum Orientation {
     LoadOnAxis,
 }
 
+impl Orientation {
+    /// Loading axis `e_L` in lattice coordinates (unit vector).
+    pub fn load_axis(self) -> [f64; 2] {
+        match self {
+            Self::EdgesOnAxes => LOAD_AXIS,
+            Self::LoadOnAxis => [0.0, 1.0],
+        }
+    }
+
+    /// Angle of the plate on the lattice [rad].
+    fn angle(self) -> f64 {
+        match self {
+            Self::EdgesOnAxes => 0.0,
+            Self::LoadOnAxis => std::f64::consts::FRAC_PI_4,
+        }
+    }
+}
+
 /// Plane-stress fracture toughness `K_Ic = sqrt(Gc E)` [Pa sqrt(m)].
 pub fn toughness() -> f64 {
     (FRACTURE_ENERGY * YOUNGS_MODULUS).sqrt()
@@ -194,9 +212,6 @@ pub struct AaPlate {
     pub tips: [[f64; 2]; 2],
     /// Hole centres [m] ([`hole_centres`], in lattice coordinates).
     pub holes: [[f64; 2]; 2],
-    /// Loading axis `e_L` in lattice coordinates (unit vector): the
-    /// upper-right pin moves along `+e_L`.
-    pub axis: [f64; 2],
     /// How the plate sits on the lattice.
     pub orientation: Orientation,
 }
@@ -278,7 +293,7 @@ impl AaScene {
         let mut bc = Boundary::new(lat);
         let r = 0.5 * HOLE_DIAMETER;
         let holes = hole_centres().map(|x| place.map(x));
-        let axis = place.axis();
+        let axis = self.orientation.load_axis();
         let mut pins: [Vec<usize>; 2] = [Vec::new(), Vec::new()];
         for (side, (c, sign)) in holes.iter().zip([-1.0, 1.0]).enumerate() {
             pins[side] = (0..lat.len())
@@ -337,7 +352,6 @@ impl AaScene {
             pins,
             tips,
             holes,
-            axis,
             orientation: self.orientation,
         })
     }
@@ -346,8 +360,6 @@ impl AaScene {
 /// Where the plate's points sit on the lattice.
 struct Placement {
     orientation: Orientation,
-    /// Plate side in cells [-].
-    cells: usize,
     /// Lattice spacing [m].
     spacing: f64,
     /// Cells along each side of the lattice box [-].
@@ -367,17 +379,8 @@ impl Placement {
         };
         Self {
             orientation,
-            cells,
             spacing,
             box_cells,
-        }
-    }
-
-    /// Rotation angle of the plate on the lattice [rad].
-    fn angle(&self) -> f64 {
-        match self.orientation {
-            Orientation::EdgesOnAxes => 0.0,
-            Orientation::LoadOnAxis => std::f64::consts::FRAC_PI_4,
         }
     }
 
@@ -388,24 +391,16 @@ impl Placement {
             return x;
         }
         let (c, h) = (0.5 * WIDTH, 0.5 * self.box_cells as f64 * self.spacing);
-        let r = rotate([x[0] - c, x[1] - c], self.angle());
+        let r = rotate([x[0] - c, x[1] - c], self.orientation.angle());
         [r[0] + h, r[1] + h]
     }
 
     /// Whether lattice point `x` [m] lies inside the plate.
     fn inside(&self, x: [f64; 2]) -> bool {
         let (c, h) = (0.5 * WIDTH, 0.5 * self.box_cells as f64 * self.spacing);
-        let r = rotate([x[0] - h, x[1] - h], -self.angle());
+        let r = rotate([x[0] - h, x[1] - h], -self.orientation.angle());
         let (u, v) = (r[0] + c, r[1] + c);
         u > 0.0 && u < WIDTH && v > 0.0 && v < WIDTH
-    }
-
-    /// Loading axis in lattice coordinates (unit vector).
-    fn axis(&self) -> [f64; 2] {
-        match self.orientation {
-            Orientation::EdgesOnAxes => LOAD_AXIS,
-            Orientation::LoadOnAxis => [0.0, 1.0],
-        }
     }
 
     /// The lattice: the box, less, row by row, the cells outside the
@@ -414,7 +409,6 @@ impl Placement {
         let (a, nb) = (self.spacing, self.box_cells);
         let mut spec = LatticeSpec::boxed(a, [nb, nb]);
         if self.orientation == Orientation::EdgesOnAxes {
-            debug_assert_eq!(nb, self.cells);
             return spec;
         }
         let lbox = nb as f64 * a;
@@ -453,6 +447,12 @@ fn rotate(p: [f64; 2], phi: f64) -> [f64; 2] {
 }
 
 impl AaPlate {
+    /// Loading axis `e_L` in lattice coordinates (unit vector): the
+    /// upper-right pin moves along `+e_L`.
+    pub fn axis(&self) -> [f64; 2] {
+        self.orientation.load_axis()
+    }
+
     /// Pin load `P` [N] from the loading driver's reaction `R` [N]. The
     /// driver sums the forces on the driven components weighted by their
     /// rate over its reference rate, the largest component's: with the

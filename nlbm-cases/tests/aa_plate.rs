@@ -77,8 +77,8 @@ fn the_turned_plate_is_the_case_turned_by_45_degrees() {
     let beta = 30.0;
     let d = scene(40, beta, Orientation::EdgesOnAxes).build().unwrap();
     let t = scene(40, beta, Orientation::LoadOnAxis).build().unwrap();
-    assert_eq!(d.axis, aa_plate::LOAD_AXIS);
-    assert_eq!(t.axis, [0.0, 1.0]);
+    assert_eq!(d.axis(), aa_plate::LOAD_AXIS);
+    assert_eq!(t.axis(), [0.0, 1.0]);
     assert_eq!(d.holes, aa_plate::hole_centres());
     assert_eq!(d.tips, aa_plate::crack_tips(beta));
     // holes and tips map back onto the case's (plate) points
@@ -140,7 +140,7 @@ fn pin_loads(cells: usize, orientation: Orientation, delta: f64) -> (f64, f64, f
     for (pin, sign) in p.pins.iter().zip([-1.0, 1.0]) {
         for &i in pin {
             let f = p.state.force[i];
-            by_force -= 0.5 * sign * v * (f[0] * p.axis[0] + f[1] * p.axis[1]);
+            by_force -= 0.5 * sign * v * (f[0] * p.axis()[0] + f[1] * p.axis()[1]);
         }
     }
     (

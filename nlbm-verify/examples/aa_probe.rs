@@ -36,49 +36,42 @@ use nlbm_core::solver::loading::LoadingReport;
 use nlbm_verify::crack_trace::trace;
 use std::time::Instant;
 
-/// A plate ready to load, in either orientation.
-struct Probe {
-    plate: AaPlate,
-}
-
 /// The case's plate (`diag`) or the same plate turned on the lattice
 /// (`axis`), both built by `AaScene::build`.
-fn build(scene: &AaScene, orient: &str) -> Probe {
+fn build(scene: &AaScene, orient: &str) -> AaPlate {
     let orientation = match orient {
         "diag" => Orientation::EdgesOnAxes,
         "axis" => Orientation::LoadOnAxis,
         o => panic!("ORIENT must be diag or axis, not {o}"),
     };
-    Probe {
-        plate: AaScene {
-            orientation,
-            ..*scene
-        }
-        .build()
-        .unwrap(),
+    AaScene {
+        orientation,
+        ..*scene
     }
+    .build()
+    .unwrap()
 }
 
 /// Elastic first-break pin displacement along the axis [m] and the
 /// plate preloaded to `aa_plate::PRELOAD_FRACTION` of it (as the case).
-fn preload(p: &mut Probe, rate: f64) -> (f64, f64) {
+fn preload(p: &mut AaPlate, rate: f64) -> (f64, f64) {
     let unit_d = 1e-5;
     let n1 = unit_d / rate;
-    let mut bc = p.plate.bc.clone();
+    let mut bc = p.bc.clone();
     bc.advance(n1);
-    let mut unit = p.plate.state.clone();
-    direct::solve(&p.plate.model, &bc, &mut unit).unwrap();
-    unit.update_fields(&p.plate.model);
-    let (w1, _) = max_bond_energy(&p.plate.model, &unit, p.plate.failure.compression);
-    let factor = (p.plate.failure.critical_energy / w1).sqrt();
+    let mut unit = p.state.clone();
+    direct::solve(&p.model, &bc, &mut unit).unwrap();
+    unit.update_fields(&p.model);
+    let (w1, _) = max_bond_energy(&p.model, &unit, p.failure.compression);
+    let factor = (p.failure.critical_energy / w1).sqrt();
     let n0 = aa_plate::PRELOAD_FRACTION * factor * n1;
-    p.plate.bc.advance(n0);
+    p.bc.advance(n0);
     let s = n0 / n1;
-    for (u, v) in p.plate.state.u.iter_mut().zip(&unit.u) {
+    for (u, v) in p.state.u.iter_mut().zip(&unit.u) {
         *u = [v[0] * s, v[1] * s];
     }
-    p.plate.bc.impose(&mut p.plate.state.u);
-    p.plate.state.update_fields(&p.plate.model);
+    p.bc.impose(&mut p.state.u);
+    p.state.update_fields(&p.model);
     (unit_d * factor, n0)
 }
 
@@ -95,11 +88,11 @@ fn angle_to_axis(d: [f64; 2], e: [f64; 2]) -> f64 {
 /// the tip to the centroid of the midpoints of bonds broken by the load
 /// at distance 2-4 spacings from the tip, ahead of it (outward component
 /// > 0.5 spacing, so the pre-crack's neighbours do not count).
-fn bond_initiation(p: &Probe, r: &LoadingReport<2>, k: usize) -> f64 {
-    let lat = &p.plate.model.lattice;
+fn bond_initiation(p: &AaPlate, r: &LoadingReport<2>, k: usize) -> f64 {
+    let lat = &p.model.lattice;
     let a = lat.spacing();
-    let tip = p.plate.tips[k];
-    let other = p.plate.tips[1 - k];
+    let tip = p.tips[k];
+    let other = p.tips[1 - k];
     let len = ((tip[0] - other[0]).powi(2) + (tip[1] - other[1]).powi(2)).sqrt();
     let o = [(tip[0] - other[0]) / len, (tip[1] - other[1]) / len];
     let (mut sx, mut sy, mut m) = (0.0, 0.0, 0.0);
@@ -172,17 +165,16 @@ fn main() {
         snapshots: vec![],
     };
     let t = Instant::now();
-    let pl = &mut p.plate;
-    let r = loading::run(&pl.model, &mut pl.bc, &mut pl.state, &pl.failure, &params).unwrap();
+    let r = loading::run(&p.model, &mut p.bc, &mut p.state, &p.failure, &params).unwrap();
     let secs = t.elapsed().as_secs_f64();
-    let m = &p.plate.model;
+    let m = &p.model;
     let lat = &m.lattice;
     let a = lat.spacing();
     if matches!(r.stop, Stop::SolverFailed(_)) {
         // where the unbalanced force of the stalled relaxation sits
-        let pinned = |i: usize| p.plate.pins.iter().any(|v| v.contains(&i));
+        let pinned = |i: usize| p.pins.iter().any(|v| v.contains(&i));
         let mut idx: Vec<usize> = (0..m.len()).filter(|&i| !pinned(i)).collect();
-        let f = &p.plate.state.force;
+        let f = &p.state.force;
         let norm = |i: usize| (f[i][0] * f[i][0] + f[i][1] * f[i][1]).sqrt();
         idx.sort_by(|&x, &y| norm(y).total_cmp(&norm(x)));
         for &i in idx.iter().take(5) {
@@ -192,7 +184,7 @@ fn main() {
                 norm(i),
                 x[0] * 1e3,
                 x[1] * 1e3,
-                p.plate.state.bonds.intact()[i]
+                p.state.bonds.intact()[i]
             );
         }
     }
@@ -216,14 +208,14 @@ fn main() {
     let axial = |inc: usize| (n0 + inc as f64) * rate;
     println!(
         "peak pin load {:.3} kN at {:.4} mm (first break elastic {:.4} mm); broken {} bonds; pre-crack {} bonds",
-        p.plate.pin_load(r.peak_reaction) * 1e-3,
+        p.pin_load(r.peak_reaction) * 1e-3,
         axial(peak.increment) * 1e3,
         first_break * 1e3,
         r.breakages.len(),
-        p.plate.crack_bonds
+        p.crack_bonds
     );
-    let damage: Vec<f64> = (0..m.len()).map(|i| p.plate.state.damage(m, i)).collect();
-    let holes = p.plate.holes;
+    let damage: Vec<f64> = (0..m.len()).map(|i| p.state.damage(m, i)).collect();
+    let holes = p.holes;
     let excl = move |x: [f64; 2]| {
         holes.iter().any(|c| {
             ((x[0] - c[0]).powi(2) + (x[1] - c[1]).powi(2)).sqrt() < aa_plate::PROTECT_RADIUS
@@ -232,18 +224,18 @@ fn main() {
     for thr in [0.1, 0.2, aa_plate::DAMAGE_THRESHOLD, 0.45] {
         let mut line = format!("D > {thr:.2}:");
         for k in 0..2 {
-            let t = trace(lat, &damage, thr, p.plate.tips, p.plate.tips[k], &excl);
+            let t = trace(lat, &damage, thr, p.tips, p.tips[k], &excl);
             let init4 = t.initiation_angle(4.0 * a);
             let init8 = t.initiation_angle(8.0 * a);
             let fin = t
                 .final_direction(8.0 * a)
-                .map_or(f64::NAN, |d| angle_to_axis(d, p.plate.axis));
+                .map_or(f64::NAN, |d| angle_to_axis(d, p.axis()));
             // the stretch before the last 8 spacings: the path's end
             // without its last turn at the free edge
             let total = t.length();
             let fin2 = t
                 .direction(total - 16.0 * a, total - 8.0 * a)
-                .map_or(f64::NAN, |d| angle_to_axis(d, p.plate.axis));
+                .map_or(f64::NAN, |d| angle_to_axis(d, p.axis()));
             line += &format!(
                 "  tip {}: init(2-4) {init4:6.1} init(4-8) {init8:6.1} final-to-axis {fin:5.1} (8-16 before the end {fin2:5.1}) length {:5.1} mm",
                 k + 1,
@@ -306,7 +298,7 @@ fn main() {
             s.push(match lat.particle_at([gx, gy]) {
                 None => ' ',
                 Some(i) => {
-                    if p.plate.pins.iter().any(|v| v.contains(&i)) {
+                    if p.pins.iter().any(|v| v.contains(&i)) {
                         'o'
                     } else if damage[i] > 0.3 {
                         '#'

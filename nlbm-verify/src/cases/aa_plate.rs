@@ -203,7 +203,7 @@ fn measure(
         )
     };
     let traces = [tr(0), tr(1)];
-    let e = plate.axis;
+    let e = plate.axis();
     let initiation = [0, 1].map(|k| traces[k].initiation_angle(INITIATION_SPACINGS * a));
     let final_to_axis = [0, 1].map(|k| {
         traces[k]

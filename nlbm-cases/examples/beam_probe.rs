@@ -1,6 +1,6 @@
 //! One Jenq-Shah beam run outside the harness, for rate and resolution
 //! probes: `cargo run --release -p nlbm-cases --example beam_probe --
-//! CELLS_Z RATE_M_PER_STEP [qs] [OFFSET_M]`. Prints the peak load, the
+//! CELLS_Z RATE_M_PER_STEP [qs|events|step] [OFFSET_M]`. Prints the peak load, the
 //! failure angle (as the `jenq-shah-beam` case measures it), the path and
 //! an ASCII damage map of the mid-thickness slice.
 #![allow(missing_docs, clippy::unwrap_used)]
@@ -12,6 +12,7 @@ fn main() {
     let nz: usize = args[1].parse().unwrap();
     let rate: f64 = args[2].parse().unwrap();
     let qs = args.get(3).is_some_and(|s| s == "qs");
+    let events = args.get(3).is_some_and(|s| s == "events");
     let offset: f64 = args.get(4).map_or(NOTCH_OFFSET, |s| s.parse().unwrap());
     let s = BeamScene {
         cells_z: nz,
@@ -30,7 +31,9 @@ fn main() {
         b.supports_x
     );
     let p = LoadingParams {
-        scheme: if qs {
+        scheme: if events {
+            Scheme::Events
+        } else if qs {
             Scheme::QuasiStatic
         } else {
             Scheme::StepPerIncrement
@@ -44,6 +47,7 @@ fn main() {
         drop_fraction: DROP_FRACTION,
         record_every: 1,
         snapshots: vec![],
+        events: Default::default(),
     };
     let t = Instant::now();
     let r = loading::run(&b.model, &mut b.bc, &mut b.state, &b.failure, &p).unwrap();

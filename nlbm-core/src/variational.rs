@@ -73,27 +73,15 @@ where
             .intact()
             .iter()
             .map(|&mask| {
-                *lookup.entry(mask).or_insert_with(|| {
-                    let mut b = [[0.0; D]; D];
-                    for k in 0..stencil.len() {
-                        if mask >> k & 1 == 1 {
-                            let n = lat.normals()[k];
-                            let l2 = lat.lengths()[k].powi(2);
-                            for p in 0..D {
-                                for q in 0..D {
-                                    b[p][q] += l2 * n[p] * n[q];
-                                }
-                            }
+                *lookup
+                    .entry(mask)
+                    .or_insert_with(|| match projector_of(lat, mask) {
+                        None => u32::MAX,
+                        Some(p) => {
+                            projectors.push(p);
+                            (projectors.len() - 1) as u32
                         }
-                    }
-                    let p = mat_mul(&b, &pinv_sym(&b, PINV_TOL));
-                    if (0..D).all(|d| (p[d][d] - 1.0).abs() < 1e-8) {
-                        u32::MAX
-                    } else {
-                        projectors.push(p);
-                        (projectors.len() - 1) as u32
-                    }
-                })
+                    })
             })
             .collect();
         let n = model.len();
@@ -103,6 +91,22 @@ where
             kn,
             eps: vec![[[0.0; D]; D]; n],
             dual: vec![[[0.0; D]; D]; n],
+        }
+    }
+
+    /// Takes in the bonds broken since the kernel was built or last
+    /// refreshed: `particles` are those whose intact-bond mask changed (both
+    /// ends of every newly broken bond). Equal to a kernel built anew for
+    /// `bonds`, at a cost proportional to `particles.len()`.
+    pub fn refresh(&mut self, model: &Model<D>, bonds: &BondState<D>, particles: &[usize]) {
+        for &i in particles {
+            self.projector[i] = match projector_of(&model.lattice, bonds.intact()[i]) {
+                None => u32::MAX,
+                Some(p) => {
+                    self.projectors.push(p);
+                    (self.projectors.len() - 1) as u32
+                }
+            };
         }
     }
 
@@ -189,5 +193,31 @@ where
                 }
                 *fi = std::array::from_fn(|p| acc[p] * v);
             });
+    }
+}
+
+/// The projector `P = B B^+` onto the span of the bonds in `mask`, or
+/// `None` when they span space (`P = I`).
+fn projector_of<const D: usize>(lat: &crate::lattice::Lattice<D>, mask: u32) -> Option<Tensor<D>>
+where
+    Dim<D>: Space<D>,
+{
+    let mut b = [[0.0; D]; D];
+    for k in 0..<Dim<D> as Space<D>>::STENCIL.len() {
+        if mask >> k & 1 == 1 {
+            let n = lat.normals()[k];
+            let l2 = lat.lengths()[k].powi(2);
+            for p in 0..D {
+                for q in 0..D {
+                    b[p][q] += l2 * n[p] * n[q];
+                }
+            }
+        }
+    }
+    let p = mat_mul(&b, &pinv_sym(&b, PINV_TOL));
+    if (0..D).all(|d| (p[d][d] - 1.0).abs() < 1e-8) {
+        None
+    } else {
+        Some(p)
     }
 }

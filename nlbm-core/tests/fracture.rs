@@ -2,54 +2,13 @@
 
 #![allow(clippy::unwrap_used)] // test helpers: a failed unwrap is a failed test
 mod common;
+use common::specimens::*;
 use common::*;
 use nlbm_core::analysis::affine_gradient;
 use nlbm_core::crack::cut_bonds;
 use nlbm_core::failure::max_bond_energy;
 use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::LoadingReport;
-
-const A: f64 = 1e-3; // spacing [m]
-const H: f64 = 1e-3; // plate thickness [m]
-const GC: f64 = 10.0; // J/m^2
-const NU: f64 = 0.2;
-
-fn section_of<const D: usize>() -> Section {
-    if D == 3 {
-        Section::Solid
-    } else {
-        Section::PlaneStress { thickness: H }
-    }
-}
-
-/// Bar along x: `u_x = 0` on x_min, one pin against the lateral rigid
-/// motions, `u_x` driven at `rate` [m/increment] on x_max, laterals free.
-fn bar<const D: usize>(counts: [usize; D], rate: f64) -> (Model<D>, Boundary<D>)
-where
-    Dim<D>: Space<D>,
-{
-    let m = model(
-        &LatticeSpec::boxed(A, counts),
-        NU,
-        section_of::<D>(),
-        BondModel::Nlbm,
-    );
-    let lat = &m.lattice;
-    let ext: [f64; D] = std::array::from_fn(|d| counts[d] as f64 * A);
-    let mut bc = Boundary::new(lat);
-    bc.fix(lat, &Selection::Face(Face::min(0)), &[0]).unwrap();
-    let mid: [f64; D] = std::array::from_fn(|d| if d == 0 { 0.0 } else { ext[d] / 2.0 });
-    let lateral: Vec<usize> = (1..D).collect();
-    bc.fix(lat, &Selection::Nearest(mid), &lateral).unwrap();
-    if D == 3 {
-        let mut p = mid;
-        p[2] = ext[2];
-        bc.fix(lat, &Selection::Nearest(p), &[1]).unwrap();
-    }
-    bc.prescribe(lat, &Selection::Face(Face::max(0)), 0, 0.0, rate)
-        .unwrap();
-    (m, bc)
-}
 
 /// Hand value: the applied displacement at which the most loaded bond of a
 /// bar in uniform uniaxial stress reaches w0.
@@ -427,39 +386,6 @@ fn a_straight_crack_dissipates_half_of_gc_a() {
 }
 
 /// A small single-edge-notched plate pulled apart on its y faces.
-fn sen_plate(nx: usize, ny: usize, notch: usize, rate: f64) -> (Model<2>, Boundary<2>, State<2>) {
-    let m = model(
-        &LatticeSpec::boxed(A, [nx, ny]),
-        0.3,
-        section_of::<2>(),
-        BondModel::Nlbm,
-    );
-    let lat = &m.lattice;
-    let mut bc = Boundary::new(lat);
-    bc.prescribe(lat, &Selection::Face(Face::min(1)), 1, 0.0, -rate)
-        .unwrap();
-    bc.prescribe(lat, &Selection::Face(Face::max(1)), 1, 0.0, rate)
-        .unwrap();
-    bc.fix(lat, &Selection::Nearest([nx as f64 * A, 0.0]), &[0])
-        .unwrap();
-    let mut state = State::new(&m);
-    let y = (ny / 2) as f64 * A;
-    insert_crack(
-        lat,
-        &mut state.bonds,
-        &Crack::Segment {
-            start: [-A, y],
-            end: [notch as f64 * A, y],
-        },
-    )
-    .unwrap();
-    (m, bc, state)
-}
-
-fn sen_failure() -> Failure {
-    Failure::from_fracture_energy::<2>(GC, section_of::<2>(), A).unwrap()
-}
-
 #[test]
 fn broken_bonds_never_heal() {
     let (m, mut bc, mut state) = sen_plate(16, 12, 5, 5e-8);
@@ -534,6 +460,8 @@ fn thread_invariance(scheme: Scheme) {
             let (rate, increments, tol) = match scheme {
                 Scheme::StepPerIncrement => (2e-9, 3000, 1e-6),
                 Scheme::QuasiStatic => (1.5e-7, 30, 1e-5),
+                // the rate only names the loaded direction; the event limit
+                Scheme::Events => (1.0, 10_000, 1e-5),
             };
             let (m, mut bc, mut state) = sen_plate(36, 30, 12, rate);
             let mut p = quasi(increments, tol);
@@ -583,6 +511,11 @@ fn a_step_per_increment_fracture_run_is_bit_identical_on_one_and_two_threads() {
 #[test]
 fn a_quasi_static_fracture_run_is_bit_identical_on_one_and_two_threads() {
     thread_invariance(Scheme::QuasiStatic);
+}
+
+#[test]
+fn an_event_driven_fracture_run_is_bit_identical_on_one_and_two_threads() {
+    thread_invariance(Scheme::Events);
 }
 
 /// 30 % of the bonds of a block broken at random (seeded) while the

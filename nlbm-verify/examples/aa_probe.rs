@@ -163,6 +163,7 @@ fn main() {
         drop_fraction: aa_plate::DROP_FRACTION,
         record_every: if qs { 1 } else { 50 },
         snapshots: vec![],
+        events: Default::default(),
     };
     let t = Instant::now();
     let r = loading::run(&p.model, &mut p.bc, &mut p.state, &p.failure, &params).unwrap();

@@ -5,10 +5,14 @@
 
 use nlbm_core::failure::BrokenBond;
 use nlbm_core::solver::adr::AdrState;
-use nlbm_core::solver::loading::{Breakage, Checkpoint, HistoryRow, LoadingReport, Snapshot, Stop};
+use nlbm_core::solver::events::EventRow;
+use nlbm_core::solver::loading::{
+    Breakage, Checkpoint, EventCheckpoint, HistoryRow, LoadingReport, Snapshot, Stop,
+};
 
-/// File signature and format version (02: with the snapshots).
-const MAGIC: &[u8; 8] = b"NLBMCK02";
+/// File signature and format version (02: with the snapshots; 03: with
+/// the event-driven scheme's rows and state).
+const MAGIC: &[u8; 8] = b"NLBMCK03";
 
 struct W(Vec<u8>);
 
@@ -85,6 +89,18 @@ pub fn encode<const D: usize>(c: &Checkpoint<D>) -> Vec<u8> {
         w.f(h.stored_energy);
         w.f(h.dissipated_energy);
         w.f(h.residual);
+        match &h.event {
+            None => w.u(0),
+            Some(e) => {
+                w.u(1);
+                w.f(e.reaction_before);
+                w.u(e.broken_now);
+                w.u(usize::from(e.avalanche));
+                w.f(e.critical_displacement);
+                w.f(e.critical_reaction);
+                w.u(e.iterations);
+            }
+        }
     }
     w.u(r.breakages.len());
     for b in &r.breakages {
@@ -127,6 +143,15 @@ pub fn encode<const D: usize>(c: &Checkpoint<D>) -> Vec<u8> {
     }
     // 0: at the end of the increment; b + 1: during it, b breakages before
     w.u(c.in_progress.map_or(0, |b| b + 1));
+    match &c.events {
+        None => w.u(0),
+        Some(e) => {
+            w.u(1);
+            w.f(e.displacement);
+            w.fs(e.unit.iter().flatten().copied(), e.unit.len());
+            w.f(e.residual);
+        }
+    }
     w.0
 }
 
@@ -144,7 +169,10 @@ pub fn decode<const D: usize>(bytes: &[u8]) -> Result<Checkpoint<D>, String> {
         ));
     }
     if bytes.len() < 8 || &bytes[..8] != MAGIC {
-        return Err("not an nlbm checkpoint (signature NLBMCK02)".into());
+        return Err(format!(
+            "not an nlbm checkpoint (signature {})",
+            String::from_utf8_lossy(MAGIC)
+        ));
     }
     let mut r = Rd(&bytes[8..]);
     let d = r.u()?;
@@ -157,7 +185,7 @@ pub fn decode<const D: usize>(bytes: &[u8]) -> Result<Checkpoint<D>, String> {
     let steps = r.u()?;
     let peak_reaction = r.f()?;
     let dissipated_energy = r.f()?;
-    let nh = r.len(8)?;
+    let nh = r.len(9)?;
     let mut history = Vec::with_capacity(nh);
     for _ in 0..nh {
         history.push(HistoryRow {
@@ -169,6 +197,17 @@ pub fn decode<const D: usize>(bytes: &[u8]) -> Result<Checkpoint<D>, String> {
             stored_energy: r.f()?,
             dissipated_energy: r.f()?,
             residual: r.f()?,
+            event: match r.u()? {
+                0 => None,
+                _ => Some(EventRow {
+                    reaction_before: r.f()?,
+                    broken_now: r.u()?,
+                    avalanche: r.u()? != 0,
+                    critical_displacement: r.f()?,
+                    critical_reaction: r.f()?,
+                    iterations: r.u()?,
+                }),
+            },
         });
     }
     let nb = r.len(6)?;
@@ -228,6 +267,14 @@ pub fn decode<const D: usize>(bytes: &[u8]) -> Result<Checkpoint<D>, String> {
         broken.push((r.u()?, r.u()?));
     }
     let in_progress = r.u()?.checked_sub(1);
+    let events = match r.u()? {
+        0 => None,
+        _ => Some(EventCheckpoint {
+            displacement: r.f()?,
+            unit: r.vecs::<D>()?,
+            residual: r.f()?,
+        }),
+    };
     Ok(Checkpoint {
         increment,
         peak_norm,
@@ -240,6 +287,7 @@ pub fn decode<const D: usize>(bytes: &[u8]) -> Result<Checkpoint<D>, String> {
             history,
             snapshots,
             breakages,
+            timing: Default::default(),
         },
         adr: AdrState {
             lambda,
@@ -257,5 +305,6 @@ pub fn decode<const D: usize>(bytes: &[u8]) -> Result<Checkpoint<D>, String> {
         force,
         broken,
         in_progress,
+        events,
     })
 }

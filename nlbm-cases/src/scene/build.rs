@@ -418,6 +418,7 @@ impl Scene {
             drop_fraction: ld.drop_fraction,
             record_every: ld.record_every,
             snapshots: Vec::new(),
+            ..LoadingParams::default()
         });
         Ok(Built {
             model,

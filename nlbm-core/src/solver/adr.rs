@@ -170,7 +170,7 @@ pub struct StepInfo {
 
 /// What [`Adr`] carries from one step to the next ([`Adr::save`],
 /// [`Adr::resume`]); fields as in the module docs.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct AdrState<const D: usize> {
     /// Fictitious density per particle [N/m^4 step^2].
     pub lambda: Vec<f64>,

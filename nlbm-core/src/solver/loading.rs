@@ -61,6 +61,7 @@
 //! the stop is kept in every case, and every number in it is finite.
 
 use super::adr::{Adr, AdrParams, AdrState};
+use super::events::{EventParams, EventRow};
 use super::SolveError;
 use crate::bc::Boundary;
 use crate::error::InvalidParameter;
@@ -77,6 +78,10 @@ pub enum Scheme {
     StepPerIncrement,
     /// Relax to equilibrium after every increment and after every breakage.
     QuasiStatic,
+    /// Rate-free, event by event: a linear solve per break, the load scaled
+    /// to the next bond's critical energy ([`super::events`]). Displacement
+    /// loads only; [`LoadingParams::increments`] counts events.
+    Events,
 }
 
 /// Parameters of a loading run.
@@ -98,6 +103,9 @@ pub struct LoadingParams {
     pub record_every: usize,
     /// Increments after which to keep displacement and damage fields.
     pub snapshots: Vec<usize>,
+    /// The linear solves and rules of [`Scheme::Events`] (unused by the
+    /// relaxation schemes).
+    pub events: EventParams,
 }
 
 impl Default for LoadingParams {
@@ -113,6 +121,7 @@ impl Default for LoadingParams {
             drop_fraction: 0.1,
             record_every: 1,
             snapshots: Vec::new(),
+            events: EventParams::default(),
         }
     }
 }
@@ -154,9 +163,19 @@ pub enum LoadingError {
          [m/increment] with Boundary::prescribe"
     )]
     NoLoading,
-    /// The relaxation could not be set up.
+    /// The relaxation (or the first linear solve) could not be set up.
     #[error(transparent)]
     Solve(#[from] SolveError),
+    /// [`Scheme::Events`] was given a load it cannot scale.
+    #[error("the event-driven scheme needs a proportional displacement load: {0}")]
+    NotProportional(String),
+    /// [`Scheme::Events`] without a failure criterion.
+    #[error(
+        "the event-driven scheme breaks bonds event by event and needs a failure criterion \
+         (a critical energy w0 or a fracture energy Gc); load an elastic body with a \
+         relaxation scheme or solve it statically"
+    )]
+    NoFailure,
 }
 
 /// How a loading run ended.
@@ -181,6 +200,9 @@ pub enum Stop {
     /// The observer of [`run_with`] asked to stop (an interrupted run); the
     /// last increment is recorded.
     Interrupted,
+    /// [`Scheme::Events`]: no intact breakable bond is stretched (or loaded
+    /// at all), so the load could grow without another break.
+    NothingToBreak,
 }
 
 impl std::fmt::Display for Stop {
@@ -195,6 +217,10 @@ impl std::fmt::Display for Stop {
             Stop::Separated => write!(f, "separated"),
             Stop::SolverFailed(e) => write!(f, "solver failed: {e}"),
             Stop::Interrupted => write!(f, "interrupted"),
+            Stop::NothingToBreak => write!(
+                f,
+                "nothing to break: no breakable bond is stretched by the load"
+            ),
         }
     }
 }
@@ -234,8 +260,12 @@ pub struct HistoryRow {
     /// Energy taken by the bonds broken during the run [J].
     pub dissipated_energy: f64,
     /// Residual `|F_free| / max(|b|, |reactions|, peak |reactions|)` of the
-    /// recorded state [-].
+    /// recorded state [-]; for [`Scheme::Events`] the relative residual of
+    /// the event's linear solve (NaN for a direct solve).
     pub residual: f64,
+    /// [`Scheme::Events`]: what the event adds (`None` for the relaxation
+    /// schemes).
+    pub event: Option<EventRow>,
 }
 
 /// Fields kept after an increment.
@@ -277,16 +307,43 @@ pub struct LoadingReport<const D: usize> {
     pub snapshots: Vec<Snapshot<D>>,
     /// Every bond broken by the criterion, in breaking order.
     pub breakages: Vec<Breakage>,
+    /// Where the wall time went ([`Scheme::Events`]; zero otherwise).
+    pub timing: Timing,
+}
+
+/// Wall time of the parts of an event-driven run [s], since the run (or
+/// its resumption) started. Not part of a run's result: two reports that
+/// differ only in their timings compare equal.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Timing {
+    /// Building the solver (multigrid hierarchy, factorisations) [s].
+    pub setup: f64,
+    /// Linear solves: right-hand sides and Krylov iterations [s].
+    pub solve: f64,
+    /// Reading each solution: forces, strains, reaction, energy and the
+    /// critical displacements of every breakable bond [s].
+    pub scan: f64,
+    /// Taking broken bonds into the solver (the hierarchy's levels,
+    /// transfers and coarsest factorisation) [s].
+    pub update: f64,
+}
+
+impl PartialEq for Timing {
+    /// Always true: timings are not results (see [`Timing`]).
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 /// The loaded set: `(particle, component, rate / r_ref)`.
-struct Grip {
+pub(crate) struct Grip {
     entries: Vec<(usize, usize, f64)>,
-    r_ref: f64,
+    /// The largest `|rate|` [m/increment].
+    pub r_ref: f64,
 }
 
 impl Grip {
-    fn new<const D: usize>(bc: &Boundary<D>) -> Option<Self>
+    pub(crate) fn new<const D: usize>(bc: &Boundary<D>) -> Option<Self>
     where
         Dim<D>: Space<D>,
     {
@@ -307,10 +364,18 @@ impl Grip {
     where
         Dim<D>: Space<D>,
     {
+        self.reaction_of(model, &state.force)
+    }
+
+    /// `R` [N] of the internal force density `force` [N/m^3].
+    pub(crate) fn reaction_of<const D: usize>(&self, model: &Model<D>, force: &[Vector<D>]) -> f64
+    where
+        Dim<D>: Space<D>,
+    {
         let v = model.stiffness.cell_volume;
         self.entries
             .iter()
-            .map(|&(p, c, w)| -state.force[p][c] * v * w)
+            .map(|&(p, c, w)| -force[p][c] * v * w)
             .sum()
     }
 }
@@ -321,7 +386,11 @@ impl Grip {
 /// same rate. No fragment is then strained at equilibrium, so no load path
 /// is left. (A set of constraints only a rotation could satisfy counts as a
 /// load path: the test never claims a separation that is not one.)
-fn separated<const D: usize>(model: &Model<D>, state: &State<D>, keys: &[Option<Vec<u64>>]) -> bool
+pub(crate) fn separated<const D: usize>(
+    model: &Model<D>,
+    state: &State<D>,
+    keys: &[Option<Vec<u64>>],
+) -> bool
 where
     Dim<D>: Space<D>,
 {
@@ -371,7 +440,7 @@ const FREE: u64 = u64::MAX;
 /// Constraint key of every particle: per component the rate's bits, with
 /// [`FREE`] for a free component (and 0 for a zero rate of either sign);
 /// `None` for an unconstrained particle.
-fn constraint_keys<const D: usize>(bc: &Boundary<D>, n: usize) -> Vec<Option<Vec<u64>>>
+pub(crate) fn constraint_keys<const D: usize>(bc: &Boundary<D>, n: usize) -> Vec<Option<Vec<u64>>>
 where
     Dim<D>: Space<D>,
 {
@@ -585,6 +654,22 @@ pub struct Checkpoint<const D: usize> {
     /// advanced for it, `b` bonds broken by the run before it started);
     /// resuming continues that relaxation. `None`: at the end of `increment`.
     pub in_progress: Option<usize>,
+    /// [`Scheme::Events`]: the applied displacement and the unit solution
+    /// the next event starts from (`None` for the relaxation schemes, whose
+    /// [`Checkpoint::adr`] and [`Checkpoint::v`] carry their state).
+    pub events: Option<EventCheckpoint<D>>,
+}
+
+/// What [`Scheme::Events`] carries from one event to the next.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EventCheckpoint<const D: usize> {
+    /// Applied displacement `delta` [m].
+    pub displacement: f64,
+    /// Free part of the unit-load solution (`u1` minus its prescribed
+    /// values) [m per m of applied displacement].
+    pub unit: Vec<Vector<D>>,
+    /// Relative residual of its solve [-].
+    pub residual: f64,
 }
 
 /// The checkpoint of the run as it stands (see [`Checkpoint`]).
@@ -610,6 +695,7 @@ where
         force: state.force.clone(),
         broken: state.bonds.broken_log().to_vec(),
         in_progress,
+        events: None,
     }
 }
 
@@ -632,6 +718,43 @@ pub struct Hooks<'a, const D: usize> {
     pub checkpoint_due: &'a mut dyn FnMut() -> bool,
     /// Receives each checkpoint.
     pub save: &'a mut dyn FnMut(&Checkpoint<D>),
+}
+
+/// Checks that checkpoint `c` was taken by a run of this model from this
+/// initial bond state.
+///
+/// # Errors
+/// [`LoadingError::Invalid`] naming `checkpoint` when it does not fit.
+pub(crate) fn check_fits<const D: usize>(
+    model: &Model<D>,
+    state: &State<D>,
+    c: &Checkpoint<D>,
+) -> Result<(), LoadingError>
+where
+    Dim<D>: Space<D>,
+{
+    let n = model.len();
+    let log = state.bonds.broken_log();
+    let fits = c.u.len() == n
+        && c.v.len() == n
+        && c.strain.len() == n
+        && c.force.len() == n
+        && c.events.as_ref().is_none_or(|e| e.unit.len() == n)
+        && c.broken.len() >= log.len()
+        && c.broken[..log.len()] == *log
+        && c.broken
+            .iter()
+            .all(|&(i, k)| i < n && k < 32 && model.lattice.bonds()[i] >> k & 1 == 1);
+    if fits {
+        Ok(())
+    } else {
+        Err(InvalidParameter {
+            parameter: "checkpoint",
+            value: c.increment as f64,
+            allowed: "a checkpoint of this scene (same lattice, pre-cracks and parameters)".into(),
+        }
+        .into())
+    }
 }
 
 /// As [`run_with`], resuming from `resume` when given (taken by a run of
@@ -657,6 +780,20 @@ where
     if let Some(f) = failure {
         f.validate()?;
     }
+    if params.scheme == Scheme::Events {
+        let failure = failure.ok_or(LoadingError::NoFailure)?;
+        return super::events::run(model, bc, state, failure, params, resume, hooks);
+    }
+    if resume.as_ref().is_some_and(|c| c.events.is_some()) {
+        return Err(InvalidParameter {
+            parameter: "checkpoint",
+            value: f64::NAN,
+            allowed: "a checkpoint of this relaxation scheme (this one was written by the \
+                      event-driven scheme)"
+                .into(),
+        }
+        .into());
+    }
     let grip = Grip::new(bc).ok_or(LoadingError::NoLoading)?;
     let keys = constraint_keys(bc, model.len());
     let all_bonds = model.lattice.bond_count();
@@ -674,32 +811,14 @@ where
                 history: Vec::new(),
                 snapshots: Vec::new(),
                 breakages: Vec::new(),
+                timing: Timing::default(),
             },
             0.0f64,
             1,
         ),
         Some(c) => {
-            let n = model.len();
+            check_fits(model, state, &c)?;
             let log = state.bonds.broken_log();
-            let fits = c.u.len() == n
-                && c.v.len() == n
-                && c.strain.len() == n
-                && c.force.len() == n
-                && c.broken.len() >= log.len()
-                && c.broken[..log.len()] == *log
-                && c.broken
-                    .iter()
-                    .all(|&(i, k)| i < n && k < 32 && model.lattice.bonds()[i] >> k & 1 == 1);
-            if !fits {
-                return Err(InvalidParameter {
-                    parameter: "checkpoint",
-                    value: c.increment as f64,
-                    allowed: "a checkpoint of this scene (same lattice, pre-cracks and \
-                              parameters)"
-                        .into(),
-                }
-                .into());
-            }
             // the prescribed values exactly as the run advanced them
             for _ in 0..c.increment {
                 bc.advance(1.0);
@@ -753,6 +872,7 @@ where
                     record(model, inc, break_overloaded(model, state, f), &mut report);
                 }
             }),
+            Scheme::Events => unreachable!("dispatched to events::run above"),
             Scheme::QuasiStatic => loop {
                 match relax(
                     model,
@@ -853,6 +973,7 @@ where
                 stored_energy,
                 dissipated_energy: report.dissipated_energy,
                 residual,
+                event: None,
             });
         }
         if snapshot_at.binary_search(&inc).is_ok() {

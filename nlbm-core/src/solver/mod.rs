@@ -6,9 +6,11 @@
 
 pub mod adr;
 pub mod direct;
+pub mod events;
 pub mod krylov;
 pub mod loading;
 pub mod multigrid;
+mod sparse;
 pub mod statics;
 pub mod stiffness;
 

@@ -22,8 +22,8 @@
 //! - coarsest level: sparse LU of the probed stiffness (faer).
 
 use super::krylov::{axpy, dot};
+use super::sparse::{assemble, Factor, FreeDofs};
 use super::statics::Kernel;
-use super::stiffness::for_each_entry_of;
 use super::SolveError;
 use crate::force::Model;
 use crate::lattice::{Lattice, LatticeSpec, Shape};
@@ -31,8 +31,6 @@ use crate::material::BondStiffness;
 use crate::space::{Dim, Space, Vector};
 use crate::stability::TangentialForm;
 use crate::strain::BondState;
-use faer::prelude::*;
-use faer::sparse::{SparseColMat, Triplet};
 use rayon::prelude::*;
 
 /// Chebyshev smoothing targets `[lmax / CHEBYSHEV_RATIO, lmax]` of
@@ -85,6 +83,33 @@ where
 
     pub fn len(&self) -> usize {
         self.model.len()
+    }
+
+    /// Breaks `broken` (particle, stencil bond) and brings the kernel and
+    /// the smoother's diagonal up to date for the particles that lost a
+    /// bond. Bonds already broken are skipped.
+    pub fn break_bonds(&mut self, broken: &[(usize, usize)]) {
+        let lat = &self.model.lattice;
+        let mut touched = Vec::with_capacity(2 * broken.len());
+        for &(i, k) in broken {
+            if self.bonds.is_intact(i, k) {
+                self.bonds.break_bond(lat, i, k);
+                touched.push(i);
+                touched.push(lat.partner(i, k));
+            }
+        }
+        if touched.is_empty() {
+            return;
+        }
+        touched.sort_unstable();
+        touched.dedup();
+        if let Kernel::Variational(v) = &mut self.kernel {
+            v.refresh(&self.model, &self.bonds, &touched);
+        }
+        for &i in &touched {
+            self.inv_diag[i] =
+                pairwise_inverse_diagonal_of(&self.model, &self.bonds, &self.cons, i);
+        }
     }
 
     /// `y = A x = -f_int(x)` with constrained components of `y` zeroed (`x`
@@ -160,47 +185,297 @@ fn pairwise_inverse_diagonal<const D: usize>(
 where
     Dim<D>: Space<D>,
 {
-    let lat = &model.lattice;
-    let s = &model.stiffness;
-    let first = <Dim<D> as Space<D>>::FIRST_NEIGHBOURS;
     (0..model.len())
-        .map(|i| {
-            let mut diag = [0.0; D];
-            let mut mask = bonds.intact()[i];
-            while mask != 0 {
-                let k = mask.trailing_zeros() as usize;
-                mask &= mask - 1;
-                let n = lat.normals()[k];
-                let l0 = lat.lengths()[k];
-                let kn = if k < first { s.kn1 } else { s.kn2 };
-                for p in 0..D {
-                    diag[p] +=
-                        s.cell_volume * (kn * n[p] * n[p] + s.ks * (1.0 - n[p] * n[p]) / (l0 * l0));
-                }
-            }
-            std::array::from_fn(|p| {
-                if cons[i] >> p & 1 == 1 || diag[p] <= 0.0 {
-                    0.0
-                } else {
-                    1.0 / diag[p]
-                }
-            })
-        })
+        .map(|i| pairwise_inverse_diagonal_of(model, bonds, cons, i))
         .collect()
 }
 
+/// The entry of particle `i` of [`pairwise_inverse_diagonal`].
+fn pairwise_inverse_diagonal_of<const D: usize>(
+    model: &Model<D>,
+    bonds: &BondState<D>,
+    cons: &[u8],
+    i: usize,
+) -> Vector<D>
+where
+    Dim<D>: Space<D>,
+{
+    let lat = &model.lattice;
+    let s = &model.stiffness;
+    let first = <Dim<D> as Space<D>>::FIRST_NEIGHBOURS;
+    let mut diag = [0.0; D];
+    let mut mask = bonds.intact()[i];
+    while mask != 0 {
+        let k = mask.trailing_zeros() as usize;
+        mask &= mask - 1;
+        let n = lat.normals()[k];
+        let l0 = lat.lengths()[k];
+        let kn = if k < first { s.kn1 } else { s.kn2 };
+        for p in 0..D {
+            diag[p] += s.cell_volume * (kn * n[p] * n[p] + s.ks * (1.0 - n[p] * n[p]) / (l0 * l0));
+        }
+    }
+    std::array::from_fn(|p| {
+        if cons[i] >> p & 1 == 1 || diag[p] <= 0.0 {
+            0.0
+        } else {
+            1.0 / diag[p]
+        }
+    })
+}
+
+/// Every bond of the lattice that is broken in `bonds`, once, from its
+/// lower-index end, in increasing (particle, stencil bond) order.
+fn broken_bonds<const D: usize>(lat: &Lattice<D>, bonds: &BondState<D>) -> Vec<(usize, usize)>
+where
+    Dim<D>: Space<D>,
+{
+    let mut out = Vec::new();
+    for i in 0..lat.len() {
+        let mut mask = lat.bonds()[i] & !bonds.intact()[i];
+        while mask != 0 {
+            let k = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            if lat.partner(i, k) > i {
+                out.push((i, k));
+            }
+        }
+    }
+    out
+}
+
+/// The coarse bonds that broken fine bonds `broken` (particle, stencil
+/// bond) may cut: every intact coarse bond near one of them that
+/// [`cut_by_crack`] finds cut, once, in increasing (coarse particle,
+/// stencil bond) order.
+///
+/// This is how a coarse level sees a crack. Coarse particle `I` sits on
+/// fine particle `2I`; coarse bond `k` of `I` (grid offset `o`) joins fine
+/// particles `2I` and `2I + 2o`. It is cut when a crack separates those
+/// two within the fine box around them (one fine cell beyond both ends on
+/// every axis) although the lattice joins them there: the coarse crack
+/// follows the fine one and lags its tip (the path round the tip stays
+/// inside the box), so a coarse level is never cut through while a fine
+/// ligament holds, and geometry alone (holes, notches cut out of the
+/// lattice) cuts nothing: a level of an unbroken lattice is the
+/// re-discretised body unchanged.
+fn coarse_cuts<const D: usize>(
+    fine: &Level<D>,
+    coarse_lat: &Lattice<D>,
+    coarse_bonds: &BondState<D>,
+    broken: &[(usize, usize)],
+) -> Vec<(usize, usize)>
+where
+    Dim<D>: Space<D>,
+{
+    let lat = &fine.model.lattice;
+    let cn = coarse_lat.counts();
+    let mut near: Vec<usize> = Vec::new();
+    for &(i, k) in broken {
+        for p in [i, lat.partner(i, k)] {
+            let g = lat.grid(p);
+            // coarse particles whose bond boxes can hold fine point g:
+            // |2I - g| <= 3 on every axis
+            let lo: [usize; D] = std::array::from_fn(|d| (g[d].saturating_sub(3)).div_ceil(2));
+            let hi: [usize; D] = std::array::from_fn(|d| ((g[d] + 3) / 2).min(cn[d] - 1));
+            let mut cg = lo;
+            'grid: loop {
+                if let Some(c) = coarse_lat.particle_at(cg) {
+                    near.push(c);
+                }
+                for d in 0..D {
+                    if cg[d] < hi[d] {
+                        cg[d] += 1;
+                        continue 'grid;
+                    }
+                    cg[d] = lo[d];
+                }
+                break;
+            }
+        }
+    }
+    near.sort_unstable();
+    near.dedup();
+    let mut out = Vec::new();
+    for c in near {
+        let mut mask = coarse_bonds.intact()[c];
+        while mask != 0 {
+            let k = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            if coarse_lat.partner(c, k) > c && cut_by_crack(fine, coarse_lat, c, k) {
+                out.push((c, k));
+            }
+        }
+    }
+    out
+}
+
+/// Whether coarse bond `k` of coarse particle `c` is cut by the fine
+/// level's broken bonds ([`coarse_cuts`]): its fine end particles are
+/// joined near them by the lattice's bonds but not by the intact ones.
+/// `false` when an end has no fine particle.
+fn cut_by_crack<const D: usize>(
+    fine: &Level<D>,
+    coarse_lat: &Lattice<D>,
+    c: usize,
+    k: usize,
+) -> bool
+where
+    Dim<D>: Space<D>,
+{
+    let lat = &fine.model.lattice;
+    let o = <Dim<D> as Space<D>>::STENCIL[k];
+    let ci = coarse_lat.grid(c);
+    let end = |s: i64| -> Option<usize> {
+        let h: [i64; D] = std::array::from_fn(|d| 2 * ci[d] as i64 + s * i64::from(o[d]));
+        if h.iter().any(|&x| x < 0) {
+            return None;
+        }
+        lat.particle_at(std::array::from_fn(|d| h[d] as usize))
+    };
+    let (Some(pa), Some(pb)) = (end(0), end(2)) else {
+        return false;
+    };
+    !joined_nearby(lat, fine.bonds.intact(), pa, pb) && joined_nearby(lat, lat.bonds(), pa, pb)
+}
+
+/// Whether fine particles `a` and `b` are joined by a chain of bonds of
+/// `masks` (per-particle stencil masks) inside the grid box around them
+/// (one cell beyond both on every axis).
+fn joined_nearby<const D: usize>(lat: &Lattice<D>, masks: &[u32], a: usize, b: usize) -> bool
+where
+    Dim<D>: Space<D>,
+{
+    let (ga, gb) = (lat.grid(a), lat.grid(b));
+    let lo: [usize; D] = std::array::from_fn(|d| ga[d].min(gb[d]).saturating_sub(1));
+    let hi: [usize; D] = std::array::from_fn(|d| ga[d].max(gb[d]) + 1);
+    let inside = |p: usize| {
+        let g = lat.grid(p);
+        (0..D).all(|d| (lo[d]..=hi[d]).contains(&g[d]))
+    };
+    let mut seen = vec![a];
+    let mut stack = vec![a];
+    while let Some(p) = stack.pop() {
+        if p == b {
+            return true;
+        }
+        let mut mask = masks[p];
+        while mask != 0 {
+            let k = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            let q = lat.partner(p, k);
+            if inside(q) && !seen.contains(&q) {
+                seen.push(q);
+                stack.push(q);
+            }
+        }
+    }
+    false
+}
+
+/// Fine particles whose interpolation a break of `broken` can change: those
+/// within two grid steps (on every axis) of an end of a broken bond, in
+/// increasing order.
+fn near_bonds<const D: usize>(lat: &Lattice<D>, broken: &[(usize, usize)]) -> Vec<usize>
+where
+    Dim<D>: Space<D>,
+{
+    let n = lat.counts();
+    let mut out = Vec::new();
+    for &(i, k) in broken {
+        for p in [i, lat.partner(i, k)] {
+            let g = lat.grid(p);
+            let lo: [usize; D] = std::array::from_fn(|d| g[d].saturating_sub(2));
+            let hi: [usize; D] = std::array::from_fn(|d| (g[d] + 2).min(n[d] - 1));
+            let mut h = lo;
+            'grid: loop {
+                if let Some(q) = lat.particle_at(h) {
+                    out.push(q);
+                }
+                for d in 0..D {
+                    if h[d] < hi[d] {
+                        h[d] += 1;
+                        continue 'grid;
+                    }
+                    h[d] = lo[d];
+                }
+                break;
+            }
+        }
+    }
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
 /// Interpolation from a coarse level to a fine one (and its transpose).
+///
+/// On a cracked lattice the interpolation does not reach across the crack:
+/// a fine particle takes only the coarse sources whose fine particle it is
+/// joined to by intact bonds near it ([`joined_nearby`]), renormalised over
+/// them ([`Transfer::follow_cracks`]), so the coarse correction can open
+/// the crack instead of smearing a jump the coarse space cannot hold.
 struct Transfer {
     /// Fine particle `i` takes `w x_c[c]` for `(c, w)` in
     /// `p_entries[p_start[i]..p_start[i + 1]]`.
     p_start: Vec<usize>,
     p_entries: Vec<(usize, f64)>,
+    /// The unnormalised weight of every entry of `p_entries` on the
+    /// unbroken lattice.
+    base: Vec<f64>,
     /// The transpose: coarse particle `c` gathers `w r_f[i]`.
     r_start: Vec<usize>,
     r_entries: Vec<(usize, f64)>,
+    /// Position in `r_entries` of every entry of `p_entries`.
+    r_of_p: Vec<usize>,
 }
 
 impl Transfer {
+    /// Re-weighs the interpolation of the fine particles `particles` for
+    /// the fine level's current bonds: a coarse source counts only when the
+    /// fine particle it sits on is joined to the fine particle by intact
+    /// bonds near both, or when the lattice does not join them there
+    /// either (geometry, not a crack, separates them; kept as built).
+    fn follow_cracks<const D: usize>(
+        &mut self,
+        fine: &Level<D>,
+        coarse: &Lattice<D>,
+        particles: &[usize],
+    ) where
+        Dim<D>: Space<D>,
+    {
+        let lat = &fine.model.lattice;
+        for &i in particles {
+            let range = self.p_start[i]..self.p_start[i + 1];
+            let mut keep = Vec::with_capacity(range.len());
+            let mut total = 0.0;
+            for e in range.clone() {
+                let c = self.p_entries[e].0;
+                let on = lat.particle_at(std::array::from_fn(|d| 2 * coarse.grid(c)[d]));
+                let counts = match on {
+                    None => true,
+                    Some(q) => {
+                        joined_nearby(lat, fine.bonds.intact(), i, q)
+                            || !joined_nearby(lat, lat.bonds(), i, q)
+                    }
+                };
+                keep.push(counts);
+                if counts {
+                    total += self.base[e];
+                }
+            }
+            for (e, counts) in range.zip(keep) {
+                let w = if counts && total > 0.0 {
+                    self.base[e] / total
+                } else {
+                    0.0
+                };
+                self.p_entries[e].1 = w;
+                self.r_entries[self.r_of_p[e]].1 = w;
+            }
+        }
+    }
+
     fn prolong_add<const D: usize>(&self, xc: &[Vector<D>], xf: &mut [Vector<D>], cons: &[u8]) {
         xf.par_iter_mut()
             .with_min_len(1024)
@@ -368,6 +643,7 @@ where
     // renormalised over the coarse particles present
     let mut p_start = Vec::with_capacity(lat.len() + 1);
     let mut p_entries = Vec::new();
+    let mut base = Vec::new();
     p_start.push(0);
     for i in 0..lat.len() {
         let g = lat.grid(i);
@@ -388,6 +664,7 @@ where
         debug_assert!(total > 0.0, "every fine particle has a coarse source");
         for (c, w) in taps {
             p_entries.push((c, w / total));
+            base.push(w);
         }
         p_start.push(p_entries.len());
     }
@@ -402,49 +679,58 @@ where
     let r_start = count.clone();
     let mut fill = count;
     let mut r_entries = vec![(0usize, 0.0); p_entries.len()];
+    let mut r_of_p = vec![0usize; p_entries.len()];
     for i in 0..lat.len() {
-        for &(c, w) in &p_entries[p_start[i]..p_start[i + 1]] {
+        for e in p_start[i]..p_start[i + 1] {
+            let (c, w) = p_entries[e];
             r_entries[fill[c]] = (i, w);
+            r_of_p[e] = fill[c];
             fill[c] += 1;
         }
     }
     let model = Model::new(coarse_lat, stiffness);
-    let bonds = BondState::new(&model.lattice);
-    Ok((
-        Level::new(model, bonds, form, cons),
-        Transfer {
-            p_start,
-            p_entries,
-            r_start,
-            r_entries,
-        },
-    ))
+    let mut bonds = BondState::new(&model.lattice);
+    // the fine level's cracks (pre-cracks, broken bonds), seen coarsely
+    let broken = broken_bonds(&fine.model.lattice, &fine.bonds);
+    for (c, kc) in coarse_cuts(fine, &model.lattice, &bonds, &broken) {
+        bonds.break_bond(&model.lattice, c, kc);
+    }
+    let mut transfer = Transfer {
+        p_start,
+        p_entries,
+        base,
+        r_start,
+        r_entries,
+        r_of_p,
+    };
+    transfer.follow_cracks(fine, &model.lattice, &near_bonds(lat, &broken));
+    Ok((Level::new(model, bonds, form, cons), transfer))
 }
 
 /// The factored stiffness of the coarsest level on its free components.
-struct CoarseSolve {
-    dof: Vec<usize>,
-    unknowns: usize,
-    lu: Option<faer::sparse::linalg::solvers::Lu<usize, f64>>,
+/// A particle without intact bonds (cut loose by a crack) has no stiffness
+/// and takes no unknown: it would make `K` singular.
+struct CoarseSolve<const D: usize> {
+    dofs: FreeDofs<D>,
+    factor: Factor,
 }
 
-impl CoarseSolve {
-    fn new<const D: usize>(level: &mut Level<D>) -> Result<Self, SolveError>
-    where
-        Dim<D>: Space<D>,
-    {
-        let n = level.len();
-        let mut dof = vec![usize::MAX; n * D];
-        let mut unknowns = 0;
-        for i in 0..n {
-            for d in 0..D {
-                if level.cons[i] >> d & 1 == 0 {
-                    dof[i * D + d] = unknowns;
-                    unknowns += 1;
+impl<const D: usize> CoarseSolve<D>
+where
+    Dim<D>: Space<D>,
+{
+    fn new(level: &mut Level<D>) -> Result<Self, SolveError> {
+        let all = (1u8 << D) - 1;
+        let cons: Vec<u8> = (0..level.len())
+            .map(|i| {
+                if level.bonds.intact()[i] == 0 {
+                    all
+                } else {
+                    level.cons[i]
                 }
-            }
-        }
-        let mut triplets = Vec::new();
+            })
+            .collect();
+        let dofs = FreeDofs::new(&cons);
         let Level {
             model,
             bonds,
@@ -452,53 +738,25 @@ impl CoarseSolve {
             ..
         } = level;
         let reach = kernel.reach();
-        for_each_entry_of(
-            model,
-            reach,
-            |u, f| kernel.forces(model, bonds, u, f),
-            |i, r, m, c, k| {
-                let (row, col) = (dof[i * D + r], dof[m * D + c]);
-                if row != usize::MAX && col != usize::MAX {
-                    triplets.push(Triplet::new(row, col, k));
-                }
-            },
-        );
-        let lu = if unknowns == 0 {
-            None
-        } else {
-            let k =
-                SparseColMat::<usize, f64>::try_new_from_triplets(unknowns, unknowns, &triplets)
-                    .map_err(|e| SolveError::Singular {
-                        detail: format!("coarse assembly: {e:?}"),
-                    })?;
-            Some(k.sp_lu().map_err(|e| SolveError::Singular {
-                detail: format!("coarse factorisation: {e:?}"),
-            })?)
-        };
-        Ok(Self { dof, unknowns, lu })
+        let a = assemble(model, reach, &dofs, |u, f| {
+            kernel.forces(model, bonds, u, f)
+        })
+        .map_err(|e| SolveError::Singular {
+            detail: format!("coarsest level: {e}"),
+        })?;
+        let factor = Factor::new(&a, false).map_err(|e| SolveError::Singular {
+            detail: format!("coarsest level: {e}"),
+        })?;
+        Ok(Self { dofs, factor })
     }
 
-    fn solve<const D: usize>(&self, b: &[Vector<D>], x: &mut [Vector<D>]) {
-        let Some(lu) = &self.lu else {
+    fn solve(&self, b: &[Vector<D>], x: &mut [Vector<D>]) {
+        if self.dofs.unknowns() == 0 {
             x.iter_mut().for_each(|v| *v = [0.0; D]);
             return;
-        };
-        let mut rhs = Col::<f64>::zeros(self.unknowns);
-        for (i, bi) in b.iter().enumerate() {
-            for d in 0..D {
-                let j = self.dof[i * D + d];
-                if j != usize::MAX {
-                    rhs[j] = bi[d];
-                }
-            }
         }
-        let sol = lu.solve(rhs);
-        for (i, xi) in x.iter_mut().enumerate() {
-            for d in 0..D {
-                let j = self.dof[i * D + d];
-                xi[d] = if j == usize::MAX { 0.0 } else { sol[j] };
-            }
-        }
+        let sol = self.factor.solve(self.dofs.gather(b));
+        self.dofs.scatter(&sol, x);
     }
 }
 
@@ -517,7 +775,7 @@ struct Buffers<const D: usize> {
 pub(crate) struct Hierarchy<const D: usize> {
     pub levels: Vec<Level<D>>,
     transfers: Vec<Transfer>,
-    coarse: Option<CoarseSolve>,
+    coarse: Option<CoarseSolve<D>>,
     bufs: Vec<Buffers<D>>,
     smoother: Smoother,
     kind: Kind,
@@ -584,6 +842,42 @@ where
             smoother,
             kind,
         })
+    }
+
+    /// Breaks the fine bonds `broken` (particle, stencil bond) on the finest
+    /// level and every coarse bond the cracks then cut ([`coarse_cuts`]),
+    /// level by level; refactors the coarsest level
+    /// when its bonds changed. The same hierarchy as one built anew for
+    /// the damaged lattice, except for the smoothers' spectral bounds,
+    /// which keep the intact lattice's estimate (breaking bonds only
+    /// softens the operator; the bound keeps its safety factor).
+    ///
+    /// # Errors
+    /// [`SolveError::Singular`] when the coarsest level cannot be factored.
+    pub fn break_fine_bonds(&mut self, broken: &[(usize, usize)]) -> Result<(), SolveError> {
+        let mut now: Vec<(usize, usize)> = broken.to_vec();
+        for l in 0..self.levels.len() {
+            now.retain(|&(i, k)| self.levels[l].bonds.is_intact(i, k));
+            if now.is_empty() {
+                return Ok(());
+            }
+            self.levels[l].break_bonds(&now);
+            if l + 1 == self.levels.len() {
+                if let Some(c) = self.coarse.as_mut() {
+                    *c = CoarseSolve::new(&mut self.levels[l])?;
+                }
+                return Ok(());
+            }
+            let (fine, coarse) = self.levels.split_at(l + 1);
+            let (fine, coarse) = (&fine[l], &coarse[0]);
+            self.transfers[l].follow_cracks(
+                fine,
+                &coarse.model.lattice,
+                &near_bonds(&fine.model.lattice, &now),
+            );
+            now = coarse_cuts(fine, &coarse.model.lattice, &coarse.bonds, &now);
+        }
+        Ok(())
     }
 
     /// Particles on each level, finest first.

@@ -30,7 +30,7 @@
 
 use super::krylov::{bicgstab, cg, KrylovFailure, System};
 use super::multigrid::{Hierarchy, Kind, Level, Smoother};
-use super::stiffness::for_each_entry_of;
+use super::sparse::{assemble, Assembled, Factor, FreeDofs};
 use super::{residual, SolveError};
 use crate::bc::Boundary;
 use crate::error::InvalidParameter;
@@ -40,14 +40,13 @@ use crate::stability::TangentialForm;
 use crate::state::State;
 use crate::strain::BondState;
 use crate::variational::VariationalForces;
-use faer::prelude::*;
-use faer::sparse::{SparseColMat, Triplet};
-use faer::Side;
 use std::time::Instant;
 
-/// A relative residual above this after a direct solve means the matrix
-/// was singular (the value [`super::direct`] uses).
-const SINGULAR_RESIDUAL: f64 = 1e-6;
+/// A relative residual above this after a direct solve means `K_ff` was
+/// singular or so ill-conditioned that the answer is not a solution:
+/// sparse LU with partial pivoting factors a singular `K_ff` without
+/// complaint (round-off pivots), the residual of its answer tells.
+pub(crate) const SINGULAR_RESIDUAL: f64 = 1e-6;
 
 /// The force kernel of one tangential form.
 pub(crate) enum Kernel<const D: usize> {
@@ -249,6 +248,355 @@ where
     }
 }
 
+/// How a [`StaticSolver`] solves: a Krylov method over the hierarchy (whose
+/// finest level holds the bond state and the kernel), or the factored
+/// stiffness.
+enum Engine<const D: usize> {
+    Krylov(Box<Fine<D>>),
+    Direct(Box<DirectEngine<D>>),
+}
+
+/// The direct method's bond state, kernel and factorisation (refactored
+/// lazily after bonds break).
+struct DirectEngine<const D: usize> {
+    bonds: BondState<D>,
+    kernel: Kernel<D>,
+    assembled: Option<(Assembled, Factor)>,
+}
+
+/// One linear solve of a [`StaticSolver`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinearSolve {
+    /// Krylov iterations (0 for [`Method::Direct`]).
+    pub iterations: usize,
+    /// Final `|b_f - K_ff x| / |b_f|` (NaN for [`Method::Direct`]) [-].
+    pub krylov_residual: f64,
+    /// Krylov relative residual after every iteration.
+    pub history: Vec<f64>,
+    /// Wall time of a (re)factorisation this solve needed [s].
+    pub setup_seconds: f64,
+}
+
+/// A static solver kept across solves of one lattice whose bonds only
+/// break: the multigrid hierarchy (or the factorisation) is built once and
+/// brought up to date by [`StaticSolver::break_bonds`], and each solve
+/// starts from the solution it is given (a warm start). [`solve`] is one
+/// use of it; the event-driven loading scheme
+/// ([`super::events`]) another.
+pub struct StaticSolver<const D: usize> {
+    params: StaticParams,
+    cons: Vec<u8>,
+    dofs: FreeDofs<D>,
+    engine: Engine<D>,
+    levels: Vec<usize>,
+}
+
+impl<const D: usize> StaticSolver<D>
+where
+    Dim<D>: Space<D>,
+{
+    /// Prepares the solves of `model` with bond state `bonds` and the
+    /// constraint masks `cons` (bit `d`: component `d` prescribed).
+    ///
+    /// # Errors
+    /// [`SolveError::Invalid`] for bad parameters; [`SolveError::Singular`]
+    /// when a factorisation (the coarsest level, or the whole stiffness for
+    /// [`Method::Direct`]) fails.
+    pub fn new(
+        model: &Model<D>,
+        bonds: &BondState<D>,
+        cons: &[u8],
+        params: &StaticParams,
+    ) -> Result<Self, SolveError> {
+        params.validate()?;
+        let dofs = FreeDofs::new(cons);
+        let (engine, levels) = match params.method {
+            Method::Direct => (
+                Engine::Direct(Box::new(DirectEngine {
+                    bonds: bonds.clone(),
+                    kernel: Kernel::new(model, bonds, params.form),
+                    assembled: None,
+                })),
+                vec![model.len()],
+            ),
+            Method::Cg | Method::BiCgStab => {
+                let fine = Level::new(model.clone(), bonds.clone(), params.form, cons.to_vec());
+                let kind = match params.preconditioner {
+                    Preconditioner::Identity => Kind::Identity,
+                    Preconditioner::Jacobi => Kind::Jacobi,
+                    Preconditioner::Multigrid => Kind::Multigrid,
+                };
+                let h = Hierarchy::new(fine, params.form, kind, params.smoother, params.coarsest)?;
+                let levels = h.sizes();
+                (Engine::Krylov(Box::new(Fine { h })), levels)
+            }
+        };
+        Ok(Self {
+            params: params.clone(),
+            cons: cons.to_vec(),
+            dofs,
+            engine,
+            levels,
+        })
+    }
+
+    /// The parameters it was built with.
+    pub fn params(&self) -> &StaticParams {
+        &self.params
+    }
+
+    /// Free degrees of freedom.
+    pub fn unknowns(&self) -> usize {
+        self.dofs.unknowns()
+    }
+
+    /// Particles per multigrid level, finest first (one entry without
+    /// multigrid).
+    pub fn levels(&self) -> &[usize] {
+        &self.levels
+    }
+
+    /// The solver's bond state.
+    pub fn bonds(&self) -> &BondState<D> {
+        match &self.engine {
+            Engine::Krylov(f) => &f.h.levels[0].bonds,
+            Engine::Direct(d) => &d.bonds,
+        }
+    }
+
+    /// Takes in bonds broken since the solver was built: `broken` as
+    /// (particle, stencil bond), each broken in the caller's bond state
+    /// too. Bonds already broken here are skipped.
+    ///
+    /// # Errors
+    /// [`SolveError::Singular`] when the coarsest multigrid level cannot be
+    /// refactored.
+    pub fn break_bonds(
+        &mut self,
+        model: &Model<D>,
+        broken: &[(usize, usize)],
+    ) -> Result<(), SolveError> {
+        match &mut self.engine {
+            Engine::Krylov(f) => f.h.break_fine_bonds(broken),
+            Engine::Direct(d) => {
+                let mut touched = Vec::new();
+                for &(i, k) in broken {
+                    if d.bonds.is_intact(i, k) {
+                        d.bonds.break_bond(&model.lattice, i, k);
+                        touched.push(i);
+                        touched.push(model.lattice.partner(i, k));
+                    }
+                }
+                if !touched.is_empty() {
+                    touched.sort_unstable();
+                    touched.dedup();
+                    if let Kernel::Variational(v) = &mut d.kernel {
+                        v.refresh(model, &d.bonds, &touched);
+                    }
+                    d.assembled = None;
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// Internal force density [N/m^3] of the solver's bond state and
+    /// tangential form for displacements `u` [m]; [`StaticSolver::strain`]
+    /// then holds the particle strains.
+    pub fn forces(&mut self, model: &Model<D>, u: &[Vector<D>], f: &mut [Vector<D>]) {
+        match &mut self.engine {
+            Engine::Krylov(fine) => {
+                let l = &mut fine.h.levels[0];
+                l.kernel.forces(&l.model, &l.bonds, u, f);
+            }
+            Engine::Direct(d) => d.kernel.forces(model, &d.bonds, u, f),
+        }
+    }
+
+    /// Particle strains [-] of displacements `u` [m], which must be those
+    /// of the last [`StaticSolver::forces`] call: the kernel's own strains
+    /// (the least-squares strain; for a lattice without tangential bonds the
+    /// kernel skips them and they are computed here).
+    pub fn strain(&self, model: &Model<D>, u: &[Vector<D>]) -> Vec<Tensor<D>> {
+        if model.has_tangential() {
+            self.kernel_strain().to_vec()
+        } else {
+            let mut eps = vec![[[0.0; D]; D]; model.len()];
+            crate::strain::compute_strain(&model.lattice, self.bonds(), u, &mut eps);
+            eps
+        }
+    }
+
+    /// The kernel's strain scratch of the last [`StaticSolver::forces`].
+    fn kernel_strain(&self) -> &[Tensor<D>] {
+        match &self.engine {
+            Engine::Krylov(f) => f.h.levels[0].kernel.strain(),
+            Engine::Direct(d) => d.kernel.strain(),
+        }
+    }
+
+    /// The right-hand side `b_f - K_fc u_c` on the free components (zero on
+    /// the constrained ones) for the prescribed field `uc` [m] (zero on free
+    /// components) and body force density `loads` [N/m^3].
+    ///
+    /// # Errors
+    /// [`SolveError::Singular`] when the direct method's factorisation,
+    /// which it needs for the constrained columns, fails.
+    pub fn rhs(
+        &mut self,
+        model: &Model<D>,
+        uc: &[Vector<D>],
+        loads: &[Vector<D>],
+    ) -> Result<Vec<Vector<D>>, SolveError> {
+        let n = model.len();
+        if let Engine::Direct(_) = self.engine {
+            // eliminated with the probed constrained columns, in probing
+            // order: exactly the sums of the former sparse-LU solve
+            self.factorise(model)?;
+            let Engine::Direct(d) = &self.engine else {
+                unreachable!("matched above")
+            };
+            let (a, _) = d.assembled.as_ref().expect("factorised above");
+            let mut b = vec![0.0; self.dofs.unknowns()];
+            for i in 0..n {
+                for c in 0..D {
+                    if let Some(j) = self.dofs.of(i, c) {
+                        b[j] = loads[i][c];
+                    }
+                }
+            }
+            for &(row, m, c, k) in &a.constrained_columns {
+                b[row] -= k * uc[m][c];
+            }
+            let mut out = vec![[0.0; D]; n];
+            for (i, o) in out.iter_mut().enumerate() {
+                for c in 0..D {
+                    if let Some(j) = self.dofs.of(i, c) {
+                        o[c] = b[j];
+                    }
+                }
+            }
+            return Ok(out);
+        }
+        let mut f0 = vec![[0.0; D]; n];
+        self.forces(model, uc, &mut f0);
+        let cons = &self.cons;
+        Ok((0..n)
+            .map(|i| {
+                std::array::from_fn(|d| {
+                    if cons[i] >> d & 1 == 1 {
+                        0.0
+                    } else {
+                        loads[i][d] + f0[i][d]
+                    }
+                })
+            })
+            .collect())
+    }
+
+    /// Assembles and factors `K_ff` for the direct method if it is not
+    /// (or no longer) factored; returns the time it took [s].
+    fn factorise(&mut self, model: &Model<D>) -> Result<f64, SolveError> {
+        let t0 = Instant::now();
+        let symmetric = self.params.form == TangentialForm::Variational;
+        let Engine::Direct(d) = &mut self.engine else {
+            return Ok(0.0);
+        };
+        if d.assembled.is_none() {
+            let DirectEngine { bonds, kernel, .. } = &mut **d;
+            let reach = kernel.reach();
+            let a = assemble(model, reach, &self.dofs, |u, f| {
+                kernel.forces(model, bonds, u, f)
+            })?;
+            let f = Factor::new(&a, symmetric)?;
+            d.assembled = Some((a, f));
+        }
+        Ok(t0.elapsed().as_secs_f64())
+    }
+
+    /// Solves `K_ff x = rhs` on the free components, starting from `x`
+    /// (constrained components must be, and stay, zero).
+    ///
+    /// # Errors
+    /// [`SolveError::NoConvergence`] when the Krylov method does not reach
+    /// the tolerance in `max_iterations` (`x`: the last iterate);
+    /// [`SolveError::Singular`] for a Krylov breakdown or a failed
+    /// factorisation; [`SolveError::Diverged`] for a non-finite solution.
+    pub fn solve(
+        &mut self,
+        model: &Model<D>,
+        rhs: &[Vector<D>],
+        x: &mut [Vector<D>],
+    ) -> Result<LinearSolve, SolveError> {
+        let tolerance = self.params.tolerance;
+        let max_iterations = self.params.max_iterations;
+        let out = match self.params.method {
+            Method::Direct => {
+                let setup_seconds = self.factorise(model)?;
+                let Engine::Direct(d) = &self.engine else {
+                    unreachable!("the direct method has the direct engine")
+                };
+                let (_, f) = d.assembled.as_ref().expect("factorised above");
+                let sol = f.solve(self.dofs.gather(rhs));
+                self.dofs.scatter(&sol, x);
+                LinearSolve {
+                    iterations: 0,
+                    krylov_residual: f64::NAN,
+                    history: Vec::new(),
+                    setup_seconds,
+                }
+            }
+            method => {
+                let Engine::Krylov(sys) = &mut self.engine else {
+                    unreachable!("Krylov methods have the Krylov engine")
+                };
+                let run = if method == Method::Cg {
+                    cg(&mut **sys, rhs, x, tolerance, max_iterations)
+                } else {
+                    bicgstab(&mut **sys, rhs, x, tolerance, max_iterations)
+                };
+                match run {
+                    Ok(info) => LinearSolve {
+                        iterations: info.iterations,
+                        krylov_residual: info.residual,
+                        history: info.history,
+                        setup_seconds: 0.0,
+                    },
+                    Err(KrylovFailure::NoConvergence {
+                        iterations,
+                        residual,
+                    }) => {
+                        return Err(SolveError::NoConvergence {
+                            steps: iterations,
+                            residual,
+                            tolerance,
+                        })
+                    }
+                    Err(KrylovFailure::Breakdown { iteration, reason }) => {
+                        return Err(SolveError::Singular {
+                            detail: format!(
+                                "Krylov breakdown at iteration {iteration}: {reason}; constrain \
+                                 the rigid-body motions or check the lattice's stability"
+                            ),
+                        });
+                    }
+                }
+            }
+        };
+        for (i, xi) in x.iter().enumerate() {
+            if xi.iter().any(|v| !v.is_finite()) {
+                return Err(SolveError::Diverged {
+                    step: out.iterations,
+                    particle: i,
+                    position: model.lattice.position(i).to_vec(),
+                    reason: "non-finite displacement from the linear solve".into(),
+                });
+            }
+        }
+        Ok(out)
+    }
+}
+
 /// Solves for the equilibrium displacement of the current bond state in
 /// tangential form `params.form` and writes it into `state.u` (prescribed
 /// values imposed); `state.force` and `state.strain` receive that form's
@@ -271,155 +619,60 @@ pub fn solve<const D: usize>(
 where
     Dim<D>: Space<D>,
 {
-    params.validate()?;
     let t0 = Instant::now();
     let n = model.len();
-    let cons = bc.constrained().to_vec();
-    let unknowns: usize = cons
-        .iter()
-        .map(|c| D - (c.count_ones() as usize).min(D))
-        .sum();
-    let loads = bc.body_forces();
+    let mut solver = StaticSolver::new(model, &state.bonds, bc.constrained(), params)?;
     // prescribed part of u and the right-hand side b_f - K_fc u_c
     let mut uc = vec![[0.0; D]; n];
     bc.impose(&mut uc);
-    let mut kernel = Kernel::new(model, &state.bonds, params.form);
-    let mut f0 = vec![[0.0; D]; n];
-    kernel.forces(model, &state.bonds, &uc, &mut f0);
-    let rhs: Vec<Vector<D>> = (0..n)
-        .map(|i| {
-            std::array::from_fn(|d| {
-                if cons[i] >> d & 1 == 1 {
-                    0.0
-                } else {
-                    loads[i][d] + f0[i][d]
-                }
-            })
-        })
-        .collect();
+    let rhs = solver.rhs(model, &uc, bc.body_forces())?;
+    let mut setup = t0.elapsed().as_secs_f64();
     let mut x = vec![[0.0; D]; n];
-    let (iterations, krylov_residual, levels, nonzeros, setup, history);
-    match params.method {
-        Method::Direct => {
-            let (nnz, t_setup) = direct(
-                model,
-                &state.bonds,
-                &mut kernel,
-                params.form,
-                &cons,
-                &rhs,
-                &mut x,
-            )?;
-            iterations = 0;
-            krylov_residual = f64::NAN;
-            levels = vec![n];
-            nonzeros = nnz;
-            setup = t_setup;
-            history = Vec::new();
+    let run = match solver.solve(model, &rhs, &mut x) {
+        Ok(run) => run,
+        Err(e @ SolveError::NoConvergence { .. }) => {
+            write_state(model, bc, state, &mut solver, &uc, &x);
+            return Err(e);
         }
-        Method::Cg | Method::BiCgStab => {
-            let fine = Level::new(
-                model.clone(),
-                state.bonds.clone(),
-                params.form,
-                cons.clone(),
-            );
-            let kind = match params.preconditioner {
-                Preconditioner::Identity => Kind::Identity,
-                Preconditioner::Jacobi => Kind::Jacobi,
-                Preconditioner::Multigrid => Kind::Multigrid,
-            };
-            let h = Hierarchy::new(fine, params.form, kind, params.smoother, params.coarsest)?;
-            levels = h.sizes();
-            setup = t0.elapsed().as_secs_f64();
-            let mut sys = Fine { h };
-            let run = if params.method == Method::Cg {
-                cg(
-                    &mut sys,
-                    &rhs,
-                    &mut x,
-                    params.tolerance,
-                    params.max_iterations,
-                )
-            } else {
-                bicgstab(
-                    &mut sys,
-                    &rhs,
-                    &mut x,
-                    params.tolerance,
-                    params.max_iterations,
-                )
-            };
-            match run {
-                Ok(info) => {
-                    iterations = info.iterations;
-                    krylov_residual = info.residual;
-                    history = info.history;
-                }
-                Err(KrylovFailure::NoConvergence {
-                    iterations,
-                    residual,
-                }) => {
-                    write_state(model, bc, state, &mut kernel, &uc, &x);
-                    return Err(SolveError::NoConvergence {
-                        steps: iterations,
-                        residual,
-                        tolerance: params.tolerance,
-                    });
-                }
-                Err(KrylovFailure::Breakdown { iteration, reason }) => {
-                    return Err(SolveError::Singular {
-                        detail: format!(
-                            "Krylov breakdown at iteration {iteration}: {reason}; constrain \
-                             the rigid-body motions or check the lattice's stability"
-                        ),
-                    });
-                }
-            }
-            nonzeros = 0;
-        }
-    }
+        Err(e) => return Err(e),
+    };
+    setup += run.setup_seconds;
     let t_solve = t0.elapsed().as_secs_f64() - setup;
-    for (i, xi) in x.iter().enumerate() {
-        if xi.iter().any(|v| !v.is_finite()) {
-            return Err(SolveError::Diverged {
-                step: iterations,
-                particle: i,
-                position: model.lattice.position(i).to_vec(),
-                reason: "non-finite displacement from the linear solve".into(),
-            });
-        }
-    }
     let u_before = state.u.clone();
-    let res = write_state(model, bc, state, &mut kernel, &uc, &x);
+    let res = write_state(model, bc, state, &mut solver, &uc, &x);
     if params.method == Method::Direct && (res.is_nan() || res > SINGULAR_RESIDUAL) {
         state.u = u_before;
+        state.update_fields(model);
         return Err(SolveError::Singular {
             detail: format!(
                 "relative residual of the direct solution is {res:e}, above {SINGULAR_RESIDUAL:e}"
             ),
         });
     }
+    let nonzeros = match &solver.engine {
+        Engine::Direct(d) => d.assembled.as_ref().map_or(0, |(a, _)| a.nonzeros),
+        Engine::Krylov(_) => 0,
+    };
     Ok(StaticInfo {
-        unknowns,
-        iterations,
-        krylov_residual,
+        unknowns: solver.unknowns(),
+        iterations: run.iterations,
+        krylov_residual: run.krylov_residual,
         residual: res,
-        levels,
+        levels: solver.levels().to_vec(),
         nonzeros,
         setup_seconds: setup,
         solve_seconds: t_solve,
-        history,
+        history: run.history,
     })
 }
 
-/// `u = u_c + x`, forces and strains of the form into the state; returns
-/// the ADR-style relative residual.
+/// `u = u_c + x`, forces and strains of the solver's form into the state;
+/// returns the ADR-style relative residual.
 fn write_state<const D: usize>(
     model: &Model<D>,
     bc: &Boundary<D>,
     state: &mut State<D>,
-    kernel: &mut Kernel<D>,
+    solver: &mut StaticSolver<D>,
     uc: &[Vector<D>],
     x: &[Vector<D>],
 ) -> f64
@@ -432,91 +685,11 @@ where
         }
     }
     state.v.iter_mut().for_each(|v| *v = [0.0; D]);
-    kernel.forces(model, &state.bonds, &state.u, &mut state.force);
+    solver.forces(model, &state.u, &mut state.force);
     if model.has_tangential() {
-        state.strain.copy_from_slice(kernel.strain());
+        state.strain.copy_from_slice(solver.kernel_strain());
     } else {
         crate::strain::compute_strain(&model.lattice, &state.bonds, &state.u, &mut state.strain);
     }
     residual(&state.force, bc.body_forces(), bc.constrained()).relative()
-}
-
-/// Probes `K_ff`, factors it (Cholesky for the variational form, LU for the
-/// paper's) and solves for `x`. Returns the nonzeros and the setup time [s].
-fn direct<const D: usize>(
-    model: &Model<D>,
-    bonds: &BondState<D>,
-    kernel: &mut Kernel<D>,
-    form: TangentialForm,
-    cons: &[u8],
-    rhs: &[Vector<D>],
-    x: &mut [Vector<D>],
-) -> Result<(usize, f64), SolveError>
-where
-    Dim<D>: Space<D>,
-{
-    let t0 = Instant::now();
-    let n = model.len();
-    let mut dof = vec![usize::MAX; n * D];
-    let mut unknowns = 0;
-    for i in 0..n {
-        for d in 0..D {
-            if cons[i] >> d & 1 == 0 {
-                dof[i * D + d] = unknowns;
-                unknowns += 1;
-            }
-        }
-    }
-    if unknowns == 0 {
-        return Ok((0, 0.0));
-    }
-    let mut triplets = Vec::new();
-    let reach = kernel.reach();
-    for_each_entry_of(
-        model,
-        reach,
-        |u, f| kernel.forces(model, bonds, u, f),
-        |i, r, m, c, k| {
-            let (row, col) = (dof[i * D + r], dof[m * D + c]);
-            if row != usize::MAX && col != usize::MAX {
-                triplets.push(Triplet::new(row, col, k));
-            }
-        },
-    );
-    let nnz = triplets.len();
-    let k = SparseColMat::<usize, f64>::try_new_from_triplets(unknowns, unknowns, &triplets)
-        .map_err(|e| SolveError::Singular {
-            detail: format!("assembly: {e:?}"),
-        })?;
-    drop(triplets);
-    let mut b = Col::<f64>::zeros(unknowns);
-    for i in 0..n {
-        for d in 0..D {
-            let j = dof[i * D + d];
-            if j != usize::MAX {
-                b[j] = rhs[i][d];
-            }
-        }
-    }
-    let sol = if form == TangentialForm::Variational {
-        let llt = k
-            .sp_cholesky(Side::Lower)
-            .map_err(|e| SolveError::Singular {
-                detail: format!("sparse Cholesky: {e:?} (not positive definite)"),
-            })?;
-        llt.solve(b)
-    } else {
-        let lu = k.sp_lu().map_err(|e| SolveError::Singular {
-            detail: format!("sparse LU: {e:?}"),
-        })?;
-        lu.solve(b)
-    };
-    let setup = t0.elapsed().as_secs_f64();
-    for i in 0..n {
-        for d in 0..D {
-            let j = dof[i * D + d];
-            x[i][d] = if j == usize::MAX { 0.0 } else { sol[j] };
-        }
-    }
-    Ok((nnz, setup))
 }

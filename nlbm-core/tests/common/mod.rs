@@ -2,6 +2,8 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
+pub mod specimens;
+
 use nlbm_core::analysis::affine_gradient;
 use nlbm_core::prelude::*;
 

@@ -179,6 +179,7 @@ fn params(scheme: Scheme, snapshots: bool) -> LoadingParams {
             nlbm_cases::scene::builtin::AA_RECORD_EVERY
         },
         snapshots,
+        events: Default::default(),
     }
 }
 

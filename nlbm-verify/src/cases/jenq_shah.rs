@@ -55,6 +55,7 @@ fn params(scheme: Scheme, snapshots: Vec<usize>) -> LoadingParams {
         drop_fraction: js::DROP_FRACTION,
         record_every: RECORD_EVERY,
         snapshots,
+        events: Default::default(),
     }
 }
 
@@ -121,6 +122,7 @@ fn scheme_label(scheme: Scheme, rate: f64) -> String {
     match scheme {
         Scheme::QuasiStatic => format!("quasi-static {} mm/increment", short(rate * 1e3)),
         Scheme::StepPerIncrement => format!("{} mm/step", short(rate * 1e3)),
+        Scheme::Events => "event-driven (rate-free)".into(),
     }
 }
 

@@ -54,6 +54,7 @@ fn params(scheme: Scheme, snapshots: Vec<usize>) -> LoadingParams {
         drop_fraction: sen::DROP_FRACTION,
         record_every: 1,
         snapshots,
+        events: Default::default(),
     }
 }
 

@@ -1,11 +1,15 @@
 //! What failure bookkeeping costs (issue 5, "a benchmark shows what an
-//! elastic-only step costs against a fracturing one"): one step of the
-//! step-per-increment loading scheme (`solver::loading`: force evaluation
-//! and residual, then the update), on the same lattice, without and with
-//! the breakage check that follows every evaluation of a fracturing run
-//! (`failure::break_overloaded`: the energy of every breakable intact bond
-//! against `w0`), in 2D and 3D, on an intact lattice and on one with a
-//! pre-crack, 1 and 2 threads.
+//! elastic-only step costs against a fracturing one"; issue 16, the check
+//! fused into the force evaluation): one step of the step-per-increment
+//! loading scheme (`solver::loading`: force evaluation and residual, then
+//! the update), on the same lattice, without the breakage check
+//! (`elastic`), with the check fused into the force evaluation as the
+//! loading driver runs it (`fracture`: `Adr::evaluate_checked`, then
+//! `failure::break_bonds`) and with the separate check that follows the
+//! evaluation (`separate`: `failure::break_overloaded`, the energy of every
+//! breakable intact bond against `w0`, what the driver did before issue
+//! 16), in 2D and 3D, on an intact lattice and on one with a pre-crack, 1
+//! and 2 threads.
 //!
 //! `w0` is set far above any bond energy of the run, so the check finds
 //! nothing and every step does the same work (a bond that broke would
@@ -21,13 +25,14 @@
 
 mod common {
     pub mod cputime;
+    pub mod isa;
     pub mod model;
 }
 
 use common::cputime::{cpu_clock, CpuTime};
 use criterion::measurement::Measurement;
 use criterion::{BenchmarkId, Criterion, SamplingMode, Throughput};
-use nlbm_core::failure::break_overloaded;
+use nlbm_core::failure::{break_bonds, break_overloaded, FusedCheck};
 use nlbm_core::prelude::*;
 use std::hint::black_box;
 use std::time::Duration;
@@ -108,18 +113,18 @@ where
     let failure = Failure::new(W0_NEVER).unwrap();
     g.throughput(Throughput::Elements(m.len() as u64));
     for cracked in [false, true] {
-        for fracture in [false, true] {
+        for check in ["elastic", "fracture", "separate"] {
             for th in THREADS {
                 let id = format!(
-                    "{}/{}/n{n}/t{th}",
+                    "{}/{check}/n{n}/t{th}",
                     if cracked { "cracked" } else { "intact" },
-                    if fracture { "fracture" } else { "elastic" }
                 );
                 let mut state = State::new(&m);
                 if cracked {
                     pre_crack(&m, &mut state, n);
                 }
                 let mut adr = Adr::new(&m, &state, &params).unwrap();
+                let mut fused = FusedCheck::new();
                 let p = rayon::ThreadPoolBuilder::new()
                     .num_threads(th)
                     .build()
@@ -127,12 +132,25 @@ where
                 g.bench_function(BenchmarkId::from_parameter(&id), |b| {
                     p.install(|| {
                         b.iter(|| {
-                            let info = adr.evaluate(&m, &bc, &mut state).unwrap();
-                            black_box(info);
-                            if fracture {
-                                let found = break_overloaded(&m, &mut state, &failure);
-                                assert!(found.is_empty(), "a bond broke: raise W0_NEVER");
-                            }
+                            let found = match check {
+                                "elastic" => {
+                                    black_box(adr.evaluate(&m, &bc, &mut state).unwrap());
+                                    Vec::new()
+                                }
+                                "fracture" => {
+                                    let (info, found) = adr
+                                        .evaluate_checked(&m, &bc, &mut state, &mut fused, &failure)
+                                        .unwrap();
+                                    black_box(info);
+                                    break_bonds(&m, &mut state, &found);
+                                    found
+                                }
+                                _ => {
+                                    black_box(adr.evaluate(&m, &bc, &mut state).unwrap());
+                                    break_overloaded(&m, &mut state, &failure)
+                                }
+                            };
+                            assert!(found.is_empty(), "a bond broke: raise W0_NEVER");
                             black_box(adr.advance(&bc, &mut state));
                         })
                     })
@@ -153,6 +171,7 @@ where
 }
 
 fn main() {
+    common::isa::from_env();
     if cpu_clock() {
         all(Criterion::default()
             .with_measurement(CpuTime)

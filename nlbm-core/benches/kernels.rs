@@ -23,6 +23,7 @@
 
 mod common {
     pub mod cputime;
+    pub mod isa;
     pub mod model;
 }
 
@@ -208,6 +209,7 @@ where
 }
 
 fn main() {
+    common::isa::from_env();
     if cpu_clock() {
         all(Criterion::default()
             .with_measurement(CpuTime)

@@ -56,11 +56,12 @@
 //! measures it.)
 
 use crate::error::InvalidParameter;
-use crate::force::Model;
+use crate::force::{Model, Screen};
 use crate::material::{critical_bond_energy, MaterialError, Section};
 use crate::solver::REDUCTION_BLOCK;
-use crate::space::{Dim, Space};
+use crate::space::{Dim, Space, Tensor, Vector};
 use crate::state::State;
+use crate::strain::{compute_strain_and_norms, BondState};
 use rayon::prelude::*;
 
 /// Whether bonds in compression can break.
@@ -186,40 +187,114 @@ where
     Dim<D>: Space<D>,
 {
     let n = model.len();
-    let lat = &model.lattice;
-    let intact = state.bonds.intact();
-    let unbreakable = state.bonds.unbreakable();
     let blocks: Vec<Vec<BrokenBond>> = (0..n.div_ceil(REDUCTION_BLOCK))
         .into_par_iter()
         .map(|b| {
             let mut found = Vec::new();
             let end = ((b + 1) * REDUCTION_BLOCK).min(n);
             for i in b * REDUCTION_BLOCK..end {
-                let mut mask = intact[i] & !unbreakable[i];
-                while mask != 0 {
-                    let k = mask.trailing_zeros() as usize;
-                    mask &= mask - 1;
-                    let j = lat.partner(i, k);
-                    if j < i {
-                        continue; // examined from its lower end
-                    }
-                    let w = model.bond_energy(&state.u, &state.strain, i, k);
-                    let dl = model.bond_stretch(&state.u, i, k);
-                    if failure.breaks(w, dl) {
-                        found.push(BrokenBond {
-                            particle: i,
-                            bond: k,
-                            partner: j,
-                            energy: w,
-                            stretch: dl,
-                        });
-                    }
-                }
+                examine(model, &state.bonds, &state.u, &state.strain, failure, i, &mut found);
             }
             found
         })
         .collect();
     blocks.into_iter().flatten().collect()
+}
+
+/// Appends to `found` every breakable intact bond of particle `i` whose
+/// energy exceeds the critical energy, each bond from its lower end, in
+/// stencil order: the per-particle step of [`overloaded`] and of the fused
+/// check ([`FusedCheck`]).
+#[inline]
+pub(crate) fn examine<const D: usize>(
+    model: &Model<D>,
+    bonds: &BondState<D>,
+    u: &[Vector<D>],
+    eps: &[Tensor<D>],
+    failure: &Failure,
+    i: usize,
+    found: &mut Vec<BrokenBond>,
+) where
+    Dim<D>: Space<D>,
+{
+    let lat = &model.lattice;
+    let mut mask = bonds.intact()[i] & !bonds.unbreakable()[i];
+    while mask != 0 {
+        let k = mask.trailing_zeros() as usize;
+        mask &= mask - 1;
+        let j = lat.partner(i, k);
+        if j < i {
+            continue; // examined from its lower end
+        }
+        let w = model.bond_energy(u, eps, i, k);
+        let dl = model.bond_stretch(u, i, k);
+        if failure.breaks(w, dl) {
+            found.push(BrokenBond {
+                particle: i,
+                bond: k,
+                partner: j,
+                energy: w,
+                stretch: dl,
+            });
+        }
+    }
+}
+
+/// The force evaluation with the breakage check fused into it: the
+/// scratch (one strain norm per particle) of
+/// [`FusedCheck::internal_forces`].
+#[derive(Debug, Clone, Default)]
+pub struct FusedCheck {
+    norms: Vec<f64>,
+}
+
+impl FusedCheck {
+    /// An empty scratch (sized on first use).
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// [`Model::internal_forces`] followed by [`overloaded`], in one
+    /// evaluation: writes `eps` and `f` exactly as `internal_forces` does
+    /// and returns exactly the bonds (order and values) that `overloaded`
+    /// would find for `u` and these strains. Changes no bond.
+    ///
+    /// How: the strain pass also stores each particle's strain norm; the
+    /// force pass, which has every bond's stretch in hand, bounds the
+    /// energy of each particle's bonds by
+    /// `max_class kn dl_max^2 / 2 + ks (|eps_i| + |eps_j|_max)^2 / 8`
+    /// (`|eps_j|_max` the largest norm of the body, then, where that bound
+    /// reaches `w0`, the largest among the partners) and computes the exact
+    /// energies ([`Model::bond_energy`]) only where the bound still
+    /// reaches `w0`. A fracturing step then costs little more than an
+    /// elastic one (`benches/fracture_step.rs`).
+    pub fn internal_forces<const D: usize>(
+        &mut self,
+        model: &Model<D>,
+        bonds: &BondState<D>,
+        u: &[Vector<D>],
+        eps: &mut [Tensor<D>],
+        f: &mut [Vector<D>],
+        failure: &Failure,
+    ) -> Vec<BrokenBond>
+    where
+        Dim<D>: Space<D>,
+    {
+        self.norms.resize(model.len(), 0.0);
+        let max_norm = if model.has_tangential() {
+            compute_strain_and_norms(&model.lattice, bonds, u, eps, &mut self.norms)
+        } else {
+            // no tangential force, no strain in the energy
+            self.norms.iter_mut().for_each(|x| *x = 0.0);
+            0.0
+        };
+        let screen = Screen {
+            norms: &self.norms,
+            max_norm,
+            failure: *failure,
+        };
+        model.force_pass::<true>(bonds, u, eps, f, Some(screen))
+    }
 }
 
 /// Breaks every bond [`overloaded`] finds, all at once, in its order, and
@@ -234,10 +309,19 @@ where
     Dim<D>: Space<D>,
 {
     let found = overloaded(model, state, failure);
-    for b in &found {
+    break_bonds(model, state, &found);
+    found
+}
+
+/// Breaks the bonds `found` (from [`overloaded`] or
+/// [`FusedCheck::internal_forces`]) in their order.
+pub fn break_bonds<const D: usize>(model: &Model<D>, state: &mut State<D>, found: &[BrokenBond])
+where
+    Dim<D>: Space<D>,
+{
+    for b in found {
         state.bonds.break_bond(&model.lattice, b.particle, b.bond);
     }
-    found
 }
 
 /// Largest energy `w` [J/m^6] of an intact bond (with its stretch `dl` [m])

@@ -16,12 +16,91 @@
 //! the calibrated moduli. The tangential pair force is the paper's; it is not
 //! the exact gradient of the energy, so the stiffness is not symmetric.
 
+use crate::failure::{examine, BrokenBond, Compression, Failure};
 use crate::lattice::{add_signed, for_each_stencil_bond, Lattice};
 use crate::material::BondStiffness;
-use crate::solver::REDUCTION_BLOCK;
+use crate::solver::{KERNEL_CHUNK, REDUCTION_BLOCK};
 use crate::space::{dot, mat_vec, Dim, Space, Tensor, Vector};
 use crate::strain::{compute_strain, BondState};
+use crate::vector_units;
 use rayon::prelude::*;
+
+/// Relative margin on the screening bound of the fused breakage check: the
+/// bound and the exact energy ([`Model::bond_energy`]) are computed in
+/// different orders, so they may differ in the last bits; a bond whose
+/// exact energy exceeds `w0` always has a bound above `w0 / (1 + margin)`.
+const SCREEN_MARGIN: f64 = 1e-6;
+
+/// The forces (and with `SCREEN` the screened breakage check) of the
+/// particles `start..start + f.len()`.
+struct ForceChunk<'a, const D: usize, const SCREEN: bool> {
+    model: &'a Model<D>,
+    bonds: &'a BondState<D>,
+    u: &'a [Vector<D>],
+    eps: &'a [Tensor<D>],
+    screen: &'a Screen<'a>,
+    start: usize,
+    f: &'a mut [Vector<D>],
+}
+
+impl<const D: usize, const SCREEN: bool> vector_units::Chunk for ForceChunk<'_, D, SCREEN>
+where
+    Dim<D>: Space<D>,
+{
+    type Output = Vec<BrokenBond>;
+    #[inline(always)]
+    fn run(self) -> Vec<BrokenBond> {
+        let Self {
+            model,
+            bonds,
+            u,
+            eps,
+            screen,
+            start,
+            f,
+        } = self;
+        let mut found = Vec::new();
+        for (l, fi) in f.iter_mut().enumerate() {
+            let i = start + l;
+            let (force, stretch) = model.particle_force_screened::<SCREEN>(bonds, u, eps, i);
+            *fi = force;
+            if SCREEN && model.may_break(bonds, i, &stretch, screen) {
+                examine(model, bonds, u, eps, &screen.failure, i, &mut found);
+            }
+        }
+        found
+    }
+}
+
+/// What the fused breakage check of [`Model::force_pass`] reads besides the
+/// force inputs.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Screen<'a> {
+    /// Frobenius norm of every particle's strain [-].
+    pub norms: &'a [f64],
+    /// The largest of `norms`.
+    pub max_norm: f64,
+    /// The criterion.
+    pub failure: Failure,
+}
+
+/// The extreme bond stretches of one particle per neighbour class, as
+/// `o . du = |o| dl` [m] (the largest and the smallest, both starting at
+/// 0), gathered by the force kernels for the fused breakage check.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Stretch {
+    hi: [f64; 2],
+    lo: [f64; 2],
+}
+
+impl Stretch {
+    /// Takes in one bond's `o . du` [m].
+    #[inline(always)]
+    fn add(&mut self, class: usize, s: f64) {
+        self.hi[class] = self.hi[class].max(s);
+        self.lo[class] = self.lo[class].min(s);
+    }
+}
 
 /// The lattice with its bond constants: everything the force kernel reads.
 #[derive(Debug, Clone)]
@@ -94,7 +173,9 @@ where
     ///
     /// A gather: each particle sums its own bonds in stencil order, in
     /// parallel over particles, so results are bit-identical for any thread
-    /// count.
+    /// count. Runs on the vector units of the machine
+    /// ([`crate::vector_units`]), with the same results as the baseline
+    /// build.
     pub fn internal_forces(
         &self,
         bonds: &BondState<D>,
@@ -105,13 +186,55 @@ where
         if self.has_tangential() {
             compute_strain(&self.lattice, bonds, u, eps);
         }
-        let eps: &[Tensor<D>] = eps;
-        f.par_iter_mut()
-            .with_min_len(256)
-            .enumerate()
-            .for_each(|(i, fi)| *fi = self.particle_force(bonds, u, eps, i));
+        self.force_pass::<false>(bonds, u, eps, f, None);
     }
 
+    /// The force pass of [`Model::internal_forces`] (the strains `eps` of
+    /// `u` already computed), parallel over chunks of particles. With
+    /// `SCREEN` it also runs the breakage check of
+    /// [`crate::failure::overloaded`] on the way: each particle bounds the
+    /// energies of its bonds from the quantities the force needs (stretch,
+    /// and the strain norms `screen.norms` of itself and its partners), and
+    /// only particles whose bound reaches `w0` have their bonds' energies
+    /// computed exactly. Returns the bonds that break, in the order and with
+    /// the values of `overloaded` (empty without `SCREEN`).
+    pub(crate) fn force_pass<const SCREEN: bool>(
+        &self,
+        bonds: &BondState<D>,
+        u: &[Vector<D>],
+        eps: &[Tensor<D>],
+        f: &mut [Vector<D>],
+        screen: Option<Screen<'_>>,
+    ) -> Vec<BrokenBond> {
+        let none = Screen {
+            norms: &[],
+            max_norm: 0.0,
+            failure: Failure {
+                critical_energy: f64::INFINITY,
+                compression: Compression::Holds,
+            },
+        };
+        let screen = screen.unwrap_or(none);
+        let found: Vec<Vec<BrokenBond>> = f
+            .par_chunks_mut(KERNEL_CHUNK)
+            .enumerate()
+            .map(|(c, f)| {
+                vector_units::run(ForceChunk::<D, SCREEN> {
+                    model: self,
+                    bonds,
+                    u,
+                    eps,
+                    screen: &screen,
+                    start: c * KERNEL_CHUNK,
+                    f,
+                })
+            })
+            .collect();
+        found.into_iter().flatten().collect()
+    }
+
+    /// Force density [N/m^3] on particle `i` (the strains `eps` of `u`
+    /// computed); what [`Model::internal_forces`] writes for it.
     #[inline(always)]
     pub(crate) fn particle_force(
         &self,
@@ -120,17 +243,169 @@ where
         eps: &[Tensor<D>],
         i: usize,
     ) -> Vector<D> {
-        if !self.has_tangential() {
-            self.particle_force_of::<false, false>(bonds, u, eps, i)
-        } else if bonds.intact()[i] == Lattice::<D>::full_mask() {
-            self.particle_force_of::<true, false>(bonds, u, eps, i)
-        } else {
-            self.particle_force_of::<true, true>(bonds, u, eps, i)
+        self.particle_force_screened::<false>(bonds, u, eps, i).0
+    }
+
+    /// The force on `i` and, with `SCREEN`, the extreme stretches of its
+    /// bonds (zero without `SCREEN`).
+    #[inline(always)]
+    fn particle_force_screened<const SCREEN: bool>(
+        &self,
+        bonds: &BondState<D>,
+        u: &[Vector<D>],
+        eps: &[Tensor<D>],
+        i: usize,
+    ) -> (Vector<D>, Stretch) {
+        let full = bonds.intact()[i] == Lattice::<D>::full_mask();
+        match (self.has_tangential(), full) {
+            (true, true) => self.full_force::<true, SCREEN>(u, eps, i),
+            (false, true) => self.full_force::<false, SCREEN>(u, eps, i),
+            (true, false) => self.particle_force_of::<true, SCREEN>(bonds, u, eps, i),
+            (false, false) => self.particle_force_of::<false, SCREEN>(bonds, u, eps, i),
         }
     }
 
-    /// The force of [`Model::particle_force`] with the bond directions
-    /// written as integer grid offsets `o` (`n = o / |o|`, `|o|^2` = 1 or 2):
+    /// Whether a bond of particle `i` may exceed the critical energy, from
+    /// an upper bound of the energy `w = kn dl^2 / 2 + ks |t|^2 / 2` of
+    /// each bond the compression policy lets break:
+    /// `kn dl^2 / 2 = (kn / |o|^2) (o . du)^2 / 2` from the extreme
+    /// stretches of each class, and `|t| <= |eps_b| <= (|eps_i| +
+    /// |eps_j|) / 2` (Frobenius norms), first with the largest norm of the
+    /// body for `|eps_j|`, then, only if that bound reaches `w0`, with the
+    /// largest among the partners of `i`. False only when no bond of `i`
+    /// can break.
+    #[inline(always)]
+    fn may_break(&self, bonds: &BondState<D>, i: usize, st: &Stretch, screen: &Screen<'_>) -> bool {
+        let [cn1, cn2] = self.normal_coef;
+        let breaks = screen.failure.compression == Compression::Breaks;
+        let reach = |c: usize| {
+            if breaks {
+                st.hi[c].max(-st.lo[c])
+            } else {
+                st.hi[c]
+            }
+        };
+        let (s1, s2) = (reach(0), reach(1));
+        let normal = (0.5 * cn1 * s1 * s1).max(0.5 * cn2 * s2 * s2);
+        let own = screen.norms[i];
+        let w0 = screen.failure.critical_energy / (1.0 + SCREEN_MARGIN);
+        let bound = |partner: f64| {
+            let t = own + partner;
+            normal + 0.125 * self.stiffness.ks * t * t
+        };
+        if bound(screen.max_norm) <= w0 {
+            return false;
+        }
+        let mut partner = 0.0f64;
+        let mut mask = bonds.intact()[i];
+        while mask != 0 {
+            let k = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            partner = partner.max(screen.norms[self.lattice.partner(i, k)]);
+        }
+        bound(partner) > w0
+    }
+
+    /// The force of a particle with every bond intact. Each bond `o` is
+    /// summed with its opposite `-o` (partners `j_+`, `j_-`):
+    ///
+    /// ```text
+    /// normal       kn / |o|^2 (o . du_+ + o . du_-) o
+    /// tangential   ks / (2 l0 |o|) (w - (o . w) / |o|^2 o),  w = (eps_+ - eps_-) o
+    /// ```
+    ///
+    /// (the own strain's part of `w` cancels between the two, see
+    /// [`Model::particle_force_of`]); displacements enter as differences
+    /// `du = u_j - u_i`, so a large rigid translation costs no precision.
+    /// For a first neighbour the tangential component along `o` is exactly
+    /// zero and is left out. Equal to the general form within round-off.
+    #[inline(always)]
+    fn full_force<const TANGENTIAL: bool, const SCREEN: bool>(
+        &self,
+        u: &[Vector<D>],
+        eps: &[Tensor<D>],
+        i: usize,
+    ) -> (Vector<D>, Stretch) {
+        let lat = &self.lattice;
+        let mut acc_n = [[0.0; D]; 2];
+        let mut acc_t = [[0.0; D]; 2];
+        let mut stretch = Stretch::default();
+        let ui = u[i];
+        let cell = lat.cell(i);
+        for_each_stencil_bond!(D, k => {
+            let kk = <Dim<D> as Space<D>>::OPPOSITE[k];
+            if kk > k {
+                let o = <Dim<D> as Space<D>>::STENCIL[k];
+                let class = usize::from(k >= <Dim<D> as Space<D>>::FIRST_NEIGHBOURS);
+                let jp = lat.partner_of_cell(cell, k);
+                let jm = lat.partner_of_cell(cell, kk);
+                let (up, um) = (u[jp], u[jm]);
+                let mut a = 0.0;
+                let mut b = 0.0;
+                for q in 0..D {
+                    add_signed(&mut a, o[q], up[q] - ui[q]);
+                    add_signed(&mut b, o[q], um[q] - ui[q]);
+                }
+                let ab = a + b;
+                for p in 0..D {
+                    add_signed(&mut acc_n[class][p], o[p], ab);
+                }
+                if SCREEN {
+                    // o . du of bond +o is a; of bond -o, (-o) . du_- = -b
+                    stretch.add(class, a);
+                    stretch.add(class, -b);
+                }
+                if TANGENTIAL {
+                    let (ep, em) = (&eps[jp], &eps[jm]);
+                    let mut w = [0.0; D];
+                    for q in 0..D {
+                        for p in 0..D {
+                            if o[q] != 0 {
+                                add_signed(&mut w[p], o[q], ep[p][q] - em[p][q]);
+                            }
+                        }
+                    }
+                    let mut ow = 0.0;
+                    for p in 0..D {
+                        add_signed(&mut ow, o[p], w[p]);
+                    }
+                    let second = class == 1;
+                    let s = if second { 0.5 * ow } else { ow };
+                    for p in 0..D {
+                        if o[p] == 0 {
+                            acc_t[class][p] += w[p];
+                        } else if second {
+                            let mut t = w[p];
+                            add_signed(&mut t, o[p], -s);
+                            acc_t[class][p] += t;
+                        }
+                    }
+                }
+            }
+        });
+        (self.combine::<TANGENTIAL>(&acc_n, &acc_t), stretch)
+    }
+
+    /// `V (sum_class cn acc_n + ct acc_t)`: the class coefficients times the
+    /// class sums.
+    #[inline(always)]
+    fn combine<const TANGENTIAL: bool>(&self, acc_n: &[[f64; D]; 2], acc_t: &[[f64; D]; 2]) -> Vector<D> {
+        let [cn1, cn2] = self.normal_coef;
+        let [ct1, ct2] = self.tangential_coef;
+        let v = self.stiffness.cell_volume;
+        std::array::from_fn(|p| {
+            let fnorm = cn1 * acc_n[0][p] + cn2 * acc_n[1][p];
+            if TANGENTIAL {
+                (fnorm + (ct1 * acc_t[0][p] + ct2 * acc_t[1][p])) * v
+            } else {
+                fnorm * v
+            }
+        })
+    }
+
+    /// The force of [`Model::particle_force`] for any bond mask, with the
+    /// bond directions written as integer grid offsets `o` (`n = o / |o|`,
+    /// `|o|^2` = 1 or 2):
     ///
     /// ```text
     /// kn dl n        = kn / |o|^2 (o . du) o
@@ -141,26 +416,24 @@ where
     /// components drop out and its `+-1` components are additions, which
     /// is most of the work of the dense form; the coefficients, common to
     /// all bonds of one neighbour class, multiply the class sums once.
-    /// Equal to the dense form within round-off.
-    ///
-    /// `OWN = false` leaves out the particle's own strain from `w`: its
-    /// part of the tangential force, `sum_k ks/(2 l0 |o|) P_k eps_i o_k`,
-    /// vanishes exactly when the intact bonds come in opposite pairs (bond
-    /// `-o` cancels bond `o`), as they do for every particle with all its
-    /// bonds; the caller passes `false` only for those.
+    /// Equal to the dense form within round-off. (The own strain's part of
+    /// the tangential force, `sum_k ks/(2 l0 |o|) P_k eps_i o_k`, vanishes
+    /// when the intact bonds come in opposite pairs, which
+    /// [`Model::full_force`] uses.)
     #[inline(always)]
-    fn particle_force_of<const TANGENTIAL: bool, const OWN: bool>(
+    fn particle_force_of<const TANGENTIAL: bool, const SCREEN: bool>(
         &self,
         bonds: &BondState<D>,
         u: &[Vector<D>],
         eps: &[Tensor<D>],
         i: usize,
-    ) -> Vector<D> {
+    ) -> (Vector<D>, Stretch) {
         let lat = &self.lattice;
         // per neighbour class (first, second): the coefficients are common
         // to a class, so they multiply the class sums once at the end
         let mut acc_n = [[0.0; D]; 2]; // sum (o . du) o
         let mut acc_t = [[0.0; D]; 2]; // sum w - (o . w) / |o|^2 o
+        let mut stretch = Stretch::default();
         let mask = bonds.intact()[i];
         let ui = u[i];
         let ei = eps[i];
@@ -179,13 +452,15 @@ where
                 for p in 0..D {
                     add_signed(&mut acc_n[class][p], o[p], odu);
                 }
+                if SCREEN {
+                    stretch.add(class, odu);
+                }
                 if TANGENTIAL {
                     let ej = &eps[j];
                     let mut w = [0.0; D];
                     for q in 0..D {
                         for p in 0..D {
-                            let e = if OWN { ei[p][q] + ej[p][q] } else { ej[p][q] };
-                            add_signed(&mut w[p], o[q], e);
+                            add_signed(&mut w[p], o[q], ei[p][q] + ej[p][q]);
                         }
                     }
                     let mut ow = 0.0;
@@ -202,17 +477,7 @@ where
                 }
             }
         });
-        let [cn1, cn2] = self.normal_coef;
-        let [ct1, ct2] = self.tangential_coef;
-        let v = self.stiffness.cell_volume;
-        std::array::from_fn(|p| {
-            let fnorm = cn1 * acc_n[0][p] + cn2 * acc_n[1][p];
-            if TANGENTIAL {
-                (fnorm + (ct1 * acc_t[0][p] + ct2 * acc_t[1][p])) * v
-            } else {
-                fnorm * v
-            }
-        })
+        (self.combine::<TANGENTIAL>(&acc_n, &acc_t), stretch)
     }
 
     /// Energy `w` [J/m^6] of bond `k` of particle `i` (stretch plus rotation)

@@ -15,6 +15,9 @@ use thiserror::Error;
 /// Marks a cell without a particle.
 pub const NO_PARTICLE: u32 = u32::MAX;
 
+/// Bonds of the largest stencil (3D).
+const MAX_STENCIL: usize = 18;
+
 /// Runs `$body` once for every bond `$k` of the stencil of `Dim<$d>`, with
 /// `$k` a literal constant: the loop is unrolled, so that inside the body
 /// `STENCIL[$k]` is a compile-time constant and the kernels can skip the
@@ -217,8 +220,10 @@ pub struct Lattice<const D: usize> {
     particle_cell: Vec<u32>,
     /// Bit `k` set when bond `k` of the stencil exists (partner present).
     bonds: Vec<u32>,
-    /// Linear cell offset of each stencil bond.
-    offsets: Vec<isize>,
+    /// Linear cell offset of each stencil bond (a fixed-size array: the
+    /// kernels index it with constants, without a length check; entries
+    /// past the stencil are 0).
+    offsets: [isize; MAX_STENCIL],
     /// Index of the opposite bond.
     opposite: Vec<usize>,
     /// Unit direction of each stencil bond.
@@ -275,10 +280,10 @@ where
             return Err(LatticeError::Empty);
         }
         let stencil = <Dim<D> as Space<D>>::STENCIL;
-        let offsets = stencil
-            .iter()
-            .map(|o| (0..D).map(|d| o[d] as isize * strides[d] as isize).sum())
-            .collect();
+        let mut offsets = [0isize; MAX_STENCIL];
+        for (off, o) in offsets.iter_mut().zip(stencil) {
+            *off = (0..D).map(|d| o[d] as isize * strides[d] as isize).sum();
+        }
         let opposite = stencil
             .iter()
             .map(|o| {

@@ -41,6 +41,7 @@ pub mod stability;
 pub mod state;
 pub mod strain;
 pub mod variational;
+pub mod vector_units;
 
 /// The names most programs need.
 pub mod prelude {

@@ -30,6 +30,10 @@ pub trait Space<const D: usize>: sealed::Sealed {
     const STENCIL: &'static [[i32; D]];
     /// How many entries of [`Space::STENCIL`] are first neighbours.
     const FIRST_NEIGHBOURS: usize;
+    /// Index of the bond opposite to each bond of [`Space::STENCIL`]
+    /// (`STENCIL[OPPOSITE[k]] = -STENCIL[k]`): the kernels of particles
+    /// with every bond intact sum each bond with its opposite.
+    const OPPOSITE: &'static [usize];
     /// Lower-case axis names, for messages and output headers.
     const AXES: &'static [&'static str];
 }
@@ -46,6 +50,7 @@ impl Space<2> for Dim<2> {
         [1, 1],
     ];
     const FIRST_NEIGHBOURS: usize = 4;
+    const OPPOSITE: &'static [usize] = &[2, 3, 0, 1, 6, 7, 4, 5];
     const AXES: &'static [&'static str] = &["x", "y"];
 }
 
@@ -71,6 +76,7 @@ impl Space<3> for Dim<3> {
         [0, 1, -1],
     ];
     const FIRST_NEIGHBOURS: usize = 6;
+    const OPPOSITE: &'static [usize] = &[3, 4, 5, 0, 1, 2, 8, 9, 6, 7, 12, 13, 10, 11, 16, 17, 14, 15];
     const AXES: &'static [&'static str] = &["x", "y", "z"];
 }
 
@@ -231,6 +237,7 @@ mod tests {
             for (k, o) in stencil.iter().enumerate() {
                 let neg: [i32; D] = std::array::from_fn(|d| -o[d]);
                 assert!(stencil.contains(&neg), "bond {k} has no opposite");
+                assert_eq!(stencil[<Dim<D> as Space<D>>::OPPOSITE[k]], neg, "OPPOSITE[{k}]");
                 let n2: i32 = o.iter().map(|x| x * x).sum();
                 assert_eq!(n2, if k < first { 1 } else { 2 }, "bond {k} length");
             }

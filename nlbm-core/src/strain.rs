@@ -26,7 +26,9 @@
 //! strain-free there too.
 
 use crate::lattice::{add_signed, for_each_stencil_bond, Lattice};
+use crate::solver::KERNEL_CHUNK;
 use crate::space::{mat_mul, pinv_sym, sym, Dim, Space, Tensor, Vector};
+use crate::vector_units;
 use rayon::prelude::*;
 use std::collections::HashMap;
 
@@ -198,10 +200,13 @@ pub fn particle_strain<const D: usize>(
 where
     Dim<D>: Space<D>,
 {
-    let mut a = [[0.0; D]; D];
     let mask = bonds.intact[i];
-    let ui = u[i];
     let cell = lattice.cell(i);
+    if mask == Lattice::<D>::full_mask() {
+        return full_strain(lattice, u, cell);
+    }
+    let mut a = [[0.0; D]; D];
+    let ui = u[i];
     for_each_stencil_bond!(D, k => {
         if mask >> k & 1 == 1 {
             let o = <Dim<D> as Space<D>>::STENCIL[k];
@@ -227,6 +232,57 @@ where
     }
 }
 
+/// `sum_k o_k[0]^2` over the stencil: `B = (2R)^2 m I` for a particle with
+/// every bond (the stencil is symmetric under the axis permutations and
+/// reflections, so `B` is isotropic; tested below).
+#[inline(always)]
+pub(crate) fn full_moment<const D: usize>() -> f64
+where
+    Dim<D>: Space<D>,
+{
+    let m: i32 = <Dim<D> as Space<D>>::STENCIL.iter().map(|o| o[0] * o[0]).sum();
+    f64::from(m)
+}
+
+/// [`particle_strain`] of a particle with every bond intact, in the cell
+/// `cell`. Each bond is summed with its opposite,
+/// `A = 2R sum_(pairs) (u_+ - u_-) (x) o`, and with the isotropic
+/// `B^+ = I / (m (2R)^2)` ([`full_moment`]) the strain is
+/// `eps = (A' + A'^T) / (2 m 2R)`, `A' = A / 2R`: a third of the flops of
+/// the general form, equal to it within round-off.
+#[inline(always)]
+fn full_strain<const D: usize>(lattice: &Lattice<D>, u: &[Vector<D>], cell: usize) -> Tensor<D>
+where
+    Dim<D>: Space<D>,
+{
+    let mut a = [[0.0; D]; D];
+    for_each_stencil_bond!(D, k => {
+        let kk = <Dim<D> as Space<D>>::OPPOSITE[k];
+        if kk > k {
+            let o = <Dim<D> as Space<D>>::STENCIL[k];
+            let up = u[lattice.partner_of_cell(cell, k)];
+            let um = u[lattice.partner_of_cell(cell, kk)];
+            for p in 0..D {
+                let d = up[p] - um[p];
+                for q in 0..D {
+                    add_signed(&mut a[p][q], o[q], d);
+                }
+            }
+        }
+    });
+    let c = 1.0 / (full_moment::<D>() * lattice.spacing());
+    let half = 0.5 * c;
+    std::array::from_fn(|p| {
+        std::array::from_fn(|q| {
+            if p == q {
+                c * a[p][p]
+            } else {
+                half * (a[p][q] + a[q][p])
+            }
+        })
+    })
+}
+
 /// Least-squares strain of every particle into `eps` (dimensionless).
 /// Parallel over particles; each writes only its own entry, so the result
 /// does not depend on the thread count.
@@ -238,10 +294,94 @@ pub fn compute_strain<const D: usize>(
 ) where
     Dim<D>: Space<D>,
 {
-    eps.par_iter_mut()
-        .with_min_len(256)
+    eps.par_chunks_mut(KERNEL_CHUNK)
         .enumerate()
-        .for_each(|(i, e)| *e = particle_strain(lattice, bonds, u, i));
+        .for_each(|(c, eps)| {
+            vector_units::run(StrainChunk {
+                lattice,
+                bonds,
+                u,
+                start: c * KERNEL_CHUNK,
+                eps,
+                norms: None,
+            });
+        });
+}
+
+/// The strains (and, with `norms`, their Frobenius norms) of the particles
+/// `start..start + eps.len()`.
+struct StrainChunk<'a, const D: usize> {
+    lattice: &'a Lattice<D>,
+    bonds: &'a BondState<D>,
+    u: &'a [Vector<D>],
+    start: usize,
+    eps: &'a mut [Tensor<D>],
+    norms: Option<&'a mut [f64]>,
+}
+
+impl<const D: usize> vector_units::Chunk for StrainChunk<'_, D>
+where
+    Dim<D>: Space<D>,
+{
+    /// The largest norm (0 without norms).
+    type Output = f64;
+    #[inline(always)]
+    fn run(self) -> f64 {
+        let (lattice, bonds, u) = (self.lattice, self.bonds, self.u);
+        match self.norms {
+            None => {
+                for (l, e) in self.eps.iter_mut().enumerate() {
+                    *e = particle_strain(lattice, bonds, u, self.start + l);
+                }
+                0.0
+            }
+            Some(norms) => {
+                let mut largest = 0.0f64;
+                for (l, (e, nrm)) in self.eps.iter_mut().zip(norms.iter_mut()).enumerate() {
+                    *e = particle_strain(lattice, bonds, u, self.start + l);
+                    let mut s = 0.0;
+                    for row in e.iter() {
+                        for x in row {
+                            s += x * x;
+                        }
+                    }
+                    *nrm = s.sqrt();
+                    largest = largest.max(*nrm);
+                }
+                largest
+            }
+        }
+    }
+}
+
+/// [`compute_strain`], also writing the Frobenius norm `|eps_i|` [-] of
+/// every particle's strain into `norms` (for the fused breakage check,
+/// [`crate::failure::FusedCheck`]).
+pub(crate) fn compute_strain_and_norms<const D: usize>(
+    lattice: &Lattice<D>,
+    bonds: &BondState<D>,
+    u: &[Vector<D>],
+    eps: &mut [Tensor<D>],
+    norms: &mut [f64],
+) -> f64
+where
+    Dim<D>: Space<D>,
+{
+    eps.par_chunks_mut(KERNEL_CHUNK)
+        .zip(norms.par_chunks_mut(KERNEL_CHUNK))
+        .enumerate()
+        .map(|(c, (eps, norms))| {
+            vector_units::run(StrainChunk {
+                lattice,
+                bonds,
+                u,
+                start: c * KERNEL_CHUNK,
+                eps,
+                norms: Some(norms),
+            })
+        })
+        // the maximum does not depend on the order
+        .reduce(|| 0.0, f64::max)
 }
 
 #[cfg(test)]

@@ -28,6 +28,7 @@ use super::stiffness::{local_row_abs_sum, row_abs_sums, Probe};
 use super::{residual, SolveError, REDUCTION_BLOCK};
 use crate::bc::Boundary;
 use crate::error::InvalidParameter;
+use crate::failure::{BrokenBond, Failure, FusedCheck};
 use crate::force::Model;
 use crate::space::{Dim, Space, Vector};
 use crate::state::State;
@@ -431,6 +432,49 @@ where
         bc: &Boundary<D>,
         state: &mut State<D>,
     ) -> Result<StepInfo, SolveError> {
+        self.evaluate_with(model, bc, state, |state| {
+            model.internal_forces(&state.bonds, &state.u, &mut state.strain, &mut state.force);
+        })
+    }
+
+    /// [`Adr::evaluate`] with the breakage check of
+    /// [`crate::failure::overloaded`] fused into the force evaluation
+    /// ([`FusedCheck::internal_forces`]): returns the step's measures and
+    /// the bonds above the critical energy for this evaluation's
+    /// displacement and strains (exactly those `overloaded` would find
+    /// after `evaluate`). Breaks nothing.
+    ///
+    /// # Errors
+    /// As [`Adr::evaluate`].
+    pub fn evaluate_checked(
+        &mut self,
+        model: &Model<D>,
+        bc: &Boundary<D>,
+        state: &mut State<D>,
+        check: &mut FusedCheck,
+        failure: &Failure,
+    ) -> Result<(StepInfo, Vec<BrokenBond>), SolveError> {
+        let mut found = Vec::new();
+        let info = self.evaluate_with(model, bc, state, |state| {
+            found = check.internal_forces(
+                model,
+                &state.bonds,
+                &state.u,
+                &mut state.strain,
+                &mut state.force,
+                failure,
+            );
+        })?;
+        Ok((info, found))
+    }
+
+    fn evaluate_with(
+        &mut self,
+        model: &Model<D>,
+        bc: &Boundary<D>,
+        state: &mut State<D>,
+        forces: impl FnOnce(&mut State<D>),
+    ) -> Result<StepInfo, SolveError> {
         let cons = bc.constrained();
         let b = bc.body_forces();
         if self.step == 0 && !self.pending {
@@ -448,7 +492,7 @@ where
             std::mem::swap(&mut self.f_old, &mut state.force);
         }
         self.pending = true;
-        model.internal_forces(&state.bonds, &state.u, &mut state.strain, &mut state.force);
+        forces(state);
         if let Some(p) = first_non_finite(&state.force) {
             return Err(diverged(model, self.step, p, "non-finite force"));
         }

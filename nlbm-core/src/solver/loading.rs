@@ -64,7 +64,7 @@ use super::adr::{Adr, AdrParams, AdrState};
 use super::SolveError;
 use crate::bc::Boundary;
 use crate::error::InvalidParameter;
-use crate::failure::{break_overloaded, BrokenBond, Failure};
+use crate::failure::{break_bonds, break_overloaded, BrokenBond, Failure, FusedCheck};
 use crate::force::Model;
 use crate::space::{Dim, Space, Vector};
 use crate::state::State;
@@ -431,6 +431,8 @@ fn record<const D: usize>(
 
 /// One evaluation of the step-per-increment scheme (the update follows
 /// after the increment is recorded).
+/// With `check`, the breakage check is fused into the evaluation and the
+/// bonds it finds are returned (not yet broken).
 fn one_step<const D: usize>(
     model: &Model<D>,
     bc: &Boundary<D>,
@@ -438,16 +440,20 @@ fn one_step<const D: usize>(
     adr: &mut Adr<D>,
     peak_norm: &mut f64,
     steps: &mut usize,
-) -> Result<f64, SolveError>
+    check: Option<(&mut FusedCheck, &Failure)>,
+) -> Result<(f64, Vec<BrokenBond>), SolveError>
 where
     Dim<D>: Space<D>,
 {
-    let info = adr.evaluate(model, bc, state)?;
+    let (info, found) = match check {
+        Some((fused, f)) => adr.evaluate_checked(model, bc, state, fused, f)?,
+        None => (adr.evaluate(model, bc, state)?, Vec::new()),
+    };
     *steps += 1;
     let rel = scaled_residual(&info, *peak_norm);
     adr.check_divergence(model, state, rel)?;
     *peak_norm = peak_norm.max(info.reaction_norm);
-    Ok(rel)
+    Ok((rel, found))
 }
 
 /// Relaxes to the tolerance, from rest when `restart` (else continuing the
@@ -726,6 +732,7 @@ where
     };
     // `contains` on a long list at every increment would cost
     // O(increments x snapshots): look increments up in a sorted copy
+    let mut fused = FusedCheck::new();
     let mut snapshot_at = params.snapshots.clone();
     snapshot_at.sort_unstable();
     snapshot_at.dedup();
@@ -739,6 +746,7 @@ where
         let before = continuing.unwrap_or(report.breakages.len());
         let mut restart = continuing.is_none();
         let outcome = match params.scheme {
+            // the breakage check runs inside the force evaluation
             Scheme::StepPerIncrement => one_step(
                 model,
                 bc,
@@ -746,12 +754,12 @@ where
                 &mut adr,
                 &mut peak_norm,
                 &mut report.steps,
+                failure.map(|f| (&mut fused, f)),
             )
-            .map(Some)
-            .inspect(|_| {
-                if let Some(f) = failure {
-                    record(model, inc, break_overloaded(model, state, f), &mut report);
-                }
+            .map(|(rel, found)| {
+                break_bonds(model, state, &found);
+                record(model, inc, found, &mut report);
+                Some(rel)
             }),
             Scheme::QuasiStatic => loop {
                 match relax(

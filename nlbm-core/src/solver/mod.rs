@@ -66,6 +66,11 @@ pub enum SolveError {
 /// of threads.
 pub(crate) const REDUCTION_BLOCK: usize = 1024;
 
+/// Particles per parallel task of the strain and force kernels: each task
+/// enters the vector-unit dispatch once ([`crate::vector_units::run`]).
+/// Results do not depend on it (every particle is computed alone).
+pub(crate) const KERNEL_CHUNK: usize = 512;
+
 /// Residual norms of a force field, summed in a fixed order.
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct Residual {

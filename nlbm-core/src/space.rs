@@ -83,116 +83,59 @@ impl Space<3> for Dim<3> {
 /// `a . b`.
 #[inline(always)]
 pub fn dot<const D: usize>(a: &Vector<D>, b: &Vector<D>) -> f64 {
-    let mut s = 0.0;
-    for k in 0..D {
-        s += a[k] * b[k];
-    }
-    s
+    nalgebra::SVector::<f64, D>::from(*a).dot(&nalgebra::SVector::<f64, D>::from(*b))
+}
+
+#[inline(always)]
+fn to_na<const D: usize>(m: &Tensor<D>) -> nalgebra::SMatrix<f64, D, D> {
+    nalgebra::SMatrix::<f64, D, D>::from_fn(|i, j| m[i][j])
+}
+
+#[inline(always)]
+fn from_na<const D: usize>(m: &nalgebra::SMatrix<f64, D, D>) -> Tensor<D> {
+    std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))
 }
 
 /// `m . v`.
 #[inline(always)]
 pub fn mat_vec<const D: usize>(m: &Tensor<D>, v: &Vector<D>) -> Vector<D> {
-    let mut r = [0.0; D];
-    for i in 0..D {
-        r[i] = dot(&m[i], v);
-    }
-    r
+    (to_na(m) * nalgebra::SVector::<f64, D>::from(*v)).into()
 }
 
 /// `a . b` for tensors.
 #[inline(always)]
 pub fn mat_mul<const D: usize>(a: &Tensor<D>, b: &Tensor<D>) -> Tensor<D> {
-    let mut r = [[0.0; D]; D];
-    for i in 0..D {
-        for j in 0..D {
-            let mut s = 0.0;
-            for k in 0..D {
-                s += a[i][k] * b[k][j];
-            }
-            r[i][j] = s;
-        }
-    }
-    r
+    from_na(&(to_na(a) * to_na(b)))
 }
 
 /// `(m + m^T) / 2`.
 #[inline(always)]
 pub fn sym<const D: usize>(m: &Tensor<D>) -> Tensor<D> {
-    let mut r = [[0.0; D]; D];
-    for i in 0..D {
-        for j in 0..D {
-            r[i][j] = 0.5 * (m[i][j] + m[j][i]);
-        }
-    }
-    r
+    let a = to_na(m);
+    from_na(&((a + a.transpose()) * 0.5))
 }
 
 /// Moore-Penrose pseudo-inverse of a symmetric positive semi-definite
-/// matrix, by cyclic Jacobi rotations. Eigenvalues below `rel_tol` times the
-/// largest count as zero, so a matrix of rank `r < D` is inverted on its
-/// range only; the zero matrix maps to zero. Used once per distinct bond
-/// mask, never in the hot loop.
+/// matrix, from its eigen-decomposition (nalgebra's `SymmetricEigen`).
+/// Eigenvalues below `rel_tol` times the largest count as zero, so a matrix
+/// of rank `r < D` is inverted on its range only; the zero matrix maps to
+/// zero. Used once per distinct bond mask, never in the hot loop.
 pub fn pinv_sym<const D: usize>(m: &Tensor<D>, rel_tol: f64) -> Tensor<D> {
-    let mut a = *m;
-    let mut v = [[0.0; D]; D];
-    for (i, row) in v.iter_mut().enumerate() {
-        row[i] = 1.0;
-    }
-    for _sweep in 0..64 {
-        let mut off = 0.0;
-        for i in 0..D {
-            for j in (i + 1)..D {
-                off += a[i][j] * a[i][j];
-            }
-        }
-        let scale: f64 = (0..D).map(|i| a[i][i] * a[i][i]).sum();
-        if off <= 1e-32 * scale || off == 0.0 {
-            break;
-        }
-        for p in 0..D {
-            for q in (p + 1)..D {
-                if a[p][q] == 0.0 {
-                    continue;
-                }
-                let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
-                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
-                let t = if theta == 0.0 { 1.0 } else { t };
-                let c = 1.0 / (t * t + 1.0).sqrt();
-                let s = t * c;
-                // a <- J^T a J with the rotation in the (p, q) plane
-                for k in 0..D {
-                    let akp = a[k][p];
-                    let akq = a[k][q];
-                    a[k][p] = c * akp - s * akq;
-                    a[k][q] = s * akp + c * akq;
-                }
-                for k in 0..D {
-                    let apk = a[p][k];
-                    let aqk = a[q][k];
-                    a[p][k] = c * apk - s * aqk;
-                    a[q][k] = s * apk + c * aqk;
-                }
-                for row in v.iter_mut() {
-                    let vkp = row[p];
-                    let vkq = row[q];
-                    row[p] = c * vkp - s * vkq;
-                    row[q] = s * vkp + c * vkq;
-                }
-            }
-        }
-    }
-    let lmax = (0..D).map(|i| a[i][i]).fold(0.0_f64, f64::max);
+    // dynamically sized: nalgebra's eigen-solver wants type-level sizes
+    // that a `const D` cannot name; a few heap allocations per distinct
+    // bond mask cost nothing
+    let eig = nalgebra::DMatrix::<f64>::from_fn(D, D, |i, j| m[i][j]).symmetric_eigen();
+    let lmax = eig.eigenvalues.iter().copied().fold(0.0_f64, f64::max);
     let mut r = [[0.0; D]; D];
     if lmax <= 0.0 {
         return r;
     }
-    for k in 0..D {
-        let l = a[k][k];
+    for (k, &l) in eig.eigenvalues.iter().enumerate() {
         if l > rel_tol * lmax {
+            let v = eig.eigenvectors.column(k);
             for i in 0..D {
                 for j in 0..D {
-                    r[i][j] += v[i][k] * v[j][k] / l;
+                    r[i][j] += v[i] * v[j] / l;
                 }
             }
         }

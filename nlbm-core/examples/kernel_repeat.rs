@@ -9,6 +9,9 @@
 
 #![allow(clippy::unwrap_used)] // a measuring tool: bad arguments panic
 
+#[path = "../benches/common/model.rs"]
+mod model;
+
 use nlbm_core::prelude::*;
 use nlbm_core::strain::BondState;
 use std::time::Instant;
@@ -17,20 +20,7 @@ fn run<const D: usize>(n: usize, reps: usize, fused: bool)
 where
     Dim<D>: Space<D>,
 {
-    let spacing = 0.02;
-    let lattice = Lattice::new(&LatticeSpec::boxed(spacing, [n; D])).unwrap();
-    let section = if D == 3 {
-        Section::Solid
-    } else {
-        Section::PlaneStress { thickness: spacing }
-    };
-    let elastic = Elastic {
-        youngs_modulus: 200e9,
-        poisson_ratio: 0.2,
-        density: 7850.0,
-    };
-    let k = calibrate::<D>(&elastic, section, spacing, BondModel::Nlbm).unwrap();
-    let m = Model::new(lattice, k);
+    let m: Model<D> = model::block(n, 0.02, 200e9, 0.2);
     let u: Vec<Vector<D>> = (0..m.len())
         .map(|i| {
             let x = m.lattice.position(i);

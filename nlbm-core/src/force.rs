@@ -19,7 +19,7 @@
 use crate::failure::{examine, BrokenBond, Compression, Failure};
 use crate::lattice::{add_signed, for_each_stencil_bond, Lattice};
 use crate::material::BondStiffness;
-use crate::solver::{KERNEL_CHUNK, REDUCTION_BLOCK};
+use crate::solver::{kernel_chunk, REDUCTION_BLOCK};
 use crate::space::{dot, mat_vec, Dim, Space, Tensor, Vector};
 use crate::strain::{compute_strain, BondState};
 use crate::vector_units;
@@ -215,8 +215,9 @@ where
             },
         };
         let screen = screen.unwrap_or(none);
+        let chunk = kernel_chunk(f.len());
         let found: Vec<Vec<BrokenBond>> = f
-            .par_chunks_mut(KERNEL_CHUNK)
+            .par_chunks_mut(chunk)
             .enumerate()
             .map(|(c, f)| {
                 vector_units::run(ForceChunk::<D, SCREEN> {
@@ -225,7 +226,7 @@ where
                     u,
                     eps,
                     screen: &screen,
-                    start: c * KERNEL_CHUNK,
+                    start: c * chunk,
                     f,
                 })
             })

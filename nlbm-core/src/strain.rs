@@ -26,7 +26,7 @@
 //! strain-free there too.
 
 use crate::lattice::{add_signed, for_each_stencil_bond, Lattice};
-use crate::solver::KERNEL_CHUNK;
+use crate::solver::kernel_chunk;
 use crate::space::{mat_mul, pinv_sym, sym, Dim, Space, Tensor, Vector};
 use crate::vector_units;
 use rayon::prelude::*;
@@ -294,14 +294,15 @@ pub fn compute_strain<const D: usize>(
 ) where
     Dim<D>: Space<D>,
 {
-    eps.par_chunks_mut(KERNEL_CHUNK)
+    let chunk = kernel_chunk(eps.len());
+    eps.par_chunks_mut(chunk)
         .enumerate()
         .for_each(|(c, eps)| {
             vector_units::run(StrainChunk {
                 lattice,
                 bonds,
                 u,
-                start: c * KERNEL_CHUNK,
+                start: c * chunk,
                 eps,
                 norms: None,
             });
@@ -367,15 +368,16 @@ pub(crate) fn compute_strain_and_norms<const D: usize>(
 where
     Dim<D>: Space<D>,
 {
-    eps.par_chunks_mut(KERNEL_CHUNK)
-        .zip(norms.par_chunks_mut(KERNEL_CHUNK))
+    let chunk = kernel_chunk(eps.len());
+    eps.par_chunks_mut(chunk)
+        .zip(norms.par_chunks_mut(chunk))
         .enumerate()
         .map(|(c, (eps, norms))| {
             vector_units::run(StrainChunk {
                 lattice,
                 bonds,
                 u,
-                start: c * KERNEL_CHUNK,
+                start: c * chunk,
                 eps,
                 norms: Some(norms),
             })

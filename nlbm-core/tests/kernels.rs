@@ -58,7 +58,7 @@ where
         let mut eps = vec![[[0.0; D]; D]; m.len()];
         let mut f = vec![[0.0; D]; m.len()];
         m.internal_forces(&state.bonds, &state.u, &mut eps, &mut f);
-        let strain: Vec<f64> = eps.iter().flatten().flatten().map(|v| *v).collect();
+        let strain: Vec<f64> = eps.iter().flatten().flatten().copied().collect();
         (strain, f)
     };
     let (e_base, f_base) = run(Isa::Baseline);

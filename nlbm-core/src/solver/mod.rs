@@ -66,10 +66,15 @@ pub enum SolveError {
 /// of threads.
 pub(crate) const REDUCTION_BLOCK: usize = 1024;
 
-/// Particles per parallel task of the strain and force kernels: each task
-/// enters the vector-unit dispatch once ([`crate::vector_units::run`]).
-/// Results do not depend on it (every particle is computed alone).
-pub(crate) const KERNEL_CHUNK: usize = 512;
+/// Particles per parallel task of the strain and force kernels (each task
+/// enters the vector-unit dispatch once, [`crate::vector_units::run`]) for
+/// `n` particles: about 8 tasks per thread so that work stealing evens out
+/// the cheaper full-bond particles against the boundary ones, between 64
+/// (the dispatch and task overhead stay below a percent) and 1024. Results
+/// do not depend on it: every particle is computed alone.
+pub(crate) fn kernel_chunk(n: usize) -> usize {
+    (n / (8 * rayon::current_num_threads())).clamp(64, 1024)
+}
 
 /// Residual norms of a force field, summed in a fixed order.
 #[derive(Debug, Clone, Copy, Default)]

@@ -162,6 +162,8 @@ def main():
         lines += ["", "Whole runs (paper-size Poisson block, 100 x 50 x 50 = 250,000 particles):", "",
                   "| run | side | threads | wall [s] | detail | load before |", "|---|---|---|---|---|---|"]
         for r in others:
+            if r["bench"] == "lammps":
+                continue
             if r["bench"] == "peak_memory":
                 x = r["result"]
                 lines.append(f"| 300 ADR steps (`peak_memory 100 300`) | {r['side']} | {r['threads']} | "
@@ -173,6 +175,25 @@ def main():
                 lines.append(f"| static solve (`nlbm case poisson-block --fidelity paper`) | {r['side']} | "
                              f"{r['threads']} | {r['wall_s']:.2f} | summary wall {s.get('wall_time_s', '-')} s | "
                              f"{r['load_before']} |")
+    lammps = [r for r in others if r["bench"] == "lammps"]
+    if lammps:
+        res = lammps[0]["result"]
+        rows = res if isinstance(res, list) else res.get("runs", [res])
+        lines += ["", "LAMMPS peri/pmb on the same lattice and steps, in the same run (`bench/lammps/run.sh "
+                  "100 50 50 300`), against the new build's 300 ADR steps above (bond visits per second, each "
+                  "bond from both ends):", "",
+                  "| threads / ranks | nlbm new [bond visits/s] | per CPU-s | LAMMPS | per CPU-s | nlbm / LAMMPS | per CPU-s |",
+                  "|---|---|---|---|---|---|---|"]
+        for lr in rows:
+            np_ = lr.get("ranks") or lr.get("np")
+            nl = [r["result"] for r in others if r["bench"] == "peak_memory" and r["side"] == "new"
+                  and r["threads"] == np_]
+            if not nl:
+                continue
+            a, b = nl[0]["bond_visits_per_s"], lr.get("bond_visits_per_s")
+            ac, bc = nl[0]["bond_visits_per_cpu_s"], lr.get("bond_visits_per_cpu_s")
+            lines.append(f"| {np_} | {a:.3g} | {ac:.3g} | {fmt(b)} | {fmt(bc)} | {fmt(b and a / b)} | "
+                         f"{fmt(bc and ac / bc)} |")
     OUT_MD.write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

@@ -103,4 +103,9 @@ if [ $quick = 0 ]; then
         done
     done
 fi
+if [ $quick = 0 ]; then
+    echo "== LAMMPS peri/pmb, same lattice and steps (load $(cut -d' ' -f1 /proc/loadavg))"
+    bash bench/lammps/run.sh 100 50 50 300 >/dev/null
+    echo "{\"side\": \"lammps\", \"bench\": \"lammps\", \"result\": $(cat reports/bench/lammps.json)}" >> "$runs"
+fi
 python3 bench/side_by_side.py "$runs" --base "$sha"

@@ -15,6 +15,28 @@
 //! the tangential force is what makes it so), which is why they reproduce
 //! the calibrated moduli. The tangential pair force is the paper's; it is not
 //! the exact gradient of the energy, so the stiffness is not symmetric.
+//!
+//! # The kernel
+//!
+//! One evaluation is two gathers over the particles, in chunks that run on
+//! the machine's vector units ([`crate::vector_units`]): the strains
+//! ([`crate::strain::compute_strain`]), then the forces. Each particle takes
+//! one of two paths:
+//!
+//! - every bond intact (the interior): [`Model::full_force`], which sums
+//!   each bond with its opposite and needs neither the own strain nor a
+//!   per-bond coefficient (the neighbour class's coefficient multiplies the
+//!   class sum once);
+//! - any other mask: [`Model::particle_force_of`], bond by bond.
+//!
+//! A per-bond stiffness factor (a surface correction) belongs in the second
+//! path, as a factor on `o . du` and on `w - (o . w) / |o|^2 o` of that bond
+//! before the class sums (and in [`Model::bond_energy`], and as its largest
+//! value on the stretch and strain terms of the fused check's bound); the
+//! particles with any factor other than 1 must then take that path, e.g.
+//! by testing a per-particle flag beside the full-mask test in
+//! `particle_force_screened`. The first path stays as it is for the
+//! particles whose factors are all 1.
 
 use crate::failure::{examine, BrokenBond, Compression, Failure};
 use crate::lattice::{add_signed, for_each_stencil_bond, Lattice};

@@ -71,14 +71,25 @@ def main():
     ap.add_argument("runs")
     ap.add_argument("--base", required=True)
     args = ap.parse_args()
-    runs = [json.loads(l) for l in open(args.runs) if l.strip()]
+    # one JSON object per run (some span several lines: summary.json is
+    # pretty-printed)
+    text, runs, dec, pos = open(args.runs).read(), [], json.JSONDecoder(), 0
+    while True:
+        while pos < len(text) and text[pos].isspace():
+            pos += 1
+        if pos >= len(text):
+            break
+        obj, pos = dec.raw_decode(text, pos)
+        runs.append(obj)
     crit = {}
     loads = {}
     for r in runs:
         if "home" in r:
+            # a home holds every group its side ran so far: take this run's
             for name, v in criterion_results(r["home"]).items():
-                crit[(r["side"], name)] = v
-                loads[(r["side"], name)] = (r["load_before"], r["load_after"])
+                if name.startswith(r["filter"]):
+                    crit[(r["side"], name)] = v
+                    loads[(r["side"], name)] = (r["load_before"], r["load_after"])
     probe = json.loads(PROBE.read_text()) if PROBE.exists() else None
     record = {
         "date_utc": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
@@ -173,7 +184,7 @@ def main():
             else:
                 s = r.get("summary") or {}
                 lines.append(f"| static solve (`nlbm case poisson-block --fidelity paper`) | {r['side']} | "
-                             f"{r['threads']} | {r['wall_s']:.2f} | summary wall {s.get('wall_time_s', '-')} s | "
+                             f"{r['threads']} | {r['wall_s']:.2f} | solve {s.get('wall_seconds', float('nan')):.2f} s (summary.json), {s.get('steps', '-')} iterations, residual {s.get('residual', float('nan')):.2g} | "
                              f"{r['load_before']} |")
     lammps = [r for r in others if r["bench"] == "lammps"]
     if lammps:

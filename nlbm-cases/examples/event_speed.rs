@@ -40,13 +40,24 @@ fn cpu_seconds() -> f64 {
     (f(11) + f(12)) / tick
 }
 
+/// The event scheme's defaults; the environment variables `PROBE_DEGREE`
+/// (Chebyshev degree) and `PROBE_COARSEST` (particles of the coarsest
+/// multigrid level) override the solver's, for probes.
 fn events(drop: f64) -> LoadingParams {
-    LoadingParams {
+    let mut p = LoadingParams {
         scheme: Scheme::Events,
         increments: 1_000_000,
         drop_fraction: drop,
         ..LoadingParams::default()
+    };
+    let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<usize>().ok());
+    if let Some(d) = env("PROBE_DEGREE") {
+        p.events.solver.smoother.degree = d;
     }
+    if let Some(c) = env("PROBE_COARSEST") {
+        p.events.solver.coarsest = c;
+    }
+    p
 }
 
 fn summary<const D: usize>(

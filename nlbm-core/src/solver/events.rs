@@ -134,6 +134,12 @@ impl Default for EventParams {
                 form: TangentialForm::Paper,
                 method: super::statics::Method::BiCgStab,
                 tolerance: 1e-8,
+                // Measured with examples/event_speed (nlbm-cases): a cheaper smoother and a
+                // larger direct coarsest level cost fewer CPU seconds per event on cracked
+                // lattices (beam 105x10x24: 116 -> 63 s; SEN 50x150: 2.91 -> 2.42 s) with the
+                // same events and loads.
+                smoother: super::multigrid::Smoother { degree: 2 },
+                coarsest: 600,
                 ..StaticParams::default()
             },
             group_tolerance: TIE_TOLERANCE,

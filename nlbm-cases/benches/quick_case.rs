@@ -37,8 +37,12 @@ fn run() -> (usize, usize, usize) {
         hole: None,
         bonds: BondModel::Nlbm,
     };
-    let (model, bc) = scene.build().unwrap();
-    let mut state = State::new(&model);
+    let nlbm_cases::Specimen {
+        model,
+        bc,
+        mut state,
+        ..
+    } = scene.build().unwrap();
     let params = AdrParams {
         tolerance: 1e-8,
         ..AdrParams::default()

@@ -23,11 +23,11 @@ fn main() {
         "cells {:?} particles {} notch bonds {} loaded {} load_x {} notch_x {} supports {:?}",
         s.cells(),
         b.model.len(),
-        b.notch_bonds,
-        b.loaded,
-        b.load_x,
-        b.notch_x,
-        b.supports_x
+        b.crack_bonds,
+        b.bc.prescribed().iter().filter(|p| p.rate != 0.0).count(),
+        s.load_x(),
+        s.notch_x(),
+        s.supports_x()
     );
     let p = LoadingParams {
         scheme: if qs {
@@ -46,7 +46,8 @@ fn main() {
         snapshots: vec![],
     };
     let t = Instant::now();
-    let r = loading::run(&b.model, &mut b.bc, &mut b.state, &b.failure, &p).unwrap();
+    let f = b.failure.unwrap();
+    let r = loading::run(&b.model, &mut b.bc, &mut b.state, &f, &p).unwrap();
     let secs = t.elapsed().as_secs_f64();
     let peak = r
         .history
@@ -66,7 +67,7 @@ fn main() {
     let damage: Vec<f64> = (0..b.model.len())
         .map(|i| b.state.damage(&b.model, i))
         .collect();
-    let path = BeamPath::measure(&b.model.lattice, &damage, b.notch_x, b.load_x);
+    let path = BeamPath::measure(&b.model.lattice, &damage, s.notch_x(), s.load_x());
     println!(
         "path cont {}/{} load zone dmg {} angle {:.1} fit {:.1} init {:.1} miss {:.1} mm",
         path.continuous_layers,
@@ -81,7 +82,7 @@ fn main() {
         println!(
             "   z {:.1} x-notch {:.1} mm",
             pt[0] * 1e3,
-            (pt[1] - b.notch_x) * 1e3
+            (pt[1] - s.notch_x()) * 1e3
         );
     }
     // ascii map mid-thickness

@@ -47,8 +47,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         bonds: BondModel::Nlbm,
     };
     let t0 = Instant::now();
-    let (model, bc) = scene.build()?;
-    let mut state = State::new(&model);
+    let nlbm_cases::Specimen {
+        model,
+        bc,
+        mut state,
+        ..
+    } = scene.build()?;
     let params = AdrParams {
         tolerance: 1e-30, // run exactly `steps` steps
         ..AdrParams::default()

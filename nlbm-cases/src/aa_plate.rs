@@ -26,7 +26,13 @@
 //! are in plate coordinates, which are the lattice's for the case; an
 //! [`AaPlate`] carries its own in lattice coordinates.
 
-use crate::{invalid, Choice, Fidelity};
+use crate::error::invalid;
+use crate::scene::{
+    typed, BoundaryDef, CrackDef, FailureDef, LatticeDef, LoadingDef, MaterialDef, Scene,
+    SelectDef, ShapeDef,
+};
+use crate::{Choice, Error, Fidelity, Specimen};
+use nlbm_core::failure::Compression;
 use nlbm_core::material::critical_bond_energy;
 use nlbm_core::prelude::*;
 
@@ -71,6 +77,18 @@ pub const DROP_FRACTION: f64 = 0.05;
 /// beside a straight crack between two rows has `D = 3/8`, one that lost a
 /// single diagonal `D = 1/8`).
 pub const DAMAGE_THRESHOLD: f64 = crate::sen::DAMAGE_THRESHOLD;
+/// Title of the plate's scene files.
+pub const TITLE: &str = "The Ayatollahi-Aliha diagonally loaded square plate (paper Section 3.4)";
+/// Increments of a plate run at most [-]: at the paper's rate the runs of
+/// the standard fidelity need a few 10^4 after the preload; the run stops
+/// on separation or the post-peak drop.
+pub const MAX_INCREMENTS: usize = 600_000;
+/// History row every N increments of the step-per-increment scheme [-].
+pub const RECORD_EVERY: usize = 50;
+/// ADR tolerance of the plate [-] (as the SEN plate; the step-per-increment
+/// scheme does not stop on it).
+pub const TOLERANCE: f64 = 1e-5;
+
 /// Fraction of the elastic first-break pin displacement at which the loading
 /// run starts [-]. Up to the first break the lattice is linear, so its
 /// state at any pin displacement is the relaxed state at a unit
@@ -189,33 +207,6 @@ pub struct AaScene {
     pub orientation: Orientation,
 }
 
-/// A built plate, ready to load.
-#[derive(Debug, Clone)]
-pub struct AaPlate {
-    /// The model.
-    pub model: Model<2>,
-    /// The pins (both displacement components prescribed).
-    pub bc: Boundary<2>,
-    /// Undeformed state with the pre-crack's bonds broken.
-    pub state: State<2>,
-    /// The criterion (`w0` for this spacing, compressed bonds hold).
-    pub failure: Failure,
-    /// The section (plane stress, [`THICKNESS`]).
-    pub section: Section,
-    /// The material.
-    pub elastic: Elastic,
-    /// Bonds the pre-crack cut [-].
-    pub crack_bonds: usize,
-    /// Particles of the lower-left and the upper-right pin.
-    pub pins: [Vec<usize>; 2],
-    /// The crack tips [m] ([`crack_tips`], in lattice coordinates).
-    pub tips: [[f64; 2]; 2],
-    /// Hole centres [m] ([`hole_centres`], in lattice coordinates).
-    pub holes: [[f64; 2]; 2],
-    /// How the plate sits on the lattice.
-    pub orientation: Orientation,
-}
-
 impl AaScene {
     /// The paper's scene at a fidelity and crack angle.
     pub fn at(fidelity: Fidelity, beta_deg: f64) -> Self {
@@ -244,21 +235,95 @@ impl AaScene {
                 thickness: THICKNESS,
             },
             self.spacing(),
-        )?)
+        )
+        .map_err(nlbm_core::error::Error::from)?)
     }
 
-    /// Builds the plate: lattice, calibration, pre-crack, pins.
+    fn placement(&self) -> Placement {
+        Placement::new(self.orientation, self.cells, self.spacing())
+    }
+
+    /// The crack tips [m] ([`crack_tips`], in lattice coordinates).
+    pub fn tips(&self) -> [[f64; 2]; 2] {
+        let place = self.placement();
+        crack_tips(self.beta_deg).map(|x| place.map(x).map(typed))
+    }
+
+    /// Hole centres [m] ([`hole_centres`], in lattice coordinates).
+    pub fn holes(&self) -> [[f64; 2]; 2] {
+        let place = self.placement();
+        hole_centres().map(|x| place.map(x).map(typed))
+    }
+
+    /// Loading axis `e_L` in lattice coordinates (unit vector): the
+    /// upper-right pin moves along `+e_L`.
+    pub fn axis(&self) -> [f64; 2] {
+        self.orientation.load_axis()
+    }
+
+    /// Particles of the lower-left and the upper-right pin on `lattice`
+    /// (the plate's): centres strictly inside a hole.
+    pub fn pins(&self, lattice: &Lattice<2>) -> [Vec<usize>; 2] {
+        let r = 0.5 * HOLE_DIAMETER;
+        self.holes().map(|c| {
+            (0..lattice.len())
+                .filter(|&i| {
+                    let x = lattice.position(i);
+                    (x[0] - c[0]).powi(2) + (x[1] - c[1]).powi(2) < r * r
+                })
+                .collect()
+        })
+    }
+
+    /// Whether `x` [m] lies in one of the plate's unbreakable pin zones
+    /// ([`PROTECT_RADIUS`] about a hole centre).
+    pub fn near_pin(&self, x: [f64; 2]) -> bool {
+        self.holes()
+            .iter()
+            .any(|c| ((x[0] - c[0]).powi(2) + (x[1] - c[1]).powi(2)).sqrt() < PROTECT_RADIUS)
+    }
+
+    /// Pin load `P` [N] from the loading driver's reaction `R` [N]. The
+    /// driver sums the forces on the driven components weighted by their
+    /// rate over its reference rate, the largest component's: with the
+    /// edges on the lattice axes both components move at `rate / sqrt 2`,
+    /// so `R = sqrt 2` times the sum of both pin forces along `e_L`,
+    /// `2 sqrt 2 P`; with the load on the y axis `R = 2 P`.
+    pub fn pin_load(&self, reaction: f64) -> f64 {
+        match self.orientation {
+            Orientation::EdgesOnAxes => reaction / (2.0 * std::f64::consts::SQRT_2),
+            Orientation::LoadOnAxis => 0.5 * reaction,
+        }
+    }
+
+    /// Pin displacement along the loading axis [m] from the driver's
+    /// applied displacement `delta` [m] (its largest component: `1/sqrt 2`
+    /// of the axial one with the edges on the lattice axes, all of it with
+    /// the load on the y axis).
+    pub fn pin_displacement(&self, delta: f64) -> f64 {
+        match self.orientation {
+            Orientation::EdgesOnAxes => delta * std::f64::consts::SQRT_2,
+            Orientation::LoadOnAxis => delta,
+        }
+    }
+
+    /// The plate as a scene (what `nlbm run` reads; `nlbm case
+    /// aa-plate-beta-BETA` writes it): lattice (the turned plate cut from
+    /// its box row by row), material, pre-crack, pins, pin zones.
     ///
     /// Pins: every particle whose centre lies inside a hole is driven
     /// rigidly, both components, `u = -/+ rate n e_L` (lower-left /
     /// upper-right) after `n` steps: a rigid pin bonded to the plate, the
     /// model the FEM reference uses. No other support: the two pins fix
-    /// every rigid motion.
+    /// every rigid motion. Bonds with an end within [`PROTECT_RADIUS`] of a
+    /// hole centre never break. The paper's scheme, one ADR step per
+    /// increment, from the elastic state at [`PRELOAD_FRACTION`] of the
+    /// first-break load.
     ///
     /// # Errors
-    /// [`Error`] when `cells < 20`, `beta` is outside `[0, 90]` deg or the
-    /// rate is not a positive finite number.
-    pub fn build(&self) -> Result<AaPlate, Error> {
+    /// [`Error::Invalid`] when `cells < 20`, `beta` is outside `[0, 90]`
+    /// deg or the rate is not a positive finite number.
+    pub fn scene(&self) -> Result<Scene, Error> {
         if self.cells < 20 {
             return Err(invalid(
                 "cells",
@@ -276,84 +341,100 @@ impl AaScene {
                 "must be a positive finite number [m/step]",
             ));
         }
-        let a = self.spacing();
-        let place = Placement::new(self.orientation, self.cells, a);
-        let lattice = Lattice::new(&place.spec())?;
-        let elastic = Elastic {
-            youngs_modulus: YOUNGS_MODULUS,
-            poisson_ratio: POISSON_RATIO,
-            density: DENSITY,
-        };
-        let section = Section::PlaneStress {
-            thickness: THICKNESS,
-        };
-        let k = calibrate::<2>(&elastic, section, a, BondModel::Nlbm)?;
-        let model = Model::new(lattice, k);
-        let lat = &model.lattice;
-        let mut bc = Boundary::new(lat);
-        let r = 0.5 * HOLE_DIAMETER;
-        let holes = hole_centres().map(|x| place.map(x));
-        let axis = self.orientation.load_axis();
-        let mut pins: [Vec<usize>; 2] = [Vec::new(), Vec::new()];
-        for (side, (c, sign)) in holes.iter().zip([-1.0, 1.0]).enumerate() {
-            pins[side] = (0..lat.len())
-                .filter(|&i| {
-                    let x = lat.position(i);
-                    (x[0] - c[0]).powi(2) + (x[1] - c[1]).powi(2) < r * r
-                })
-                .collect();
-            if pins[side].is_empty() {
-                return Err(invalid(
-                    "cells",
-                    self.cells as f64,
-                    "too coarse: a pin holds no particle",
-                ));
-            }
-            // `Selection` has no disc; each pin particle is selected as
-            // the particle nearest to its own centre
-            for &i in &pins[side] {
-                let sel = Selection::Nearest(lat.position(i));
-                for d in 0..2 {
-                    bc.prescribe(lat, &sel, d, 0.0, sign * self.rate * axis[d])?;
-                }
-            }
-        }
-        let mut state = State::new(&model);
-        for i in 0..lat.len() {
-            let x = lat.position(i);
-            let near = holes.iter().any(|c| {
-                (x[0] - c[0]).powi(2) + (x[1] - c[1]).powi(2) < PROTECT_RADIUS * PROTECT_RADIUS
-            });
-            if near {
-                for k in 0..8 {
-                    state.bonds.make_unbreakable(lat, i, k);
-                }
-            }
-        }
-        let tips = crack_tips(self.beta_deg).map(|x| place.map(x));
-        let crack_bonds = insert_crack(
-            lat,
-            &mut state.bonds,
-            &Crack::Segment {
-                start: tips[1],
-                end: tips[0],
+        let place = self.placement();
+        let mut s = Scene::new(
+            "<aa-plate>",
+            LatticeDef {
+                dim: 2,
+                spacing: self.spacing(),
+                counts: vec![place.box_cells; 2],
+                origin: vec![0.0, 0.0],
+                section: Section::PlaneStress {
+                    thickness: THICKNESS,
+                },
+                bonds: BondModel::Nlbm,
             },
-        )?;
-        let failure = Failure::new(self.critical_energy()?)
-            .map_err(|e| Error::Lattice(nlbm_core::lattice::LatticeError::Invalid(e)))?;
-        Ok(AaPlate {
-            model,
-            bc,
-            state,
-            failure,
-            section,
-            elastic,
-            crack_bonds,
-            pins,
-            tips,
-            holes,
-            orientation: self.orientation,
-        })
+            MaterialDef {
+                elastic: Elastic {
+                    youngs_modulus: YOUNGS_MODULUS,
+                    poisson_ratio: POISSON_RATIO,
+                    density: DENSITY,
+                },
+                failure: Some(FailureDef::FractureEnergy(FRACTURE_ENERGY)),
+                compression: Compression::Holds,
+            },
+        );
+        s.remove = place.outside();
+        let tips = self.tips();
+        s.cracks.push(CrackDef::Segment {
+            start: tips[1].to_vec(),
+            end: tips[0].to_vec(),
+        });
+        s.comment(
+            "crack[0]",
+            format!(
+                "the central crack, 2a = {} m: a zero-width pre-crack",
+                typed(2.0 * HALF_CRACK)
+            ),
+        );
+        let axis = self.axis();
+        let r = 0.5 * HOLE_DIAMETER;
+        for (k, (c, sign)) in self.holes().iter().zip([-1.0, 1.0]).enumerate() {
+            // the drive, sign * rate * e_L per component, particle by particle
+            let rates: Vec<(usize, f64)> =
+                (0..2).map(|d| (d, sign * self.rate * axis[d])).collect();
+            s.boundary.push(BoundaryDef::driven(
+                SelectDef::Ball {
+                    center: c.to_vec(),
+                    radius: r,
+                },
+                &rates,
+            ));
+            s.comment(
+                &format!("boundary[{k}]"),
+                format!(
+                    "the {} pin: every particle inside the hole driven rigidly along {}e_L",
+                    if k == 0 { "lower-left" } else { "upper-right" },
+                    if k == 0 { "-" } else { "+" }
+                ),
+            );
+            s.unbreakable.push(SelectDef::Ball {
+                center: c.to_vec(),
+                radius: PROTECT_RADIUS,
+            });
+        }
+        s.comment(
+            "unbreakable[0]",
+            format!(
+                "the pin zones: bonds with an end within {PROTECT_RADIUS} m of a hole centre never break\n\
+                 (the lattice's strength at a pin is below PMMA's: nlbm_cases::aa_plate::PROTECT_RADIUS)"
+            ),
+        );
+        s.solver = AdrParams {
+            tolerance: TOLERANCE,
+            ..AdrParams::default()
+        };
+        s.loading = Some(LoadingDef {
+            scheme: Scheme::StepPerIncrement,
+            increments: MAX_INCREMENTS,
+            drop_fraction: DROP_FRACTION,
+            record_every: RECORD_EVERY,
+            preload_fraction: Some(PRELOAD_FRACTION),
+        });
+        s.comment(
+            "loading",
+            "from the elastic state at preload_fraction of the first-break load (aa_plate::PRELOAD_FRACTION)",
+        );
+        Ok(s)
+    }
+
+    /// Builds the plate ([`AaScene::scene`]), undeformed (without the
+    /// elastic start: [`crate::preload`]).
+    ///
+    /// # Errors
+    /// As [`AaScene::scene`].
+    pub fn build(&self) -> Result<Specimen<2>, Error> {
+        Ok(self.scene()?.specimen::<2>()?)
     }
 }
 
@@ -403,13 +484,14 @@ impl Placement {
         u > 0.0 && u < WIDTH && v > 0.0 && v < WIDTH
     }
 
-    /// The lattice: the box, less, row by row, the cells outside the
-    /// turned plate (the plate is convex, so each row keeps one run).
-    fn spec(&self) -> LatticeSpec<2> {
+    /// The cells of the box outside the turned plate, as removed boxes row
+    /// by row (the plate is convex, so each row keeps one run; none for
+    /// the plate on the axes).
+    fn outside(&self) -> Vec<ShapeDef> {
         let (a, nb) = (self.spacing, self.box_cells);
-        let mut spec = LatticeSpec::boxed(a, [nb, nb]);
+        let mut removed = Vec::new();
         if self.orientation == Orientation::EdgesOnAxes {
-            return spec;
+            return removed;
         }
         let lbox = nb as f64 * a;
         for j in 0..nb {
@@ -423,20 +505,20 @@ impl Placement {
             };
             // a box a half spacing high about the row's centres
             let (y0, y1) = (j as f64 * a + 0.25 * a, (j + 1) as f64 * a - 0.25 * a);
-            if lo > 0.0 {
-                spec = spec.remove(Shape::Box {
-                    min: [0.0, y0],
-                    max: [lo, y1],
+            let mut cut = |x0: f64, x1: f64| {
+                removed.push(ShapeDef::Box {
+                    min: vec![typed(x0), typed(y0)],
+                    max: vec![typed(x1), typed(y1)],
                 });
+            };
+            if lo > 0.0 {
+                cut(0.0, lo);
             }
             if hi < lbox {
-                spec = spec.remove(Shape::Box {
-                    min: [hi, y0],
-                    max: [lbox, y1],
-                });
+                cut(hi, lbox);
             }
         }
-        spec
+        removed
     }
 }
 
@@ -444,38 +526,6 @@ impl Placement {
 fn rotate(p: [f64; 2], phi: f64) -> [f64; 2] {
     let (s, c) = phi.sin_cos();
     [c * p[0] - s * p[1], s * p[0] + c * p[1]]
-}
-
-impl AaPlate {
-    /// Loading axis `e_L` in lattice coordinates (unit vector): the
-    /// upper-right pin moves along `+e_L`.
-    pub fn axis(&self) -> [f64; 2] {
-        self.orientation.load_axis()
-    }
-
-    /// Pin load `P` [N] from the loading driver's reaction `R` [N]. The
-    /// driver sums the forces on the driven components weighted by their
-    /// rate over its reference rate, the largest component's: with the
-    /// edges on the lattice axes both components move at `rate / sqrt 2`,
-    /// so `R = sqrt 2` times the sum of both pin forces along `e_L`,
-    /// `2 sqrt 2 P`; with the load on the y axis `R = 2 P`.
-    pub fn pin_load(&self, reaction: f64) -> f64 {
-        match self.orientation {
-            Orientation::EdgesOnAxes => reaction / (2.0 * std::f64::consts::SQRT_2),
-            Orientation::LoadOnAxis => 0.5 * reaction,
-        }
-    }
-
-    /// Pin displacement along the loading axis [m] from the driver's
-    /// applied displacement `delta` [m] (its largest component: `1/sqrt 2`
-    /// of the axial one with the edges on the lattice axes, all of it with
-    /// the load on the y axis).
-    pub fn pin_displacement(&self, delta: f64) -> f64 {
-        match self.orientation {
-            Orientation::EdgesOnAxes => delta * std::f64::consts::SQRT_2,
-            Orientation::LoadOnAxis => delta,
-        }
-    }
 }
 
 /// Values the paper leaves open, as chosen for the plate.

@@ -8,8 +8,10 @@
 //! measurement at L/W = 2 (model notes), so that sweep uses
 //! [`Support::Roller`].
 
+use crate::scene::{BoundaryDef, LatticeDef, MaterialDef, Scene, SelectDef, ShapeDef};
 use crate::solver::Solver;
-use crate::{Choice, Fidelity};
+use crate::{Choice, Error, Fidelity, Specimen};
+use nlbm_core::failure::Compression;
 use nlbm_core::prelude::*;
 use nlbm_core::stability::{self, TangentialForm};
 
@@ -23,6 +25,12 @@ pub const DENSITY: f64 = 7850.0;
 pub const TRACTION: f64 = 200e6;
 /// Poisson's ratio of the Fig. 8 FEM comparison.
 pub const NU_FEM: f64 = 0.15;
+/// Title of the Poisson block's scene file.
+pub const POISSON_TITLE: &str =
+    "The Poisson block (paper Section 3.1, Fig. 8: nu = 0.15, x_min clamped)";
+/// Title of the block with a hole's scene file.
+pub const HOLE_TITLE: &str = "The block with a square hole (paper Section 3.1, Figs. 9-10)";
+
 /// Poisson's ratio of the block with a hole.
 pub const NU_HOLE: f64 = 0.2;
 /// Half the side of the hole [m]. Fig. 6b is missing from the paper's text:
@@ -107,82 +115,114 @@ impl BlockScene {
         SIZE[0] / self.cells_x as f64
     }
 
-    /// Builds the model and its boundary conditions.
+    /// The solver of this block in the harness and in its scene file: the
+    /// hole study's ([`hole_solver`]) with a hole, the Poisson block's at
+    /// this nu ([`poisson_solver`]) without.
+    pub fn solver(&self) -> Solver {
+        match self.hole {
+            Some(_) => hole_solver(),
+            None => poisson_solver(self.nu),
+        }
+    }
+
+    /// The block as a scene (what `nlbm run` reads; `nlbm case
+    /// poisson-block` and `block-hole` write it), solved by
+    /// [`BlockScene::solver`].
     ///
     /// # Errors
-    /// [`Error`] when `cells_x` is odd or below 4 (a multiple of 8 with the
-    /// hole, so that its edges fall on cell boundaries), or `nu` is outside
-    /// the lattice's range.
-    pub fn build(&self) -> Result<(Model<3>, Boundary<3>), Error> {
+    /// [`Error::Invalid`] when `cells_x` is odd or below 4 (a multiple of
+    /// 8 with the square hole, so that its edges fall on cell boundaries).
+    pub fn scene(&self) -> Result<Scene, Error> {
         let step = if self.hole == Some(Hole::Square) {
             8
         } else {
             2
         };
         if self.cells_x < 4 || self.cells_x % step != 0 {
-            return Err(Error::Lattice(nlbm_core::lattice::LatticeError::Invalid(
-                nlbm_core::error::InvalidParameter {
-                    parameter: "cells_x",
-                    value: self.cells_x as f64,
-                    allowed: format!(
-                        "must be a multiple of {step} and >= 4 (the block is 2 x 1 x 1{})",
-                        if step == 8 {
-                            "; the hole's edges must fall on cell boundaries"
-                        } else {
-                            ""
-                        }
-                    ),
-                },
-            )));
+            return Err(Error::Invalid(nlbm_core::error::InvalidParameter {
+                parameter: "cells_x",
+                value: self.cells_x as f64,
+                allowed: format!(
+                    "must be a multiple of {step} and >= 4 (the block is 2 x 1 x 1{})",
+                    if step == 8 {
+                        "; the hole's edges must fall on cell boundaries"
+                    } else {
+                        ""
+                    }
+                ),
+            }));
         }
-        let a = self.spacing();
         let n = self.cells_x;
-        let mut spec = LatticeSpec::boxed(a, [n, n / 2, n / 2]);
+        let mut s = Scene::new(
+            "<block>",
+            LatticeDef {
+                dim: 3,
+                spacing: self.spacing(),
+                counts: vec![n, n / 2, n / 2],
+                origin: vec![0.0; 3],
+                section: Section::Solid,
+                bonds: self.bonds,
+            },
+            MaterialDef {
+                elastic: Elastic {
+                    youngs_modulus: YOUNGS_MODULUS,
+                    poisson_ratio: self.nu,
+                    density: DENSITY,
+                },
+                failure: None,
+                compression: Compression::Holds,
+            },
+        );
         let (c, h) = (HOLE_CENTER, HOLE_HALF_SIDE);
         match self.hole {
             None => {}
             // z beyond the block: the hole goes through
             Some(Hole::Square) => {
-                spec = spec.remove(Shape::Box {
-                    min: [c[0] - h, c[1] - h, -1.0],
-                    max: [c[0] + h, c[1] + h, SIZE[2] + 1.0],
-                })
+                s.remove.push(ShapeDef::Box {
+                    min: vec![c[0] - h, c[1] - h, -1.0],
+                    max: vec![c[0] + h, c[1] + h, SIZE[2] + 1.0],
+                });
+                s.comment(
+                    "remove[0]",
+                    "the square through-hole along z (nlbm_cases::block::HOLE_*)",
+                );
             }
-            Some(Hole::Cylinder) => {
-                spec = spec.remove(Shape::Cylinder {
-                    axis: 2,
-                    center: c,
-                    radius: CYLINDER_RADIUS,
-                })
-            }
+            Some(Hole::Cylinder) => s.remove.push(ShapeDef::Cylinder {
+                axis: 2,
+                center: c.to_vec(),
+                radius: CYLINDER_RADIUS,
+            }),
         }
-        let lattice = Lattice::new(&spec)?;
-        let elastic = Elastic {
-            youngs_modulus: YOUNGS_MODULUS,
-            poisson_ratio: self.nu,
-            density: DENSITY,
+        let x_min = SelectDef::Face {
+            axis: 0,
+            max: false,
         };
-        let k = calibrate::<3>(&elastic, Section::Solid, a, self.bonds)?;
-        let model = Model::new(lattice, k);
-        let lat = &model.lattice;
-        let mut bc = Boundary::new(lat);
-        let x_min = Selection::Face(Face::min(0));
         match self.support {
-            Support::Clamped => {
-                bc.fix(lat, &x_min, &[0, 1, 2])?;
-            }
-            Support::Roller => {
-                bc.fix(lat, &x_min, &[0])?;
-            }
+            Support::Clamped => s.boundary.push(BoundaryDef::fixed(x_min, &[0, 1, 2])),
+            Support::Roller => s.boundary.push(BoundaryDef::fixed(x_min, &[0])),
             Support::RollerPinned => {
-                bc.fix(lat, &x_min, &[0])?;
+                s.boundary.push(BoundaryDef::fixed(x_min, &[0]));
                 for (p, comps) in ROLLER_PINS {
-                    bc.fix(lat, &Selection::Nearest(p), comps)?;
+                    s.boundary
+                        .push(BoundaryDef::fixed(SelectDef::Nearest(p.to_vec()), comps));
                 }
             }
-        };
-        bc.traction(lat, Face::max(0), [TRACTION, 0.0, 0.0])?;
-        Ok((model, bc))
+        }
+        s.boundary.push(BoundaryDef {
+            traction: Some(vec![TRACTION, 0.0, 0.0]),
+            ..BoundaryDef::fixed(SelectDef::Face { axis: 0, max: true }, &[])
+        });
+        self.solver().configure(&mut s);
+        Ok(s)
+    }
+
+    /// Builds the block ([`BlockScene::scene`]): model, supports and load,
+    /// undeformed.
+    ///
+    /// # Errors
+    /// As [`BlockScene::scene`].
+    pub fn build(&self) -> Result<Specimen<3>, Error> {
+        Ok(self.scene()?.specimen::<3>()?)
     }
 }
 

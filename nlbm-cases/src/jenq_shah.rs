@@ -16,7 +16,12 @@
 //! side of the load line; the supports are line supports along `y` on the
 //! bottom face, the load a line along `y` on the top face.
 
-use crate::{invalid, Choice, Fidelity};
+use crate::error::invalid;
+use crate::scene::{
+    typed, BoundaryDef, CrackDef, FailureDef, LatticeDef, LoadingDef, MaterialDef, Scene, SelectDef,
+};
+use crate::{Choice, Error, Fidelity, Specimen};
+use nlbm_core::failure::Compression;
 use nlbm_core::material::critical_bond_energy;
 use nlbm_core::prelude::*;
 
@@ -90,6 +95,18 @@ pub const INITIATION_LAYERS: usize = 3;
 /// The failure angle the paper reports [deg] (Section 3.3).
 pub const PAPER_FAILURE_ANGLE: f64 = 28.0;
 
+/// Title of the beam's scene file.
+pub const TITLE: &str =
+    "The Jenq-Shah offset-notch beam in three-point bending (paper Section 3.3)";
+/// Increments of a beam run at most [-]: 1 mm of load-line travel at the
+/// paper's 1e-5 mm/step; the runs measured stop (reaction below 5 % of
+/// the peak) after 0.1-0.2 mm.
+pub const MAX_INCREMENTS: usize = 100_000;
+/// History row every N increments [-]: the stored energy of a row costs a
+/// pass over the lattice, and 10 increments (1e-4 mm at the paper's rate)
+/// resolve the load-displacement curve finely enough.
+pub const RECORD_EVERY: usize = 10;
+
 /// Cells over the depth at each fidelity (the paper's 48 at paper
 /// fidelity); the cubic spacing is `H / cells_z`.
 pub fn cells_z(fidelity: Fidelity) -> usize {
@@ -115,31 +132,6 @@ pub struct BeamScene {
     pub rate: f64,
     /// Distance of the notch from the load line asked for [m] (towards -x).
     pub offset: f64,
-}
-
-/// A built beam, ready to load.
-#[derive(Debug, Clone)]
-pub struct Beam {
-    /// The model.
-    pub model: Model<3>,
-    /// Supports and the load line.
-    pub bc: Boundary<3>,
-    /// Undeformed state with the notch's bonds broken.
-    pub state: State<3>,
-    /// The criterion (`w0` for this spacing).
-    pub failure: Failure,
-    /// The material.
-    pub elastic: Elastic,
-    /// Bonds the notch cut [-].
-    pub notch_bonds: usize,
-    /// Notch plane `x` [m] (a cell boundary).
-    pub notch_x: f64,
-    /// Load line `x` [m] (a particle column).
-    pub load_x: f64,
-    /// Support lines `x` [m] (particle columns).
-    pub supports_x: [f64; 2],
-    /// Particles on the load line [-].
-    pub loaded: usize,
 }
 
 impl BeamScene {
@@ -174,7 +166,7 @@ impl BeamScene {
     /// Load line `x` [m]: the middle particle column.
     pub fn load_x(&self) -> f64 {
         let nx = self.cells()[0];
-        (nx / 2) as f64 * self.spacing() + 0.5 * self.spacing()
+        typed((nx / 2) as f64 * self.spacing() + 0.5 * self.spacing())
     }
 
     /// Notch offset as built [m]: the asked offset rounded so that the notch
@@ -191,7 +183,7 @@ impl BeamScene {
         let a = self.spacing();
         let load_x = self.load_x();
         // a support at the particle column nearest to load_x -/+ S/2
-        let column = |x: f64| ((x / a - 0.5).round() + 0.5) * a;
+        let column = |x: f64| typed(((x / a - 0.5).round() + 0.5) * a);
         [column(load_x - 0.5 * SPAN), column(load_x + 0.5 * SPAN)]
     }
 
@@ -200,15 +192,21 @@ impl BeamScene {
         self.cells()[1] as f64 * self.spacing()
     }
 
+    /// Notch plane `x` [m] (a cell boundary): [`BeamScene::built_offset`]
+    /// from the load line towards -x.
+    pub fn notch_x(&self) -> f64 {
+        typed(self.load_x() - self.built_offset())
+    }
+
     /// A line of particles along `y` at `x` [m] in the particle layer at
     /// height `z` [m] (a box a quarter spacing either side in x and z,
     /// beyond the body in y): a support or the load line.
-    pub fn line(&self, x: f64, z: f64) -> Selection<3> {
+    pub fn line(&self, x: f64, z: f64) -> SelectDef {
         let a = self.spacing();
         let width = self.width();
-        Selection::Box {
-            min: [x - 0.25 * a, -a, z - 0.25 * a],
-            max: [x + 0.25 * a, width + a, z + 0.25 * a],
+        SelectDef::Box {
+            min: [x - 0.25 * a, -a, z - 0.25 * a].map(typed).to_vec(),
+            max: [x + 0.25 * a, width + a, z + 0.25 * a].map(typed).to_vec(),
         }
     }
 
@@ -217,14 +215,15 @@ impl BeamScene {
     /// # Errors
     /// As [`critical_bond_energy`].
     pub fn critical_energy(&self) -> Result<f64, Error> {
-        Ok(critical_bond_energy::<3>(
-            FRACTURE_ENERGY,
-            Section::Solid,
-            self.spacing(),
-        )?)
+        Ok(
+            critical_bond_energy::<3>(FRACTURE_ENERGY, Section::Solid, self.spacing())
+                .map_err(nlbm_core::error::Error::from)?,
+        )
     }
 
-    /// Builds the beam: lattice, calibration, notch, supports, load line.
+    /// The beam as a scene (what `nlbm run` reads; `nlbm case
+    /// jenq-shah-beam` writes it): lattice, material, notch, supports, load
+    /// line.
     ///
     /// Supports (bottom particle layer, the particle column nearest to
     /// `LOAD_X -/+ S/2`, every particle across the thickness): `u_z = 0`
@@ -232,13 +231,17 @@ impl BeamScene {
     /// a roller), and `u_y = 0` on the left line's particle nearest to
     /// mid-thickness (against the rigid translation along y). Load: `u_z =
     /// -rate n` after `n` steps on the top particle layer of the load
-    /// column, `u_x`, `u_y` free.
+    /// column, `u_x`, `u_y` free; the paper's scheme, one ADR step per
+    /// increment. The notch: a zero-width pre-crack, the plane `x =`
+    /// [`BeamScene::notch_x`] (a cell boundary) from below the bottom face
+    /// to `z = NOTCH_DEPTH` (a cell boundary), through the whole thickness
+    /// and beyond: every bond crossing it starts broken.
     ///
     /// # Errors
-    /// [`Error`] when `cells_z` is odd or below 4, the offset puts the notch
-    /// outside the span or closer than one spacing to the load column, or the
-    /// rate is not a positive finite number.
-    pub fn build(&self) -> Result<Beam, Error> {
+    /// [`Error::Invalid`] when `cells_z` is odd or below 4, the offset puts
+    /// the notch outside the span or closer than one spacing to the load
+    /// column, or the rate is not a positive finite number.
+    pub fn scene(&self) -> Result<Scene, Error> {
         if self.cells_z < 4 || self.cells_z % 2 != 0 {
             return Err(invalid(
                 "cells_z",
@@ -261,60 +264,92 @@ impl BeamScene {
                 "must lie between half a spacing and S/2 less one spacing [m] (the notch between the load line and the support)",
             ));
         }
-        let cells = self.cells();
-        let lattice = Lattice::new(&LatticeSpec::boxed(a, cells))?;
-        let elastic = Elastic {
-            youngs_modulus: YOUNGS_MODULUS,
-            poisson_ratio: POISSON_RATIO,
-            density: DENSITY,
-        };
-        let k = calibrate::<3>(&elastic, Section::Solid, a, BondModel::Nlbm)?;
-        let model = Model::new(lattice, k);
-        let lat = &model.lattice;
+        let mut s = Scene::new(
+            "<jenq-shah-beam>",
+            LatticeDef {
+                dim: 3,
+                spacing: a,
+                counts: self.cells().to_vec(),
+                origin: vec![0.0; 3],
+                section: Section::Solid,
+                bonds: BondModel::Nlbm,
+            },
+            MaterialDef {
+                elastic: Elastic {
+                    youngs_modulus: YOUNGS_MODULUS,
+                    poisson_ratio: POISSON_RATIO,
+                    density: DENSITY,
+                },
+                failure: Some(FailureDef::FractureEnergy(FRACTURE_ENERGY)),
+                compression: Compression::Holds,
+            },
+        );
+        s.comment(
+            "lattice",
+            "x along the length, y across the thickness, z up the depth",
+        );
         let width = self.width();
-        let load_x = self.load_x();
-        let supports_x = self.supports_x();
-        let line = |x: f64, z: f64| self.line(x, z);
-        let bottom = 0.5 * a;
-        let top = DEPTH - 0.5 * a;
-        let mut bc = Boundary::new(lat);
-        bc.fix(lat, &line(supports_x[0], bottom), &[0, 2])?;
-        bc.fix(lat, &line(supports_x[1], bottom), &[2])?;
-        bc.fix(
-            lat,
-            &Selection::Nearest([supports_x[0], 0.5 * width, bottom]),
+        s.cracks.push(CrackDef::Parallelogram {
+            corner: [self.notch_x(), -width, -DEPTH].map(typed).to_vec(),
+            edge_a: vec![0.0, typed(3.0 * width), 0.0],
+            edge_b: vec![0.0, 0.0, typed(DEPTH + NOTCH_DEPTH)],
+        });
+        s.comment(
+            "crack[0]",
+            format!(
+                "the notch: a zero-width pre-crack, the plane x = {} m from below the bottom face \
+                 to z = {NOTCH_DEPTH} m",
+                self.notch_x()
+            ),
+        );
+        let [left, right] = self.supports_x();
+        let (bottom, top) = (typed(0.5 * a), typed(DEPTH - 0.5 * a));
+        s.boundary
+            .push(BoundaryDef::fixed(self.line(left, bottom), &[0, 2]));
+        s.comment(
+            "boundary[0]",
+            format!("left support line (pin): u_x = u_z = 0 on the bottom particle layer at x = {left} m"),
+        );
+        s.boundary
+            .push(BoundaryDef::fixed(self.line(right, bottom), &[2]));
+        s.comment(
+            "boundary[1]",
+            format!("right support line (roller): u_z = 0 at x = {right} m"),
+        );
+        s.boundary.push(BoundaryDef::fixed(
+            SelectDef::Nearest([left, 0.5 * width, bottom].map(typed).to_vec()),
             &[1],
-        )?;
-        let loaded = bc.prescribe(lat, &line(load_x, top), 2, 0.0, -self.rate)?;
-        let notch_x = load_x - self.built_offset();
-        let mut state = State::new(&model);
-        let notch_bonds = insert_crack(lat, &mut state.bonds, &notch(notch_x, width))?;
-        let failure = Failure::new(self.critical_energy()?)
-            .map_err(|e| Error::Lattice(nlbm_core::lattice::LatticeError::Invalid(e)))?;
-        Ok(Beam {
-            model,
-            bc,
-            state,
-            failure,
-            elastic,
-            notch_bonds,
-            notch_x,
-            load_x,
-            supports_x,
-            loaded,
-        })
+        ));
+        s.comment(
+            "boundary[2]",
+            "against the rigid translation along y: one particle of the left line",
+        );
+        let load_x = self.load_x();
+        s.boundary.push(BoundaryDef::driven(
+            self.line(load_x, top),
+            &[(2, -self.rate)],
+        ));
+        s.comment(
+            "boundary[3]",
+            format!("the load line: the top particle layer at x = {load_x} m pushed down"),
+        );
+        s.solver = AdrParams::default();
+        s.loading = Some(LoadingDef {
+            scheme: Scheme::StepPerIncrement,
+            increments: MAX_INCREMENTS,
+            drop_fraction: DROP_FRACTION,
+            record_every: RECORD_EVERY,
+            preload_fraction: None,
+        });
+        Ok(s)
     }
-}
 
-/// The notch: a zero-width pre-crack, the plane `x = notch_x` (a cell
-/// boundary) from below the bottom face to `z = NOTCH_DEPTH` (a cell
-/// boundary), through the whole thickness `width` [m] and beyond. Every
-/// bond crossing it starts broken.
-pub fn notch(notch_x: f64, width: f64) -> Crack<3> {
-    Crack::Parallelogram {
-        corner: [notch_x, -width, -DEPTH],
-        edge_a: [0.0, 3.0 * width, 0.0],
-        edge_b: [0.0, 0.0, DEPTH + NOTCH_DEPTH],
+    /// Builds the beam ([`BeamScene::scene`]), undeformed.
+    ///
+    /// # Errors
+    /// As [`BeamScene::scene`].
+    pub fn build(&self) -> Result<Specimen<3>, Error> {
+        Ok(self.scene()?.specimen::<3>()?)
     }
 }
 
@@ -533,11 +568,14 @@ mod tests {
         // tip (the crack is closed): 2 ny per internal boundary of z
         // (k of them, z = a .. k a), the bottom face has none
         let expected = ny * k + 2 * (ny - 1) * k + 2 * ny * k;
-        assert_eq!(b.notch_bonds, expected);
+        assert_eq!(b.crack_bonds, expected);
         // the load line spans the thickness
-        assert_eq!(b.loaded, ny);
+        assert_eq!(
+            b.bc.prescribed().iter().filter(|p| p.rate != 0.0).count(),
+            ny
+        );
         // notch a half-odd number of spacings from the load column
-        let off = (b.load_x - b.notch_x) / s.spacing();
+        let off = (s.load_x() - s.notch_x()) / s.spacing();
         assert!((off - off.floor() - 0.5).abs() < 1e-9, "{off}");
     }
 }

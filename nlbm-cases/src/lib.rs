@@ -10,6 +10,7 @@
 
 pub mod aa_plate;
 pub mod block;
+mod error;
 pub mod jenq_shah;
 pub mod path;
 pub mod preload;
@@ -17,24 +18,9 @@ pub mod scene;
 pub mod sen;
 pub mod solver;
 
+pub use error::Error;
+pub use scene::Specimen;
 use serde::Serialize;
-
-/// The error a scene builder returns for a parameter out of range: the
-/// parameter, its value and what is allowed (the lattice's own error type,
-/// so callers see one kind of message).
-pub(crate) fn invalid(
-    parameter: &'static str,
-    value: f64,
-    allowed: &str,
-) -> nlbm_core::error::Error {
-    nlbm_core::error::Error::Lattice(nlbm_core::lattice::LatticeError::Invalid(
-        nlbm_core::error::InvalidParameter {
-            parameter,
-            value,
-            allowed: allowed.into(),
-        },
-    ))
-}
 
 /// How finely a case is resolved.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -52,15 +38,13 @@ impl Fidelity {
     /// Parses `quick`, `standard` or `paper`.
     ///
     /// # Errors
-    /// A message listing the valid names.
-    pub fn parse(s: &str) -> Result<Self, String> {
+    /// [`Error::UnknownFidelity`], listing the valid names.
+    pub fn parse(s: &str) -> Result<Self, Error> {
         match s {
             "quick" => Ok(Self::Quick),
             "standard" => Ok(Self::Standard),
             "paper" => Ok(Self::Paper),
-            other => Err(format!(
-                "unknown fidelity `{other}`: expected quick, standard or paper"
-            )),
+            other => Err(Error::UnknownFidelity(other.to_string())),
         }
     }
 

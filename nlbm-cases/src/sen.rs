@@ -13,7 +13,12 @@
 //! along the height (the loading axis); particles at cell centres, the body
 //! spans `[0, W] x [0, H]`.
 
-use crate::{invalid, Choice, Fidelity};
+use crate::error::invalid;
+use crate::scene::{
+    typed, BoundaryDef, CrackDef, FailureDef, LatticeDef, LoadingDef, MaterialDef, Scene, SelectDef,
+};
+use crate::{Choice, Error, Fidelity, Specimen};
+use nlbm_core::failure::Compression;
 use nlbm_core::material::critical_bond_energy;
 use nlbm_core::prelude::*;
 
@@ -79,7 +84,9 @@ pub const INITIATION_COLUMNS: usize = 3;
 /// at every fidelity; `w0` follows the spacing through Eq. 24.
 pub fn fracture_energy() -> f64 {
     let r = PAPER_SPACING / 2.0;
-    48.0 * r.powi(3) * THICKNESS * PAPER_W0
+    // 36420 J/m^2 as a person types it (the product carries noise in its
+    // last digit)
+    typed(48.0 * r.powi(3) * THICKNESS * PAPER_W0)
 }
 
 /// Plane-stress fracture toughness `K_Ic = sqrt(Gc E)` [Pa sqrt(m)].
@@ -99,10 +106,6 @@ pub fn lefm_failure_stress(a: f64) -> f64 {
     toughness() / ((std::f64::consts::PI * a).sqrt() * geometry_factor(a / WIDTH))
 }
 
-fn a_of(cells_x: usize) -> f64 {
-    WIDTH / cells_x as f64
-}
-
 /// Cells across the width at each fidelity (the height has three times as
 /// many). Even counts put the notch tip and the notch line on cell
 /// boundaries.
@@ -114,6 +117,20 @@ pub fn cells_x(fidelity: Fidelity) -> usize {
     }
 }
 
+/// Title of the SEN plate's scene file.
+pub const TITLE: &str = "The single-edge-notched plate (paper Section 3.2)";
+/// Increments of a SEN plate run at most [-]: a run stops long before on
+/// separation or the post-peak drop (at 0.0002 mm/step the slowest run of
+/// the harness's table needs about 10^4).
+pub const MAX_INCREMENTS: usize = 400_000;
+/// ADR tolerance of the SEN plate [-]: the scaled residual of the loading
+/// driver (force over the peak reaction); 1e-5 keeps the reaction of the
+/// quasi-static scheme to about 1e-5 of its peak (the step-per-increment
+/// scheme does not stop on it).
+pub const TOLERANCE: f64 = 1e-5;
+/// ADR step limit of one relaxation [-].
+pub const MAX_STEPS: usize = 200_000;
+
 /// One SEN plate run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SenScene {
@@ -124,27 +141,6 @@ pub struct SenScene {
     /// Notch length [m] asked for; the built notch ends on the nearest cell
     /// boundary ([`SenScene::notch_length`]).
     pub notch: f64,
-}
-
-/// A built SEN plate, ready to load.
-#[derive(Debug, Clone)]
-pub struct SenPlate {
-    /// The model.
-    pub model: Model<2>,
-    /// Loaded edges and the pin.
-    pub bc: Boundary<2>,
-    /// Undeformed state with the notch's bonds broken.
-    pub state: State<2>,
-    /// The criterion (`w0` for this spacing).
-    pub failure: Failure,
-    /// The section (plane stress, [`THICKNESS`]).
-    pub section: Section,
-    /// The material.
-    pub elastic: Elastic,
-    /// Bonds the notch cut [-].
-    pub notch_bonds: usize,
-    /// Notch length as built [m].
-    pub notch_length: f64,
 }
 
 impl SenScene {
@@ -160,7 +156,7 @@ impl SenScene {
     /// The notch length as built [m]: [`SenScene::notch`] rounded to a whole
     /// number of cells, so that the tip lies on a cell boundary.
     pub fn notch_length(&self) -> f64 {
-        (self.notch / self.spacing()).round() * self.spacing()
+        typed((self.notch / self.spacing()).round() * self.spacing())
     }
 
     /// Lattice spacing `2R` [m].
@@ -185,20 +181,27 @@ impl SenScene {
                 thickness: THICKNESS,
             },
             self.spacing(),
-        )?)
+        )
+        .map_err(nlbm_core::error::Error::from)?)
     }
 
-    /// Builds the plate: lattice, calibration, notch, loading.
+    /// The plate as a scene (what `nlbm run` reads; `nlbm case sen-plate`
+    /// writes it): lattice, material, notch, grips. The notch is a
+    /// zero-width pre-crack segment on the mid-height line `y = H/2` (a
+    /// cell boundary), from outside the left edge to `x =`
+    /// [`SenScene::notch_length`]: every bond crossing it starts broken.
     ///
     /// Loading: `u_y = -rate n` on the lower particle row and `+rate n` on
     /// the upper one after `n` steps, `u_x` free on both rows (grips that
     /// slide sideways), and one pin `u_x = 0` at the lower right corner
-    /// against the rigid translation in x.
+    /// against the rigid translation in x; the paper's scheme, one ADR step
+    /// per increment.
     ///
     /// # Errors
-    /// [`Error`] when `cells_x` is odd or below 4, or the rate is not a
-    /// positive finite number.
-    pub fn build(&self) -> Result<SenPlate, Error> {
+    /// [`Error::Invalid`] when `cells_x` is odd or below 4, the notch does
+    /// not round to between one cell and the width less one, or the rate is
+    /// not a positive finite number.
+    pub fn scene(&self) -> Result<Scene, Error> {
         if self.cells_x < 4 || self.cells_x % 2 != 0 {
             return Err(invalid(
                 "cells_x",
@@ -206,7 +209,7 @@ impl SenScene {
                 "must be even and >= 4 (the notch tip must fall on a cell boundary)",
             ));
         }
-        let cells = (self.notch / a_of(self.cells_x)).round();
+        let cells = (self.notch / self.spacing()).round();
         if !(cells >= 1.0 && cells < self.cells_x as f64) {
             return Err(invalid(
                 "notch",
@@ -221,47 +224,79 @@ impl SenScene {
                 "must be a positive finite number [m/step]",
             ));
         }
-        let a = self.spacing();
-        let lattice = Lattice::new(&LatticeSpec::boxed(a, [self.cells_x, self.cells_y()]))?;
-        let elastic = Elastic {
-            youngs_modulus: YOUNGS_MODULUS,
-            poisson_ratio: POISSON_RATIO,
-            density: DENSITY,
+        let mut s = Scene::new(
+            "<sen-plate>",
+            LatticeDef {
+                dim: 2,
+                spacing: self.spacing(),
+                counts: vec![self.cells_x, self.cells_y()],
+                origin: vec![0.0, 0.0],
+                section: Section::PlaneStress {
+                    thickness: THICKNESS,
+                },
+                bonds: BondModel::Nlbm,
+            },
+            MaterialDef {
+                elastic: elastic(),
+                failure: Some(FailureDef::FractureEnergy(fracture_energy())),
+                compression: Compression::Holds,
+            },
+        );
+        let mid = typed(0.5 * HEIGHT);
+        s.cracks.push(CrackDef::Segment {
+            start: vec![-WIDTH, mid],
+            end: vec![self.notch_length(), mid],
+        });
+        s.comment(
+            "crack[0]",
+            "the notch: a zero-width pre-crack on the mid-height line",
+        );
+        for (max, sign) in [(false, -1.0), (true, 1.0)] {
+            s.boundary.push(BoundaryDef::driven(
+                SelectDef::Face { axis: 1, max },
+                &[(1, sign * self.rate)],
+            ));
+        }
+        s.comment(
+            "boundary[0]",
+            "grips: the lower and upper particle rows pulled apart along y",
+        );
+        s.boundary.push(BoundaryDef::fixed(
+            SelectDef::Nearest(vec![WIDTH, 0.0]),
+            &[0],
+        ));
+        s.comment("boundary[2]", "one pin against the rigid translation in x");
+        s.solver = AdrParams {
+            tolerance: TOLERANCE,
+            max_steps: MAX_STEPS,
+            ..LoadingParams::default().adr
         };
-        let section = Section::PlaneStress {
-            thickness: THICKNESS,
-        };
-        let k = calibrate::<2>(&elastic, section, a, BondModel::Nlbm)?;
-        let model = Model::new(lattice, k);
-        let lat = &model.lattice;
-        let mut bc = Boundary::new(lat);
-        bc.prescribe(lat, &Selection::Face(Face::min(1)), 1, 0.0, -self.rate)?;
-        bc.prescribe(lat, &Selection::Face(Face::max(1)), 1, 0.0, self.rate)?;
-        bc.fix(lat, &Selection::Nearest([WIDTH, 0.0]), &[0])?;
-        let mut state = State::new(&model);
-        let notch_bonds = insert_crack(lat, &mut state.bonds, &notch(self.notch_length()))?;
-        let failure = Failure::new(self.critical_energy()?)
-            .map_err(|e| Error::Lattice(nlbm_core::lattice::LatticeError::Invalid(e)))?;
-        Ok(SenPlate {
-            model,
-            bc,
-            state,
-            failure,
-            section,
-            elastic,
-            notch_bonds,
-            notch_length: self.notch_length(),
-        })
+        s.loading = Some(LoadingDef {
+            scheme: Scheme::StepPerIncrement,
+            increments: MAX_INCREMENTS,
+            drop_fraction: DROP_FRACTION,
+            record_every: 1,
+            preload_fraction: None,
+        });
+        Ok(s)
+    }
+
+    /// Builds the plate ([`SenScene::scene`]): lattice, calibration, notch,
+    /// loading, undeformed.
+    ///
+    /// # Errors
+    /// As [`SenScene::scene`].
+    pub fn build(&self) -> Result<Specimen<2>, Error> {
+        Ok(self.scene()?.specimen::<2>()?)
     }
 }
 
-/// The notch: a zero-width pre-crack segment on the mid-height line
-/// `y = H/2` (a cell boundary), from outside the left edge to
-/// `x = length`. Every bond crossing it starts broken.
-pub fn notch(length: f64) -> Crack<2> {
-    Crack::Segment {
-        start: [-WIDTH, 0.5 * HEIGHT],
-        end: [length, 0.5 * HEIGHT],
+/// The plate's material.
+fn elastic() -> Elastic {
+    Elastic {
+        youngs_modulus: YOUNGS_MODULUS,
+        poisson_ratio: POISSON_RATIO,
+        density: DENSITY,
     }
 }
 

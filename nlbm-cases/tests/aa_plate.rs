@@ -5,7 +5,8 @@
 //! turned by 45 deg, and both orientations carry the same pin load at the
 //! same pin displacement (a check of `AaPlate::pin_load`'s factor, which
 //! differs by sqrt 2 between them).
-use nlbm_cases::aa_plate::{self, AaPlate, AaScene, Orientation};
+use nlbm_cases::aa_plate::{self, AaScene, Orientation};
+use nlbm_cases::Specimen;
 use nlbm_core::prelude::*;
 
 fn scene(cells: usize, beta_deg: f64, orientation: Orientation) -> AaScene {
@@ -19,10 +20,11 @@ fn scene(cells: usize, beta_deg: f64, orientation: Orientation) -> AaScene {
 
 /// Lattice point `x` [m] of a turned plate back in plate coordinates [m]:
 /// the crack centre (midway between the tips) is the plate's centre.
-fn to_plate(p: &AaPlate, x: [f64; 2]) -> [f64; 2] {
+fn to_plate(p: &AaScene, x: [f64; 2]) -> [f64; 2] {
+    let tips = p.tips();
     let c = [
-        0.5 * (p.tips[0][0] + p.tips[1][0]),
-        0.5 * (p.tips[0][1] + p.tips[1][1]),
+        0.5 * (tips[0][0] + tips[1][0]),
+        0.5 * (tips[0][1] + tips[1][1]),
     ];
     let (s, co) = (-std::f64::consts::FRAC_PI_4).sin_cos();
     let d = [x[0] - c[0], x[1] - c[1]];
@@ -38,12 +40,13 @@ fn inside(u: [f64; 2]) -> bool {
 #[test]
 fn the_turned_plate_holds_exactly_the_cell_centres_inside_it() {
     for cells in [40, 75] {
-        let p = scene(cells, 30.0, Orientation::LoadOnAxis).build().unwrap();
+        let s = scene(cells, 30.0, Orientation::LoadOnAxis);
+        let p = s.build().unwrap();
         let lat = &p.model.lattice;
         let a = lat.spacing();
         // every particle inside the plate, to round-off of the turn
         for i in 0..lat.len() {
-            let u = to_plate(&p, lat.position(i));
+            let u = to_plate(&s, lat.position(i));
             let w = aa_plate::WIDTH;
             assert!(
                 u[0] > -1e-12 && u[0] < w + 1e-12 && u[1] > -1e-12 && u[1] < w + 1e-12,
@@ -56,7 +59,7 @@ fn the_turned_plate_holds_exactly_the_cell_centres_inside_it() {
         let n = (aa_plate::WIDTH * std::f64::consts::SQRT_2 / a).ceil() as usize + 4;
         let expected = (0..n)
             .flat_map(|i| (0..n).map(move |j| (i, j)))
-            .filter(|&(i, j)| inside(to_plate(&p, [(i as f64 + 0.5) * a, (j as f64 + 0.5) * a])))
+            .filter(|&(i, j)| inside(to_plate(&s, [(i as f64 + 0.5) * a, (j as f64 + 0.5) * a])))
             .count();
         assert_eq!(
             lat.len(),
@@ -75,21 +78,24 @@ fn the_turned_plate_holds_exactly_the_cell_centres_inside_it() {
 #[test]
 fn the_turned_plate_is_the_case_turned_by_45_degrees() {
     let beta = 30.0;
-    let d = scene(40, beta, Orientation::EdgesOnAxes).build().unwrap();
-    let t = scene(40, beta, Orientation::LoadOnAxis).build().unwrap();
+    let d = scene(40, beta, Orientation::EdgesOnAxes);
+    let t = scene(40, beta, Orientation::LoadOnAxis);
     assert_eq!(d.axis(), aa_plate::LOAD_AXIS);
     assert_eq!(t.axis(), [0.0, 1.0]);
-    assert_eq!(d.holes, aa_plate::hole_centres());
-    assert_eq!(d.tips, aa_plate::crack_tips(beta));
+    assert_eq!(d.holes(), aa_plate::hole_centres());
+    // the case's tips as the scene holds them (typed: to round-off)
+    for (x, y) in d.tips().iter().zip(aa_plate::crack_tips(beta)) {
+        assert!((x[0] - y[0]).abs() < 1e-15 && (x[1] - y[1]).abs() < 1e-15);
+    }
     // holes and tips map back onto the case's (plate) points
-    for (x, y) in t.holes.iter().zip(aa_plate::hole_centres()) {
+    for (x, y) in t.holes().iter().zip(aa_plate::hole_centres()) {
         let u = to_plate(&t, *x);
         assert!(
             (u[0] - y[0]).abs() < 1e-12 && (u[1] - y[1]).abs() < 1e-12,
             "{u:?} vs {y:?}"
         );
     }
-    for (x, y) in t.tips.iter().zip(aa_plate::crack_tips(beta)) {
+    for (x, y) in t.tips().iter().zip(aa_plate::crack_tips(beta)) {
         let u = to_plate(&t, *x);
         assert!(
             (u[0] - y[0]).abs() < 1e-12 && (u[1] - y[1]).abs() < 1e-12,
@@ -98,14 +104,17 @@ fn the_turned_plate_is_the_case_turned_by_45_degrees() {
     }
     // the holes lie on the lattice's y axis through the centre, the lower
     // one first (it moves along -e_L)
-    assert!((t.holes[0][0] - t.holes[1][0]).abs() < 1e-12);
-    assert!(t.holes[0][1] < t.holes[1][1]);
+    let holes = t.holes();
+    assert!((holes[0][0] - holes[1][0]).abs() < 1e-12);
+    assert!(holes[0][1] < holes[1][1]);
     // the crack at -45 + beta from +x in the plate, beta from +x on the lattice
-    let dir = [t.tips[0][0] - t.tips[1][0], t.tips[0][1] - t.tips[1][1]];
+    let tips = t.tips();
+    let dir = [tips[0][0] - tips[1][0], tips[0][1] - tips[1][1]];
     assert!((dir[1].atan2(dir[0]).to_degrees() - beta).abs() < 1e-9);
     // both pins hold particles; the crack cuts bonds in both
-    for p in [&d, &t] {
-        assert!(p.pins.iter().all(|v| !v.is_empty()));
+    for s in [&d, &t] {
+        let p: Specimen<2> = s.build().unwrap();
+        assert!(s.pins(&p.model.lattice).iter().all(|v| !v.is_empty()));
         assert!(p.crack_bonds > 0);
     }
 }
@@ -115,12 +124,11 @@ fn the_turned_plate_is_the_case_turned_by_45_degrees() {
 /// same from the pin particles' forces projected on the axis.
 fn pin_loads(cells: usize, orientation: Orientation, delta: f64) -> (f64, f64, f64) {
     // one quasi-static increment of `delta`, far below the first break
-    let mut p = AaScene {
+    let s = AaScene {
         rate: delta,
         ..scene(cells, 0.0, orientation)
-    }
-    .build()
-    .unwrap();
+    };
+    let mut p = s.build().unwrap();
     let params = LoadingParams {
         scheme: Scheme::QuasiStatic,
         increments: 1,
@@ -131,22 +139,23 @@ fn pin_loads(cells: usize, orientation: Orientation, delta: f64) -> (f64, f64, f
         },
         ..LoadingParams::default()
     };
-    let r = loading::run(&p.model, &mut p.bc, &mut p.state, &p.failure, &params).unwrap();
+    let f = p.failure.unwrap();
+    let r = loading::run(&p.model, &mut p.bc, &mut p.state, &f, &params).unwrap();
     assert!(r.breakages.is_empty(), "no bond may break at {delta} m");
     let h = r.history.last().unwrap();
     let v = p.model.stiffness.cell_volume;
     // both pins pull outwards along +/- e_L: P is the mean of the two
     let mut by_force = 0.0;
-    for (pin, sign) in p.pins.iter().zip([-1.0, 1.0]) {
+    for (pin, sign) in s.pins(&p.model.lattice).iter().zip([-1.0, 1.0]) {
         for &i in pin {
             let f = p.state.force[i];
-            by_force -= 0.5 * sign * v * (f[0] * p.axis()[0] + f[1] * p.axis()[1]);
+            by_force -= 0.5 * sign * v * (f[0] * s.axis()[0] + f[1] * s.axis()[1]);
         }
     }
     (
-        p.pin_load(h.reaction),
+        s.pin_load(h.reaction),
         by_force,
-        p.pin_displacement(h.displacement),
+        s.pin_displacement(h.displacement),
     )
 }
 

@@ -12,18 +12,18 @@ use nlbm_core::prelude::*;
 
 /// `(max |u_a - u_b| / max |u_b|, steps of ADR, iterations of the static solve)`.
 fn compare(scene: &BlockScene, pinned: &BlockScene) -> (f64, usize, usize) {
-    let (m, bc) = scene.build().unwrap();
-    let mut relaxed = State::new(&m);
+    let mut relaxed = scene.build().unwrap();
     let a = Solver::relaxation(block::ADR_TOLERANCE, block::ADR_MAX_STEPS)
-        .solve(&m, &bc, &mut relaxed)
+        .solve(&mut relaxed)
         .unwrap();
-    let (m, bc) = pinned.build().unwrap();
-    let mut solved = State::new(&m);
+    let mut solved = pinned.build().unwrap();
     let b = Solver::bicgstab_multigrid(1e-10, block::STATIC_MAX_ITERATIONS)
-        .solve(&m, &bc, &mut solved)
+        .solve(&mut solved)
         .unwrap();
+    let m = &solved.model;
+    let (mut relaxed, solved) = (relaxed.state, solved.state);
     if scene.support == Support::Roller {
-        remove_rigid_motion(&m, &mut relaxed);
+        remove_rigid_motion(m, &mut relaxed);
     }
     let umax = solved
         .u

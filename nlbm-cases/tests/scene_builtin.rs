@@ -1,25 +1,25 @@
-//! The built-in cases as scene files: `nlbm-cases/scenes/*.toml` are the
-//! quick-fidelity text of `scene::builtin`, and a scene file builds exactly
-//! the model of the case's builder (same particles, bonds, stiffnesses,
-//! supports, loads, pre-cracks and criterion) and runs to bit-identical
-//! results.
+//! The built-in cases as scenes: each case builder yields the scene that
+//! `nlbm run` reads, `nlbm-cases/scenes/*.toml` are those scenes written
+//! at quick fidelity, every scene reads back from its text to itself, and
+//! a committed file runs to the builder's results bit for bit.
 //!
-//! To regenerate the files after a builder changed:
+//! To rewrite the files after a builder changed:
 //! `NLBM_WRITE_SCENES=1 cargo test --release -p nlbm-cases --test scene_builtin`.
 #![allow(clippy::unwrap_used)] // test helpers: a failed unwrap is a failed test
 
-use nlbm_cases::aa_plate::{self, AaPlate, AaScene};
+use nlbm_cases::aa_plate::{self, AaScene};
 use nlbm_cases::block;
 use nlbm_cases::jenq_shah::BeamScene;
 use nlbm_cases::preload::elastic_start;
-use nlbm_cases::scene::{self, builtin, Built, BuiltScene, Scene};
+use nlbm_cases::scene::{self, builtin, typed, BuiltScene, Scene, Specimen};
 use nlbm_cases::sen::SenScene;
-use nlbm_cases::solver::Solver;
+use nlbm_cases::solver::{Solved, Solver};
 use nlbm_cases::Fidelity;
 use nlbm_core::failure::{max_bond_energy, Compression};
 use nlbm_core::prelude::*;
-use nlbm_core::solver::loading::LoadingParams;
 use std::path::PathBuf;
+
+const FIDELITIES: [Fidelity; 3] = [Fidelity::Quick, Fidelity::Standard, Fidelity::Paper];
 
 fn path(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -27,132 +27,79 @@ fn path(name: &str) -> PathBuf {
         .join(format!("{name}.toml"))
 }
 
+/// The committed scene file of a built-in case, read.
 fn read(name: &str) -> Scene {
-    let p = path(name);
-    let text = builtin::scene_text(name, Fidelity::Quick).unwrap();
-    if std::env::var_os("NLBM_WRITE_SCENES").is_some() {
-        std::fs::write(&p, &text).unwrap();
-    }
-    let file = std::fs::read_to_string(&p).unwrap();
-    assert_eq!(
-        file,
-        text,
-        "{} is out of date: regenerate with NLBM_WRITE_SCENES=1 (module docs)",
-        p.display()
-    );
-    Scene::read(&p).unwrap()
-}
-
-/// Everything the builders set, compared exactly.
-fn same_model<const D: usize>(a: &Model<D>, abc: &Boundary<D>, astate: &State<D>, b: &Built<D>)
-where
-    Dim<D>: Space<D>,
-{
-    assert_eq!(a.len(), b.model.len(), "particles");
-    assert_eq!(a.lattice.bonds(), b.model.lattice.bonds(), "bond masks");
-    assert_eq!(
-        a.lattice.spacing().to_bits(),
-        b.model.lattice.spacing().to_bits()
-    );
-    for i in 0..a.len() {
-        assert_eq!(a.lattice.position(i), b.model.lattice.position(i));
-    }
-    assert_eq!(a.stiffness, b.model.stiffness, "bond stiffnesses");
-    assert_eq!(
-        abc.constrained(),
-        b.bc.constrained(),
-        "constrained components"
-    );
-    assert_eq!(
-        abc.prescribed(),
-        b.bc.prescribed(),
-        "prescribed values and rates"
-    );
-    assert_eq!(abc.body_forces(), b.bc.body_forces(), "body forces");
-    assert_eq!(
-        astate.bonds.intact(),
-        b.state.bonds.intact(),
-        "pre-cracked bonds"
-    );
-    assert_eq!(
-        astate.bonds.unbreakable(),
-        b.state.bonds.unbreakable(),
-        "unbreakable bonds"
-    );
-    assert!(astate.u == b.state.u, "initial displacements");
-}
-
-fn block(name: &str) {
-    let scene = read(name);
-    let BuiltScene::Three(mut b) = scene.build(u128::MAX).unwrap() else {
-        panic!("{name} is 3D");
-    };
-    let (m, bc) = builtin::block_scene(name, Fidelity::Quick)
-        .unwrap()
-        .build()
-        .unwrap();
-    let mut state = State::new(&m);
-    same_model(&m, &bc, &state, &b);
-    assert!(b.failure.is_none() && b.loading.is_none());
-    // the file names the harness's solver for this case, and solving both
-    // with it gives the same displacements bit for bit
-    let Some(Solver::Static(params)) = builtin::block_solver(name) else {
-        panic!("{name}: the harness solves this block statically");
-    };
-    assert_eq!(b.statics.as_ref(), Some(&params), "{name}: [solver]");
-    let solver = Solver::Static(params);
-    let r1 = solver.solve(&m, &bc, &mut state).unwrap();
-    let r2 = solver.solve(&b.model, &b.bc, &mut b.state).unwrap();
-    assert_eq!(r1, r2);
-    assert!(state.u == b.state.u, "displacements differ");
-    // and the lattice is the finest of the harness's study at quick
-    let cells = (block::SIZE[0] / b.model.lattice.spacing()).round() as usize;
-    let want = match name {
-        "poisson-block" => block::poisson_cells(Fidelity::Quick),
-        _ => *block::hole_cells(Fidelity::Quick).last().unwrap(),
-    };
-    assert_eq!(cells, want, "{name}: cells along x");
+    Scene::read(&path(name)).unwrap()
 }
 
 #[test]
-fn the_poisson_block_scene_is_the_built_in_case() {
-    block("poisson-block");
-}
-
-#[test]
-fn the_block_hole_scene_is_the_built_in_case() {
-    block("block-hole");
-}
-
-#[test]
-fn the_sen_plate_scene_is_the_built_in_case() {
-    let scene = read("sen-plate");
-    let BuiltScene::Two(mut b) = scene.build(u128::MAX).unwrap() else {
-        panic!("sen-plate is 2D");
-    };
-    let mut p = SenScene::at(Fidelity::Quick).build().unwrap();
-    same_model(&p.model, &p.bc, &p.state, &b);
-    assert_eq!(b.failure, Some(p.failure), "failure criterion");
-    assert_eq!(b.crack_bonds, p.notch_bonds);
-    // the whole loading run to separation, bit for bit
-    let params = b.loading.clone().unwrap();
-    let r1 = loading::run(&p.model, &mut p.bc, &mut p.state, &p.failure, &params).unwrap();
-    let f = b.failure.unwrap();
-    let r2 = loading::run(&b.model, &mut b.bc, &mut b.state, &f, &params).unwrap();
-    assert_eq!(r1.stop, Stop::Separated);
-    assert_eq!(r1, r2, "loading reports differ");
-    assert!(p.state.u == b.state.u, "displacements differ");
-}
-
-#[test]
-fn every_built_in_scene_parses_at_every_fidelity() {
+fn the_scene_files_are_the_builders_scenes_written() {
     for name in builtin::NAMES {
-        for f in [Fidelity::Quick, Fidelity::Standard, Fidelity::Paper] {
-            let t = builtin::scene_text(name, f).unwrap();
-            Scene::parse(name, &t).unwrap();
+        let p = path(name);
+        let text = builtin::scene_text(name, Fidelity::Quick).unwrap();
+        if std::env::var_os("NLBM_WRITE_SCENES").is_some() {
+            std::fs::write(&p, &text).unwrap();
+        }
+        let file = std::fs::read_to_string(&p).unwrap();
+        assert_eq!(
+            file,
+            text,
+            "{} is out of date: rewrite it with NLBM_WRITE_SCENES=1 (module docs)",
+            p.display()
+        );
+    }
+}
+
+#[test]
+fn every_built_in_scene_reads_back_to_itself_at_every_fidelity() {
+    for name in builtin::NAMES {
+        for f in FIDELITIES {
+            let s = builtin::scene(name, f).unwrap();
+            let text = s.to_toml();
+            let back = Scene::parse(name, &text).unwrap();
+            assert_eq!(back.description(), s.description(), "{name} {f:?}");
+            // written again, the same text but the comments (not read)
+            let bare = |t: &str| -> Vec<String> {
+                t.lines()
+                    .filter(|l| !l.starts_with('#') && !l.is_empty())
+                    .map(String::from)
+                    .collect()
+            };
+            assert_eq!(bare(&back.to_toml()), bare(&text), "{name} {f:?}");
         }
     }
     assert!(builtin::scene_text("nope", Fidelity::Quick).is_err());
+}
+
+/// The numbers of a scene text (every token that parses as a float).
+fn numbers(text: &str) -> Vec<(String, f64)> {
+    text.lines()
+        .map(|l| l.split('#').next().unwrap_or(""))
+        .flat_map(|l| l.split([' ', ',', '[', ']']))
+        .filter_map(|t| t.parse::<f64>().ok().map(|x| (t.to_string(), x)))
+        .collect()
+}
+
+#[test]
+fn the_scene_files_hold_the_numbers_a_person_types() {
+    // every number is written as `typed` leaves it: no float noise of the
+    // builders' arithmetic (0.30000000000000004); a value of its own (the
+    // quick SEN spacing 0.1/24) stays exact
+    for name in builtin::NAMES {
+        for f in FIDELITIES {
+            let text = builtin::scene_text(name, f).unwrap();
+            for (t, x) in numbers(&text) {
+                assert_eq!(typed(x), x, "{name} {f:?}: `{t}` is not a typed number");
+                let mantissa = t.split('e').next().unwrap_or("");
+                assert!(
+                    !mantissa.contains("000000") && !mantissa.contains("999999"),
+                    "{name} {f:?}: `{t}` looks like float noise"
+                );
+            }
+        }
+    }
+    let sen = builtin::scene_text("sen-plate", Fidelity::Quick).unwrap();
+    assert!(sen.contains("extent = [0.1, 0.3]"), "{sen}");
 }
 
 #[test]
@@ -172,38 +119,94 @@ fn the_built_in_names_are_the_builders_cases() {
     assert!(builtin::scene_text("aa-plate-beta-20", Fidelity::Quick).is_err());
 }
 
+fn two(s: &Scene) -> Specimen<2> {
+    let BuiltScene::Two(b) = s.build(u128::MAX).unwrap() else {
+        panic!("{} is 2D", s.file);
+    };
+    b
+}
+
+fn three(s: &Scene) -> Specimen<3> {
+    let BuiltScene::Three(b) = s.build(u128::MAX).unwrap() else {
+        panic!("{} is 3D", s.file);
+    };
+    b
+}
+
+/// The two runs' results, compared exactly.
+fn same_run<const D: usize>(a: &Specimen<D>, b: &Specimen<D>, ra: &Solved<D>, rb: &Solved<D>)
+where
+    Dim<D>: Space<D>,
+{
+    assert_eq!(ra, rb, "the runs differ");
+    assert!(a.state.u == b.state.u, "displacements differ");
+}
+
+fn block(name: &str) {
+    let mut file = three(&read(name));
+    let scene = builtin::block_scene(name, Fidelity::Quick).unwrap();
+    let mut built = scene.build().unwrap();
+    // the file names the harness's solver for this case (the static solve)
+    let solver = scene.solver();
+    assert!(
+        !solver.is_relaxation(),
+        "{name}: the harness solves this block statically"
+    );
+    assert_eq!(Solver::of(&file), solver, "{name}: [solver]");
+    let ra = solver.solve(&mut built).unwrap();
+    let rb = solver.solve(&mut file).unwrap();
+    same_run(&built, &file, &ra, &rb);
+    // and the lattice is the finest of the harness's study at quick
+    let cells = (block::SIZE[0] / file.model.lattice.spacing()).round() as usize;
+    let want = match name {
+        "poisson-block" => block::poisson_cells(Fidelity::Quick),
+        _ => *block::hole_cells(Fidelity::Quick).last().unwrap(),
+    };
+    assert_eq!(cells, want, "{name}: cells along x");
+}
+
 #[test]
-fn the_jenq_shah_beam_scene_is_the_built_in_case() {
-    let scene = read("jenq-shah-beam");
-    let BuiltScene::Three(mut b) = scene.build(u128::MAX).unwrap() else {
-        panic!("jenq-shah-beam is 3D");
-    };
-    let mut beam = BeamScene::at(Fidelity::Quick).build().unwrap();
-    same_model(&beam.model, &beam.bc, &beam.state, &b);
-    assert_eq!(b.failure, Some(beam.failure), "failure criterion");
-    assert_eq!(b.crack_bonds, beam.notch_bonds);
-    assert!(b.preload.is_none());
+fn the_poisson_block_file_solves_like_the_builder() {
+    block("poisson-block");
+}
+
+#[test]
+fn the_block_hole_file_solves_like_the_builder() {
+    block("block-hole");
+}
+
+#[test]
+fn the_sen_plate_file_runs_like_the_builder() {
+    // the whole loading run to separation, bit for bit
+    let mut file = two(&read("sen-plate"));
+    let mut built = SenScene::at(Fidelity::Quick).build().unwrap();
+    let solver = Solver::of(&built);
+    let ra = solver.solve(&mut built).unwrap();
+    let rb = solver.solve(&mut file).unwrap();
+    assert_eq!(ra.loading.as_ref().unwrap().stop, Stop::Separated);
+    same_run(&built, &file, &ra, &rb);
+}
+
+#[test]
+fn the_jenq_shah_beam_file_runs_like_the_builder() {
     // the first 400 increments of the paper's scheme, bit for bit (the
-    // whole run to failure is the harness's job; identical inputs and one
-    // code path make the rest follow)
-    let params = LoadingParams {
-        increments: 400,
-        ..b.loading.clone().unwrap()
+    // whole run to failure is the harness's job)
+    let mut file = three(&read("jenq-shah-beam"));
+    let mut built = BeamScene::at(Fidelity::Quick).build().unwrap();
+    assert!(file.preload.is_none());
+    let Solver::Loading(p) = Solver::of(&built) else {
+        panic!("the beam is loaded");
     };
-    let f = b.failure.unwrap();
-    let r1 = loading::run(
-        &beam.model,
-        &mut beam.bc,
-        &mut beam.state,
-        &beam.failure,
-        &params,
-    )
-    .unwrap();
-    let r2 = loading::run(&b.model, &mut b.bc, &mut b.state, &f, &params).unwrap();
-    assert_eq!(r1.increments, 400);
-    assert!(r1.peak_reaction > 0.0);
-    assert_eq!(r1, r2, "loading reports differ");
-    assert!(beam.state.u == b.state.u, "displacements differ");
+    let solver = Solver::Loading(LoadingParams {
+        increments: 400,
+        ..p
+    });
+    let ra = solver.solve(&mut built).unwrap();
+    let rb = solver.solve(&mut file).unwrap();
+    let r = ra.loading.as_ref().unwrap();
+    assert_eq!(r.increments, 400);
+    assert!(r.peak_reaction > 0.0);
+    same_run(&built, &file, &ra, &rb);
 }
 
 /// Pin travel of the harness's unit solve [m] (nlbm-verify's AA case,
@@ -211,45 +214,31 @@ fn the_jenq_shah_beam_scene_is_the_built_in_case() {
 /// scene's at [`scene::PRELOAD_UNIT_INCREMENTS`].
 const HARNESS_UNIT_DISPLACEMENT: f64 = 1e-5;
 
-fn aa_model(name: &str) -> (Scene, AaScene, AaPlate, Built<2>) {
-    let scene = read(name);
-    let BuiltScene::Two(b) = scene.build_at_rest(u128::MAX).unwrap() else {
-        panic!("{name} is 2D");
-    };
-    let beta = builtin::aa_beta(name).unwrap();
-    let s = AaScene::at(Fidelity::Quick, beta);
-    let p = s.build().unwrap();
-    same_model(&p.model, &p.bc, &p.state, &b);
-    assert_eq!(b.failure, Some(p.failure), "failure criterion");
-    assert_eq!(b.crack_bonds, p.crack_bonds);
-    // the pins and the protected zones are there at all
-    assert!(p.pins.iter().all(|p| !p.is_empty()));
-    assert!(b.state.bonds.unbreakable().iter().any(|&m| m != 0));
-    (scene, s, p, b)
-}
-
 #[test]
-fn the_aa_plate_scenes_are_the_built_in_cases() {
+fn the_aa_plate_files_start_from_the_harness_preload() {
     for name in builtin::NAMES
         .iter()
         .filter(|n| n.starts_with(builtin::AA_PREFIX))
     {
-        let (scene, s, mut p, _) = aa_model(name);
+        let scene = read(name);
+        let s = AaScene::at(Fidelity::Quick, builtin::aa_beta(name).unwrap());
+        let mut p = s.build().unwrap();
+        assert!(s.pins(&p.model.lattice).iter().all(|p| !p.is_empty()));
+        assert!(p.state.bonds.unbreakable().iter().any(|&m| m != 0));
         // the elastic start: the builder's plate through the harness's path
         // against the scene's own (another unit solve, so equal to round-off)
         let unit = HARNESS_UNIT_DISPLACEMENT / s.rate;
+        let f = p.failure.unwrap();
         let h = elastic_start(
             &p.model,
             &mut p.bc,
             &mut p.state,
-            &p.failure,
+            &f,
             aa_plate::PRELOAD_FRACTION,
             unit,
         )
         .unwrap();
-        let BuiltScene::Two(b) = scene.build(u128::MAX).unwrap() else {
-            panic!("{name} is 2D");
-        };
+        let b = two(&scene);
         let sp = b.preload.unwrap();
         // the same first-break load in increments, to round-off (1e-12:
         // two LU solves of the same system at loads 1 and 5.9e3 increments)
@@ -276,7 +265,7 @@ fn the_aa_plate_scenes_are_the_built_in_cases() {
         // energy is quadratic in the load: the largest breakable bond energy
         // of the start is fraction^2 w0 (1e-12: round-off of the scaling)
         let (w, _) = max_bond_energy(&b.model, &b.state, Compression::Holds);
-        let want = aa_plate::PRELOAD_FRACTION.powi(2) * p.failure.critical_energy;
+        let want = aa_plate::PRELOAD_FRACTION.powi(2) * f.critical_energy;
         assert!(
             (w - want).abs() <= 1e-12 * want,
             "{name}: w = {w:e}, want {want:e}"
@@ -285,57 +274,30 @@ fn the_aa_plate_scenes_are_the_built_in_cases() {
 }
 
 #[test]
-fn the_aa_plate_scene_runs_like_the_built_in_case() {
+fn the_aa_plate_file_runs_like_the_builder() {
     // both from the harness's elastic start, here at 0.99 of the first
     // break (1.6e5 increments at beta = 0) so that bonds break within the
     // 4000 increments run: the paper's scheme bit for bit, with the
     // unbreakable pin zones in play
-    let (_, s, mut p, mut b) = aa_model("aa-plate-beta-0");
+    let s = AaScene::at(Fidelity::Quick, 0.0);
+    let mut built = s.build().unwrap();
+    let mut file = read("aa-plate-beta-0").specimen::<2>().unwrap();
     let unit = HARNESS_UNIT_DISPLACEMENT / s.rate;
-    let fr = 0.99;
-    let f = b.failure.unwrap();
-    elastic_start(&p.model, &mut p.bc, &mut p.state, &p.failure, fr, unit).unwrap();
-    elastic_start(&b.model, &mut b.bc, &mut b.state, &f, fr, unit).unwrap();
-    same_model(&p.model, &p.bc, &p.state, &b);
-    let params = LoadingParams {
+    for sp in [&mut built, &mut file] {
+        let f = sp.failure.unwrap();
+        elastic_start(&sp.model, &mut sp.bc, &mut sp.state, &f, 0.99, unit).unwrap();
+    }
+    let Solver::Loading(p) = Solver::of(&built) else {
+        panic!("the plate is loaded");
+    };
+    let solver = Solver::Loading(LoadingParams {
         increments: 4000,
-        ..b.loading.clone().unwrap()
-    };
-    let r1 = loading::run(&p.model, &mut p.bc, &mut p.state, &p.failure, &params).unwrap();
-    let r2 = loading::run(&b.model, &mut b.bc, &mut b.state, &f, &params).unwrap();
-    assert!(
-        !r1.breakages.is_empty(),
-        "no bond broke: the run shows nothing"
-    );
-    assert_eq!(r1, r2, "loading reports differ");
-    assert!(p.state.u == b.state.u, "displacements differ");
-    eprintln!(
-        "aa-plate-beta-0: {} bonds broke in 4000 increments",
-        r1.breakages.len()
-    );
-}
-
-#[test]
-fn the_standard_fidelity_scenes_are_the_built_in_cases_too() {
-    // the generated text at another resolution: the rounding of supports,
-    // load line, notch and pins to the lattice follows the builders
-    let f = Fidelity::Standard;
-    let parse = |name: &str| {
-        Scene::parse(name, &builtin::scene_text(name, f).unwrap())
-            .unwrap()
-            .build_at_rest(u128::MAX)
-            .unwrap()
-    };
-    let BuiltScene::Three(b) = parse("jenq-shah-beam") else {
-        panic!("3D");
-    };
-    let beam = BeamScene::at(f).build().unwrap();
-    same_model(&beam.model, &beam.bc, &beam.state, &b);
-    assert_eq!(b.failure, Some(beam.failure));
-    let BuiltScene::Two(b) = parse("aa-plate-beta-62.5") else {
-        panic!("2D");
-    };
-    let p = AaScene::at(f, 62.5).build().unwrap();
-    same_model(&p.model, &p.bc, &p.state, &b);
-    assert_eq!(b.failure, Some(p.failure));
+        ..p
+    });
+    let ra = solver.solve(&mut built).unwrap();
+    let rb = solver.solve(&mut file).unwrap();
+    let broken = ra.loading.as_ref().unwrap().breakages.len();
+    assert!(broken > 0, "no bond broke: the run shows nothing");
+    same_run(&built, &file, &ra, &rb);
+    eprintln!("aa-plate-beta-0: {broken} bonds broke in 4000 increments");
 }

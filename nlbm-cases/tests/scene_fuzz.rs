@@ -13,6 +13,11 @@ const LIMIT: u128 = 2_000_000;
 fn check(text: &str) {
     match Scene::parse("fuzz.toml", text) {
         Ok(scene) => {
+            // a scene written reads back, and writes the same text again
+            let written = scene.to_toml();
+            let back =
+                Scene::parse("fuzz.toml", &written).unwrap_or_else(|e| panic!("{e}\n{written}"));
+            assert_eq!(back.to_toml(), written);
             if let Err(e) = scene.build(LIMIT) {
                 assert!(e.to_string().starts_with("fuzz.toml:"), "{e}");
             }

@@ -19,7 +19,8 @@ fn params() -> LoadingParams {
 
 fn run(scene: SenScene) -> (LoadingReport<2>, State<2>, CrackPath) {
     let mut p = scene.build().unwrap();
-    let r = loading::run(&p.model, &mut p.bc, &mut p.state, &p.failure, &params()).unwrap();
+    let f = p.failure.unwrap();
+    let r = loading::run(&p.model, &mut p.bc, &mut p.state, &f, &params()).unwrap();
     let damage: Vec<f64> = (0..p.model.len())
         .map(|i| p.state.damage(&p.model, i))
         .collect();
@@ -117,7 +118,7 @@ fn the_sen_scene_keeps_gc_and_cuts_the_notch() {
     let gc = 48.0 * r.powi(3) * sen::THICKNESS * quick.critical_energy().unwrap();
     assert!((gc / sen::fracture_energy() - 1.0).abs() < 1e-12);
     let p = quick.build().unwrap();
-    assert_eq!(p.notch_bonds, 3 * quick.cells_x / 2);
+    assert_eq!(p.crack_bonds, 3 * quick.cells_x / 2);
     assert!(SenScene {
         cells_x: 25,
         ..quick

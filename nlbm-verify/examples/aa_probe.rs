@@ -29,12 +29,22 @@
 //! (`x_mm,y_mm,damage`); `AA_PROBE_MAX_STEPS=N` caps each relaxation
 //! (default 500,000 ADR steps).
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
-use nlbm_cases::aa_plate::{self, AaPlate, AaScene, Orientation};
+use nlbm_cases::aa_plate::{self, AaScene, Orientation};
+use nlbm_cases::Specimen;
 use nlbm_core::failure::max_bond_energy;
 use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::LoadingReport;
 use nlbm_verify::crack_trace::trace;
 use std::time::Instant;
+
+/// A plate of the probe: its scene (where its pins, tips and holes sit),
+/// the specimen built from it, its pin particles and its criterion.
+struct AaPlate {
+    scene: AaScene,
+    sp: Specimen<2>,
+    pins: [Vec<usize>; 2],
+    failure: Failure,
+}
 
 /// The case's plate (`diag`) or the same plate turned on the lattice
 /// (`axis`), both built by `AaScene::build`.
@@ -44,12 +54,17 @@ fn build(scene: &AaScene, orient: &str) -> AaPlate {
         "axis" => Orientation::LoadOnAxis,
         o => panic!("ORIENT must be diag or axis, not {o}"),
     };
-    AaScene {
+    let scene = AaScene {
         orientation,
         ..*scene
+    };
+    let sp = scene.build().unwrap();
+    AaPlate {
+        scene,
+        pins: scene.pins(&sp.model.lattice),
+        failure: sp.failure.unwrap(),
+        sp,
     }
-    .build()
-    .unwrap()
 }
 
 /// Elastic first-break pin displacement along the axis [m] and the
@@ -57,21 +72,21 @@ fn build(scene: &AaScene, orient: &str) -> AaPlate {
 fn preload(p: &mut AaPlate, rate: f64) -> (f64, f64) {
     let unit_d = 1e-5;
     let n1 = unit_d / rate;
-    let mut bc = p.bc.clone();
+    let mut bc = p.sp.bc.clone();
     bc.advance(n1);
-    let mut unit = p.state.clone();
-    direct::solve(&p.model, &bc, &mut unit).unwrap();
-    unit.update_fields(&p.model);
-    let (w1, _) = max_bond_energy(&p.model, &unit, p.failure.compression);
+    let mut unit = p.sp.state.clone();
+    direct::solve(&p.sp.model, &bc, &mut unit).unwrap();
+    unit.update_fields(&p.sp.model);
+    let (w1, _) = max_bond_energy(&p.sp.model, &unit, p.failure.compression);
     let factor = (p.failure.critical_energy / w1).sqrt();
     let n0 = aa_plate::PRELOAD_FRACTION * factor * n1;
-    p.bc.advance(n0);
+    p.sp.bc.advance(n0);
     let s = n0 / n1;
-    for (u, v) in p.state.u.iter_mut().zip(&unit.u) {
+    for (u, v) in p.sp.state.u.iter_mut().zip(&unit.u) {
         *u = [v[0] * s, v[1] * s];
     }
-    p.bc.impose(&mut p.state.u);
-    p.state.update_fields(&p.model);
+    p.sp.bc.impose(&mut p.sp.state.u);
+    p.sp.state.update_fields(&p.sp.model);
     (unit_d * factor, n0)
 }
 
@@ -89,10 +104,10 @@ fn angle_to_axis(d: [f64; 2], e: [f64; 2]) -> f64 {
 /// at distance 2-4 spacings from the tip, ahead of it (outward component
 /// > 0.5 spacing, so the pre-crack's neighbours do not count).
 fn bond_initiation(p: &AaPlate, r: &LoadingReport<2>, k: usize) -> f64 {
-    let lat = &p.model.lattice;
+    let lat = &p.sp.model.lattice;
     let a = lat.spacing();
-    let tip = p.tips[k];
-    let other = p.tips[1 - k];
+    let tip = p.scene.tips()[k];
+    let other = p.scene.tips()[1 - k];
     let len = ((tip[0] - other[0]).powi(2) + (tip[1] - other[1]).powi(2)).sqrt();
     let o = [(tip[0] - other[0]) / len, (tip[1] - other[1]) / len];
     let (mut sx, mut sy, mut m) = (0.0, 0.0, 0.0);
@@ -165,16 +180,23 @@ fn main() {
         snapshots: vec![],
     };
     let t = Instant::now();
-    let r = loading::run(&p.model, &mut p.bc, &mut p.state, &p.failure, &params).unwrap();
+    let r = loading::run(
+        &p.sp.model,
+        &mut p.sp.bc,
+        &mut p.sp.state,
+        &p.failure,
+        &params,
+    )
+    .unwrap();
     let secs = t.elapsed().as_secs_f64();
-    let m = &p.model;
+    let m = &p.sp.model;
     let lat = &m.lattice;
     let a = lat.spacing();
     if matches!(r.stop, Stop::SolverFailed(_)) {
         // where the unbalanced force of the stalled relaxation sits
         let pinned = |i: usize| p.pins.iter().any(|v| v.contains(&i));
         let mut idx: Vec<usize> = (0..m.len()).filter(|&i| !pinned(i)).collect();
-        let f = &p.state.force;
+        let f = &p.sp.state.force;
         let norm = |i: usize| (f[i][0] * f[i][0] + f[i][1] * f[i][1]).sqrt();
         idx.sort_by(|&x, &y| norm(y).total_cmp(&norm(x)));
         for &i in idx.iter().take(5) {
@@ -184,7 +206,7 @@ fn main() {
                 norm(i),
                 x[0] * 1e3,
                 x[1] * 1e3,
-                p.state.bonds.intact()[i]
+                p.sp.state.bonds.intact()[i]
             );
         }
     }
@@ -208,14 +230,14 @@ fn main() {
     let axial = |inc: usize| (n0 + inc as f64) * rate;
     println!(
         "peak pin load {:.3} kN at {:.4} mm (first break elastic {:.4} mm); broken {} bonds; pre-crack {} bonds",
-        p.pin_load(r.peak_reaction) * 1e-3,
+        p.scene.pin_load(r.peak_reaction) * 1e-3,
         axial(peak.increment) * 1e3,
         first_break * 1e3,
         r.breakages.len(),
-        p.crack_bonds
+        p.sp.crack_bonds
     );
-    let damage: Vec<f64> = (0..m.len()).map(|i| p.state.damage(m, i)).collect();
-    let holes = p.holes;
+    let damage: Vec<f64> = (0..m.len()).map(|i| p.sp.state.damage(m, i)).collect();
+    let holes = p.scene.holes();
     let excl = move |x: [f64; 2]| {
         holes.iter().any(|c| {
             ((x[0] - c[0]).powi(2) + (x[1] - c[1]).powi(2)).sqrt() < aa_plate::PROTECT_RADIUS
@@ -224,18 +246,18 @@ fn main() {
     for thr in [0.1, 0.2, aa_plate::DAMAGE_THRESHOLD, 0.45] {
         let mut line = format!("D > {thr:.2}:");
         for k in 0..2 {
-            let t = trace(lat, &damage, thr, p.tips, p.tips[k], &excl);
+            let t = trace(lat, &damage, thr, p.scene.tips(), p.scene.tips()[k], &excl);
             let init4 = t.initiation_angle(4.0 * a);
             let init8 = t.initiation_angle(8.0 * a);
             let fin = t
                 .final_direction(8.0 * a)
-                .map_or(f64::NAN, |d| angle_to_axis(d, p.axis()));
+                .map_or(f64::NAN, |d| angle_to_axis(d, p.scene.axis()));
             // the stretch before the last 8 spacings: the path's end
             // without its last turn at the free edge
             let total = t.length();
             let fin2 = t
                 .direction(total - 16.0 * a, total - 8.0 * a)
-                .map_or(f64::NAN, |d| angle_to_axis(d, p.axis()));
+                .map_or(f64::NAN, |d| angle_to_axis(d, p.scene.axis()));
             line += &format!(
                 "  tip {}: init(2-4) {init4:6.1} init(4-8) {init8:6.1} final-to-axis {fin:5.1} (8-16 before the end {fin2:5.1}) length {:5.1} mm",
                 k + 1,

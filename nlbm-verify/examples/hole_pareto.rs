@@ -92,7 +92,7 @@ fn main() {
             hole: Some(Hole::Square),
             bonds: BondModel::Nlbm,
         };
-        let (m, bc) = scene.build().unwrap();
+        let nlbm_cases::Specimen { model: m, bc, .. } = scene.build().unwrap();
         for &tol in &tols {
             for (solver, form, method) in [
                 (

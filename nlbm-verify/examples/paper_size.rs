@@ -9,7 +9,7 @@ use nlbm_core::prelude::*;
 use nlbm_core::solver::statics::{self, Method, StaticParams};
 use nlbm_core::stability::TangentialForm;
 fn main() {
-    let (m, bc) = BlockScene {
+    let nlbm_cases::Specimen { model: m, bc, .. } = BlockScene {
         cells_x: 100,
         nu: 0.15,
         support: Support::Clamped,

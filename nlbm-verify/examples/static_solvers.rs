@@ -296,7 +296,7 @@ fn main() {
         );
     }
     for &n in &cells {
-        let (model, bc) = BlockScene {
+        let nlbm_cases::Specimen { model, bc, .. } = BlockScene {
             cells_x: n,
             nu: 0.15,
             support: Support::Clamped,

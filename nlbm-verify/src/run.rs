@@ -8,8 +8,8 @@ use crate::plot::Figure;
 use crate::results::{commit, machine, CaseResult, Results, RunRecord, SCHEMA_VERSION};
 use crate::vtk::{write_series, write_vtu, Frame};
 use indicatif::{ProgressBar, ProgressStyle};
-use nlbm_cases::solver::{Solved, Solver};
-use nlbm_cases::{Choice, Fidelity};
+use nlbm_cases::solver::{Hooks, Solved, Solver, SolverError};
+use nlbm_cases::{Choice, Fidelity, Specimen};
 use nlbm_core::material::{Elastic, Section};
 use nlbm_core::prelude::*;
 use std::io::IsTerminal;
@@ -102,122 +102,52 @@ impl<'a> Context<'a> {
         }
     }
 
-    /// Relaxes `state` with ADR, recording the run under `label`.
+    /// Runs `solver` on `specimen` ([`Solver::run`]), timed and recorded
+    /// under `label` with its steps, last residual and status: the one way
+    /// a case runs a specimen.
     ///
     /// # Errors
-    /// The solver's error (also recorded in the run list).
-    pub fn relax<const D: usize>(
+    /// [`SolverError`]: the run gave no result (also recorded in the run
+    /// list). A loading run that ends with [`Stop::SolverFailed`] is a
+    /// result, not an error.
+    pub fn run<const D: usize>(
         &mut self,
         label: &str,
-        model: &Model<D>,
-        bc: &Boundary<D>,
-        state: &mut State<D>,
-        params: &AdrParams,
-    ) -> Result<AdrInfo, SolveError>
-    where
-        Dim<D>: Space<D>,
-    {
-        self.progress.say(format!(
-            "{}: {label} ({} particles) ...",
-            self.case,
-            model.len()
-        ));
-        let t = Instant::now();
-        let r = adr::solve(model, bc, state, params);
-        let secs = t.elapsed().as_secs_f64();
-        let (iterations, residual, status) = match &r {
-            Ok(i) => (i.iterations, Some(i.residual), "converged".to_string()),
-            Err(
-                e @ SolveError::NoConvergence {
-                    steps, residual, ..
-                },
-            ) => (*steps, Some(*residual), e.to_string()),
-            Err(e @ SolveError::Diverged { step, .. }) => (*step, None, e.to_string()),
-            Err(e) => (0, None, e.to_string()),
-        };
-        self.record(label, model, secs, iterations, residual, status);
-        r
-    }
-
-    /// Solves an elastic `state` with `solver` (ADR or a static solve),
-    /// recording the run under `label`.
-    ///
-    /// # Errors
-    /// The solver's error (also recorded in the run list).
-    pub fn solve<const D: usize>(
-        &mut self,
-        label: &str,
-        model: &Model<D>,
-        bc: &Boundary<D>,
-        state: &mut State<D>,
+        specimen: &mut Specimen<D>,
         solver: &Solver,
-    ) -> Result<Solved, SolveError>
+    ) -> Result<Solved<D>, SolverError>
     where
         Dim<D>: Space<D>,
     {
-        if let Solver::Relaxation(p) = solver {
-            return self.relax(label, model, bc, state, p).map(|i| Solved {
-                iterations: i.iterations,
-                residual: i.residual,
-            });
-        }
         self.progress.say(format!(
             "{}: {label} ({} particles) ...",
             self.case,
-            model.len()
+            specimen.model.len()
         ));
         let t = Instant::now();
-        let r = solver.solve(model, bc, state);
+        let solved = solver.run(specimen, None, &mut Hooks::default());
         let secs = t.elapsed().as_secs_f64();
-        let (iterations, residual, status) = match &r {
-            Ok(i) => (i.iterations, Some(i.residual), "converged".to_string()),
-            Err(
-                e @ SolveError::NoConvergence {
-                    steps, residual, ..
-                },
-            ) => (*steps, Some(*residual), e.to_string()),
-            Err(e) => (0, None, e.to_string()),
-        };
-        self.record(label, model, secs, iterations, residual, status);
-        r
+        let (iterations, residual, status) = effort(&solved);
+        self.record(label, &specimen.model, secs, iterations, residual, status);
+        solved.into_result()
     }
 
-    /// Loads `state` to failure ([`loading::run`]), recording the run under
-    /// `label` with its ADR steps, last residual and stop.
+    /// Loads `specimen` to failure with `params` ([`Context::run`] of a
+    /// [`Solver::Loading`]) and returns the loading report.
     ///
     /// # Errors
-    /// The driver's input error (also recorded in the run list). A run that
-    /// ends with [`Stop::SolverFailed`] is returned, not an error.
+    /// As [`Context::run`].
     pub fn load<const D: usize>(
         &mut self,
         label: &str,
-        model: &Model<D>,
-        bc: &mut Boundary<D>,
-        state: &mut State<D>,
-        failure: &Failure,
+        specimen: &mut Specimen<D>,
         params: &LoadingParams,
-    ) -> Result<loading::LoadingReport<D>, loading::LoadingError>
+    ) -> Result<loading::LoadingReport<D>, SolverError>
     where
         Dim<D>: Space<D>,
     {
-        self.progress.say(format!(
-            "{}: {label} ({} particles) ...",
-            self.case,
-            model.len()
-        ));
-        let t = Instant::now();
-        let r = loading::run(model, bc, state, failure, params);
-        let secs = t.elapsed().as_secs_f64();
-        let (iterations, residual, status) = match &r {
-            Ok(rep) => (
-                rep.steps,
-                rep.history.last().map(|h| h.residual),
-                rep.stop.to_string(),
-            ),
-            Err(e) => (0, None, format!("error: {e}")),
-        };
-        self.record(label, model, secs, iterations, residual, status);
-        r
+        self.run(label, specimen, &Solver::Loading(params.clone()))?
+            .into_report()
     }
 
     /// Reports a finished run and adds it to the run list.
@@ -364,6 +294,30 @@ impl<'a> Context<'a> {
     /// The case's name.
     pub fn case(&self) -> &str {
         &self.case
+    }
+}
+
+/// What a run record says of a run: its steps, its last residual (when
+/// finite) and its status (`converged`, the loading run's stop, or why it
+/// gave no result).
+fn effort<const D: usize>(s: &Solved<D>) -> (usize, Option<f64>, String) {
+    let finite = |r: f64| r.is_finite().then_some(r);
+    match (&s.error, &s.loading) {
+        (Some(SolverError::Loading(e)), _) => (0, None, format!("error: {e}")),
+        (
+            Some(
+                e @ SolverError::Solve(SolveError::NoConvergence {
+                    steps, residual, ..
+                }),
+            ),
+            _,
+        ) => (*steps, Some(*residual), e.to_string()),
+        (Some(e @ SolverError::Solve(SolveError::Diverged { step, .. })), _) => {
+            (*step, None, e.to_string())
+        }
+        (Some(e), _) => (0, None, e.to_string()),
+        (None, Some(r)) => (r.steps, finite(s.residual), r.stop.to_string()),
+        (None, None) => (s.iterations, finite(s.residual), "converged".to_string()),
     }
 }
 

@@ -19,17 +19,16 @@ use crate::checkpoint;
 use crate::io::write_atomic;
 use crate::vtk::{write_series, write_vtu, Frame};
 use indicatif::{ProgressBar, ProgressStyle};
-use nlbm_cases::scene::{Built, BuiltScene, Field, OutputDef, Scene, SceneError};
-use nlbm_core::failure::break_overloaded;
+use nlbm_cases::scene::{
+    name_of, BuiltScene, Field, OutputDef, Scene, SceneError, Specimen, FORMS, KRYLOV,
+    PRECONDITIONERS, SCHEMES,
+};
+use nlbm_cases::solver::{Hooks, Solved, Solver};
 use nlbm_core::material::hooke_stress;
 use nlbm_core::prelude::*;
-use nlbm_core::solver::loading::{
-    run_resumable, Checkpoint, Hooks, IncrementInfo, LoadingReport, Snapshot,
-};
-use nlbm_core::solver::statics::{self, Method, Preconditioner};
-use nlbm_core::stability::TangentialForm;
+use nlbm_core::solver::loading::{Checkpoint, IncrementInfo, LoadingReport, Snapshot};
 use serde_json::{json, Value};
-use std::cell::Cell;
+use std::cell::{Cell, RefCell};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -38,10 +37,6 @@ use std::time::{Duration, Instant};
 
 /// Memory limit when `/proc/meminfo` cannot be read [bytes].
 pub const FALLBACK_MEMORY_LIMIT: u128 = 4 << 30;
-/// Static fracturing scenes: relax-and-break rounds at most [-] (each
-/// round breaks at least one bond, so a lattice with `B` bonds needs at
-/// most `B`; this bounds a runaway).
-pub const MAX_BREAK_ROUNDS: usize = 100_000;
 /// Seconds between plain progress lines when stderr is not a terminal.
 pub const LINE_INTERVAL: Duration = Duration::from_secs(5);
 
@@ -199,20 +194,17 @@ impl Meter {
     }
 }
 
-/// What the solve produced.
-struct Solved<const D: usize> {
-    converged: bool,
-    residual: f64,
-    steps: usize,
+/// What the run produced, for the result files.
+struct Ran<const D: usize> {
+    /// The solve.
+    solved: Solved<D>,
+    /// Why the run failed (the solver's error, a loading run's failed
+    /// increment, a checkpoint that could not be written).
     error: Option<String>,
-    interrupted: bool,
+    /// `history.csv`.
     history: String,
-    loading: Option<LoadingReport<D>>,
-    broken_in_run: usize,
     /// Increment of the checkpoint the run resumed from.
     resumed_from: Option<usize>,
-    /// Particles per multigrid level of a static solve (finest first).
-    levels: Vec<usize>,
     /// Checkpoints written by this process [-].
     checkpoints: usize,
     /// Increment of the last of them.
@@ -223,7 +215,7 @@ struct Solved<const D: usize> {
 
 fn run_d<const D: usize>(
     scene: &Scene,
-    mut b: Built<D>,
+    mut b: Specimen<D>,
     opts: &RunOptions,
 ) -> Result<Outcome, RunError>
 where
@@ -266,7 +258,7 @@ where
             ""
         }
     ));
-    let solved = solve(&mut b, opts, &mut meter, &scene.output, resume);
+    let ran = solve(&mut b, opts, &mut meter, &scene.output, resume);
     meter.finish();
     let wall = t0.elapsed().as_secs_f64();
     b.state.update_fields(&b.model);
@@ -280,14 +272,14 @@ where
                 .flatten()
                 .all(|x| x.is_finite())
     });
-    let mut solved = solved;
-    if !finite && solved.error.is_none() {
-        solved.error = Some("the final state holds a non-finite number".into());
+    let mut ran = ran;
+    if !finite && ran.error.is_none() {
+        ran.error = Some("the final state holds a non-finite number".into());
     }
-    let summary = summary(scene, &b, &solved, wall);
+    let summary = summary(scene, &b, &ran, wall);
     let out = &opts.out;
     let mut files = vec!["summary.json", "history.csv"];
-    write_atomic(&out.join("history.csv"), solved.history.as_bytes()).map_err(RunError::Write)?;
+    write_atomic(&out.join("history.csv"), ran.history.as_bytes()).map_err(RunError::Write)?;
     if finite {
         write_atomic(
             &out.join("particles.csv"),
@@ -307,11 +299,11 @@ where
             files.push("particles.vtu");
         }
     }
-    if let (Some(r), true) = (&solved.loading, scene.output.series_every > 0) {
+    if let (Some(r), true) = (&ran.solved.loading, scene.output.series_every > 0) {
         // the displacement applied before the first increment [m]: that of
         // an elastic start ([loading] preload_fraction), else 0
         let start = b.preload.map_or(0.0, |p| p.displacement);
-        let last_is_good = solved.error.is_none() && !solved.mid_increment;
+        let last_is_good = ran.error.is_none() && !ran.mid_increment;
         write_run_series(&b, r, start, last_is_good, out)?;
         files.push("series.pvd");
     }
@@ -320,62 +312,70 @@ where
     let text =
         serde_json::to_string_pretty(&summary).map_err(|e| RunError::Write(e.to_string()))?;
     write_atomic(&out.join("summary.json"), text.as_bytes()).map_err(RunError::Write)?;
-    Ok(if solved.interrupted {
+    Ok(if ran.solved.interrupted {
         Outcome::Interrupted
-    } else if let Some(e) = solved.error {
+    } else if let Some(e) = ran.error {
         Outcome::Failed(e)
-    } else if !solved.converged && solved.loading.is_none() {
+    } else if !ran.solved.converged && ran.solved.loading.is_none() {
         // a static scene must reach its tolerance; a loading run that ended
         // normally is done (`converged` in the summary says whether its last
         // state is an equilibrium)
         Outcome::Failed(format!(
             "not converged: residual {:e} above the tolerance {:e}",
-            solved.residual,
-            tolerance(&b)
+            ran.solved.residual,
+            solver_of(&b, &scene.output).tolerance()
         ))
     } else {
         Outcome::Done
     })
 }
 
+/// The scene's solver, with the frames of `[output] series_every` kept by
+/// a loading run.
+fn solver_of<const D: usize>(b: &Specimen<D>, output: &OutputDef) -> Solver
+where
+    Dim<D>: Space<D>,
+{
+    match Solver::of(b) {
+        Solver::Loading(mut p) if output.series_every > 0 => {
+            let n = output.series_every;
+            p.snapshots = (1..=p.increments / n).map(|k| k * n).collect();
+            Solver::Loading(p)
+        }
+        other => other,
+    }
+}
+
+/// Runs the scene's solver on `b` with progress on `meter`, interrupts
+/// from `opts.interrupt` and the checkpoints of `output`.
 fn solve<const D: usize>(
-    b: &mut Built<D>,
+    b: &mut Specimen<D>,
     opts: &RunOptions,
     meter: &mut Meter,
     output: &OutputDef,
     resume: Option<Checkpoint<D>>,
-) -> Solved<D>
+) -> Ran<D>
 where
     Dim<D>: Space<D>,
 {
-    let mut s = Solved {
-        converged: false,
-        residual: f64::NAN,
-        steps: 0,
-        error: None,
-        interrupted: false,
-        history: String::new(),
-        loading: None,
-        broken_in_run: 0,
-        resumed_from: resume.as_ref().map(|c| c.increment),
-        levels: Vec::new(),
-        checkpoints: 0,
-        last_checkpoint: None,
-        mid_increment: false,
-    };
-    if let Some(mut params) = b.loading.clone() {
-        if output.series_every > 0 {
-            let n = output.series_every;
-            params.snapshots = (1..=params.increments / n).map(|k| k * n).collect();
-        }
-        // an elastic start ([loading] preload_fraction) already applied
-        // this displacement [m]; the driver counts from it
-        let start = b.preload.map_or(0.0, |p| p.displacement);
-        let interrupt = opts.interrupt.clone();
-        let stop_flag = opts.interrupt.clone();
-        let mut stop_now = || stop_flag.load(Ordering::SeqCst);
-        let mut observe = |i: &IncrementInfo| {
-            meter.say(
+    let resumed_from = resume.as_ref().map(|c| c.increment);
+    let solver = solver_of(b, output);
+    // an elastic start ([loading] preload_fraction) already applied this
+    // displacement [m]; the driver counts from it
+    let start = b.preload.map_or(0.0, |p| p.displacement);
+    let meter = RefCell::new(meter);
+    let path = opts.out.join("checkpoint.bin");
+    let save_error = RefCell::new(None);
+    // wall-time schedule: measured from the start (or resume) of this
+    // process and from every checkpoint written
+    let last_save = Cell::new(Instant::now());
+    let period = output
+        .checkpoint_minutes
+        .map(|m| Duration::from_secs_f64(m * 60.0));
+    let written = Cell::new((0usize, None, false));
+    let mut hooks = Hooks {
+        observe: Box::new(|i: &IncrementInfo| {
+            meter.borrow_mut().say(
                 Some(i.increment as u64),
                 format!(
                     "increment {} step {} load {:.4e} m reaction {:.4e} N residual {:.2e} broken {}",
@@ -387,63 +387,62 @@ where
                     i.broken_in_run
                 ),
             );
-            !interrupt.load(Ordering::SeqCst)
-        };
-        let path = opts.out.join("checkpoint.bin");
-        let mut save_error = None;
-        // wall-time schedule: measured from the start (or resume) of this
-        // process and from every checkpoint written
-        let last_save = Cell::new(Instant::now());
-        let period = output
-            .checkpoint_minutes
-            .map(|m| Duration::from_secs_f64(m * 60.0));
-        let mut due = || period.is_some_and(|p| last_save.get().elapsed() >= p);
-        let (mut written, mut last_inc, mut mid) = (0usize, None, false);
-        let mut save = |c: &Checkpoint<D>| {
+            !opts.interrupt.load(Ordering::SeqCst)
+        }),
+        stop_now: Box::new(|| opts.interrupt.load(Ordering::SeqCst)),
+        status: Box::new(|msg| meter.borrow_mut().say(None, msg)),
+        checkpoint_every: output.checkpoint_every,
+        checkpoint_due: Box::new(|| period.is_some_and(|p| last_save.get().elapsed() >= p)),
+        save: Box::new(|c: &Checkpoint<D>| {
+            let (mut n, mut last, _) = written.get();
             match write_atomic(&path, &checkpoint::encode(c)) {
                 Ok(()) => {
-                    written += 1;
-                    last_inc = Some(c.increment);
+                    n += 1;
+                    last = Some(c.increment);
                 }
-                Err(e) => save_error = Some(e),
+                Err(e) => *save_error.borrow_mut() = Some(e),
             }
-            mid = c.in_progress.is_some();
+            written.set((n, last, c.in_progress.is_some()));
             last_save.set(Instant::now());
+        }),
+    };
+    let solved = solver.run(b, resume, &mut hooks);
+    drop(hooks);
+    let (checkpoints, last_checkpoint, mid_increment) = written.get();
+    let mut error = solved.error.as_ref().map(ToString::to_string);
+    if let Some(Stop::SolverFailed(e)) = solved.loading.as_ref().map(|r| &r.stop) {
+        // the relaxation's step count restarts every increment in the
+        // quasi-static scheme: name the increment too
+        let n = solved.loading.as_ref().map_or(0, |r| r.increments);
+        error = Some(format!("increment {}: {e}", n + 1));
+    }
+    if let Some(e) = save_error.into_inner() {
+        error = Some(format!("writing a checkpoint failed: {e}"));
+    }
+    Ran {
+        history: history_csv(&solver, &solved, start),
+        solved,
+        error,
+        resumed_from,
+        checkpoints,
+        last_checkpoint,
+        mid_increment,
+    }
+}
+
+/// `history.csv`: per recorded increment of a loading run (nothing when
+/// it could not start), else per residual of the relaxations or the
+/// Krylov solve.
+fn history_csv<const D: usize>(solver: &Solver, s: &Solved<D>, start: f64) -> String {
+    if let Solver::Loading(_) = solver {
+        let Some(r) = &s.loading else {
+            return String::new();
         };
-        let r = run_resumable(
-            &b.model,
-            &mut b.bc,
-            &mut b.state,
-            b.failure.as_ref(),
-            &params,
-            resume,
-            &mut Hooks {
-                observe: &mut observe,
-                stop_now: &mut stop_now,
-                checkpoint_every: output.checkpoint_every,
-                checkpoint_due: &mut due,
-                save: &mut save,
-            },
-        );
-        s.checkpoints = written;
-        s.last_checkpoint = last_inc;
-        s.mid_increment = mid;
-        if let Some(e) = save_error {
-            s.error = Some(format!("writing a checkpoint failed: {e}"));
-        }
-        let r = match r {
-            Ok(r) => r,
-            Err(e) => {
-                s.error = Some(e.to_string());
-                return s;
-            }
-        };
-        let save_failed = s.error.clone();
-        s.history = String::from(
+        let mut t = String::from(
             "increment,steps,displacement,reaction,broken_bonds,stored_energy,dissipated_energy,residual\n",
         );
         for h in &r.history {
-            s.history.push_str(&format!(
+            t.push_str(&format!(
                 "{},{},{:e},{:e},{},{:e},{:e},{:e}\n",
                 h.increment,
                 h.steps,
@@ -455,105 +454,20 @@ where
                 h.residual
             ));
         }
-        s.steps = r.steps;
-        s.residual = r.history.last().map(|h| h.residual).unwrap_or(f64::NAN);
-        s.broken_in_run = r.breakages.len();
-        match &r.stop {
-            // the relaxation's step count restarts every increment in the
-            // quasi-static scheme: name the increment too
-            Stop::SolverFailed(e) => s.error = Some(format!("increment {}: {e}", r.increments + 1)),
-            Stop::Interrupted => s.interrupted = true,
-            // a loading run that ended normally is in equilibrium only if
-            // its last state relaxed to the tolerance: one ADR step per
-            // increment leaves it out of balance, and `converged` says so
-            _ => s.converged = s.residual <= b.adr.tolerance,
-        }
-        if save_failed.is_some() {
-            s.error = save_failed;
-        }
-        s.loading = Some(r);
-        return s;
+        return t;
     }
-    // an elastic scene with `[solver] method = "static"` (the reader
-    // refuses it with a failure criterion): one linear solve; history.csv
-    // holds its Krylov residual per iteration
-    if let Some(p) = &b.statics {
-        meter.say(None, "static solve".to_string());
-        s.history = String::from("relaxation,step,residual,broken_bonds\n");
-        match statics::solve(&b.model, &b.bc, &mut b.state, p) {
-            Ok(info) => {
-                for (k, r) in info.history.iter().enumerate() {
-                    s.history.push_str(&format!("1,{},{r:e},0\n", k + 1));
-                }
-                s.steps = info.iterations;
-                s.residual = info.residual;
-                s.converged = true;
-                s.levels = info.levels;
-            }
-            Err(e) => s.error = Some(e.to_string()),
-        }
-        return s;
+    let mut t = String::from("relaxation,step,residual,broken_bonds\n");
+    for r in &s.history {
+        t.push_str(&format!(
+            "{},{},{:e},{}\n",
+            r.round, r.step, r.residual, r.broken
+        ));
     }
-    // static scene: relax; with a failure criterion, break what is
-    // overloaded and relax again until nothing breaks
-    s.history = String::from("relaxation,step,residual,broken_bonds\n");
-    for round in 1..=MAX_BREAK_ROUNDS {
-        meter.say(
-            None,
-            format!("relaxation {round} ({} steps so far)", s.steps),
-        );
-        let before = b.state.bonds.broken_log().len();
-        let flag = opts.interrupt.clone();
-        let info = adr::solve_until(&b.model, &b.bc, &mut b.state, &b.adr, &mut || {
-            flag.load(Ordering::SeqCst)
-        });
-        let info = match info {
-            Ok(i) => i,
-            Err(e) => {
-                s.error = Some(e.to_string());
-                return s;
-            }
-        };
-        let every = b.adr.history_every;
-        for (k, r) in info.history.iter().enumerate() {
-            s.history
-                .push_str(&format!("{round},{},{r:e},{before}\n", s.steps + k * every));
-        }
-        s.steps += info.iterations + 1;
-        s.residual = info.residual;
-        if info.interrupted {
-            // Ctrl-C during the relaxation: the last iterate, not converged
-            s.interrupted = true;
-            return s;
-        }
-        s.converged = true;
-        let found = match &b.failure {
-            Some(f) => break_overloaded(&b.model, &mut b.state, f),
-            None => Vec::new(),
-        };
-        if found.is_empty() {
-            return s;
-        }
-        s.broken_in_run += found.len();
-        s.converged = false;
-        if opts.interrupt.load(Ordering::SeqCst) {
-            s.interrupted = true;
-            return s;
-        }
-    }
-    s.error = Some(format!(
-        "bonds still break after {MAX_BREAK_ROUNDS} relaxations"
-    ));
-    s
-}
-
-/// The stopping tolerance of the solver that ran [-].
-fn tolerance<const D: usize>(b: &Built<D>) -> f64 {
-    b.statics.as_ref().map_or(b.adr.tolerance, |p| p.tolerance)
+    t
 }
 
 /// Which solver ran, for summary.json.
-fn solver_summary<const D: usize>(b: &Built<D>, s: &Solved<D>) -> Value {
+fn solver_summary<const D: usize>(b: &Specimen<D>, s: &Solved<D>) -> Value {
     match &b.statics {
         None => json!({
             "method": "adr",
@@ -562,23 +476,12 @@ fn solver_summary<const D: usize>(b: &Built<D>, s: &Solved<D>) -> Value {
         }),
         Some(p) => json!({
             "method": "static",
-            "krylov": match p.method {
-                Method::Cg => "cg",
-                Method::BiCgStab => "bicgstab",
-                Method::Direct => "direct",
-            },
-            "preconditioner": match p.preconditioner {
-                Preconditioner::Multigrid => "multigrid",
-                Preconditioner::Jacobi => "jacobi",
-                Preconditioner::Identity => "none",
-            },
-            "form": match p.form {
-                TangentialForm::Variational => "variational",
-                _ => "paper",
-            },
+            "krylov": name_of(&KRYLOV, &p.method),
+            "preconditioner": name_of(&PRECONDITIONERS, &p.preconditioner),
+            "form": name_of(&FORMS, &p.form),
             "tolerance": p.tolerance,
             "tolerance_measure": "|b_f - K_ff u_f| / |b_f - K_fc u_c| (Krylov); `residual` is ADR's measure",
-            "iterations": s.steps,
+            "iterations": s.steps(),
             "multigrid_levels": s.levels,
         }),
     }
@@ -595,7 +498,7 @@ fn frame_bytes<const D: usize>(particles: usize) -> u128 {
 /// them is written.
 fn check_series_memory<const D: usize>(
     scene: &Scene,
-    b: &Built<D>,
+    b: &Specimen<D>,
     opts: &RunOptions,
 ) -> Result<(), RunError>
 where
@@ -632,7 +535,7 @@ where
 /// applied displacement [m]: `start` plus the increment times the largest
 /// rate.
 fn write_run_series<const D: usize>(
-    b: &Built<D>,
+    b: &Specimen<D>,
     r: &LoadingReport<D>,
     start: f64,
     last_is_good: bool,
@@ -707,7 +610,7 @@ where
     c
 }
 
-fn particles_csv<const D: usize>(b: &Built<D>, fields: &[Field]) -> String
+fn particles_csv<const D: usize>(b: &Specimen<D>, fields: &[Field]) -> String
 where
     Dim<D>: Space<D>,
 {
@@ -743,7 +646,7 @@ where
 
 /// Support reaction: minus the internal force times the cell volume,
 /// summed over the constrained components, per axis [N].
-fn support_reaction<const D: usize>(b: &Built<D>) -> Vec<f64>
+fn support_reaction<const D: usize>(b: &Specimen<D>) -> Vec<f64>
 where
     Dim<D>: Space<D>,
 {
@@ -755,19 +658,17 @@ where
     r
 }
 
-fn summary<const D: usize>(scene: &Scene, b: &Built<D>, s: &Solved<D>, wall: f64) -> Value
+fn summary<const D: usize>(scene: &Scene, b: &Specimen<D>, ran: &Ran<D>, wall: f64) -> Value
 where
     Dim<D>: Space<D>,
 {
+    let s = &ran.solved;
     let bonds = b.model.lattice.bond_count();
     let broken = bonds - b.state.bonds.intact_count();
     let num = |x: f64| if x.is_finite() { json!(x) } else { Value::Null };
     let loading = s.loading.as_ref().map(|r| {
         json!({
-            "scheme": match b.loading.as_ref().map(|l| l.scheme) {
-                Some(Scheme::StepPerIncrement) => "step_per_increment",
-                _ => "quasi_static",
-            },
+            "scheme": b.loading.as_ref().map(|l| name_of(&SCHEMES, &l.scheme)),
             "increments": r.increments,
             "stop": r.stop.to_string(),
             "peak_reaction": num(r.peak_reaction),
@@ -813,20 +714,20 @@ where
     }
     json!({
         "scene": scene.file,
-        "status": if s.interrupted { "interrupted" } else if s.error.is_some() { "failed" } else if s.loading.is_some() { "loaded" } else if s.converged { "converged" } else { "not converged" },
+        "status": if s.interrupted { "interrupted" } else if ran.error.is_some() { "failed" } else if s.loading.is_some() { "loaded" } else if s.converged { "converged" } else { "not converged" },
         "interrupted": s.interrupted,
-        "resumed_from_increment": s.resumed_from,
-        "checkpoints": { "written": s.checkpoints, "last_increment": s.last_checkpoint },
-        "error": s.error,
+        "resumed_from_increment": ran.resumed_from,
+        "checkpoints": { "written": ran.checkpoints, "last_increment": ran.last_checkpoint },
+        "error": ran.error,
         "particles": b.model.len(),
         "bonds": bonds,
         "broken_bonds": broken,
         "pre_crack_bonds": b.crack_bonds,
-        "broken_in_run": s.broken_in_run,
-        "steps": s.steps,
-        "converged": s.converged && s.error.is_none() && !s.interrupted,
+        "broken_in_run": s.broken,
+        "steps": s.steps(),
+        "converged": s.converged && ran.error.is_none() && !s.interrupted,
         "residual": num(s.residual),
-        "tolerance": tolerance(b),
+        "tolerance": solver_of(b, &scene.output).tolerance(),
         "solver": solver_summary(b, s),
         "wall_seconds": wall,
         "threads": rayon::current_num_threads(),

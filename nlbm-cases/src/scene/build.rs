@@ -3,6 +3,7 @@
 //! from.
 
 use super::read::fmt_num;
+use super::write::select_text;
 use super::*;
 use crate::preload::{elastic_start, Preload};
 use nlbm_core::bc::{BoundaryError, Face};
@@ -41,9 +42,10 @@ pub fn memory_estimate(dim: usize, cells: u128) -> u128 {
     cells.saturating_mul(per)
 }
 
-/// A scene built for a lattice of dimension `D`.
+/// A scene built for a lattice of dimension `D`: the specimen as it runs
+/// (what the case builders return too).
 #[derive(Debug, Clone)]
-pub struct Built<const D: usize> {
+pub struct Specimen<const D: usize> {
     /// The model.
     pub model: Model<D>,
     /// Supports and loads.
@@ -72,13 +74,41 @@ pub struct Built<const D: usize> {
     pub preload: Option<Preload>,
 }
 
+impl<const D: usize> Specimen<D>
+where
+    Dim<D>: Space<D>,
+{
+    /// An elastic specimen made in code from a model and its supports and
+    /// loads (no scene: a lattice of a study, not of a scene file),
+    /// undeformed, relaxed with the default [`AdrParams`]; `elastic` and
+    /// `section` are the material and section `model` was calibrated for
+    /// (the stresses of its output).
+    pub fn elastic(model: Model<D>, bc: Boundary<D>, elastic: Elastic, section: Section) -> Self {
+        let state = State::new(&model);
+        Self {
+            model,
+            bc,
+            state,
+            failure: None,
+            elastic,
+            section,
+            warnings: Vec::new(),
+            crack_bonds: 0,
+            adr: AdrParams::default(),
+            statics: None,
+            loading: None,
+            preload: None,
+        }
+    }
+}
+
 /// A built scene of either dimension.
 #[derive(Debug, Clone)]
 pub enum BuiltScene {
     /// 2D.
-    Two(Built<2>),
+    Two(Specimen<2>),
     /// 3D.
-    Three(Built<3>),
+    Three(Specimen<3>),
 }
 
 fn arr<const D: usize>(v: &[f64]) -> [f64; D] {
@@ -125,6 +155,27 @@ impl Scene {
         self.build_with(memory_limit, false)
     }
 
+    /// As [`Scene::build_at_rest`] for a scene of dimension `D`, without a
+    /// memory limit: the undeformed specimen a case builder returns.
+    ///
+    /// # Errors
+    /// As [`Scene::build`]; a scene of another dimension on `lattice.dim`.
+    pub fn specimen<const D: usize>(&self) -> Result<Specimen<D>, SceneError>
+    where
+        Dim<D>: Space<D>,
+    {
+        if self.lattice.dim != D {
+            return Err(self.error(
+                "lattice.dim",
+                Problem::OutOfRange {
+                    value: self.lattice.dim.to_string(),
+                    allowed: format!("{D} (a {D}D specimen)"),
+                },
+            ));
+        }
+        self.build_d::<D>(false)
+    }
+
     fn build_with(&self, memory_limit: u128, start: bool) -> Result<BuiltScene, SceneError> {
         let cells: u128 = self.lattice.counts.iter().map(|&n| n as u128).product();
         let estimate = memory_estimate(self.lattice.dim, cells);
@@ -159,7 +210,7 @@ impl Scene {
         )
     }
 
-    fn build_d<const D: usize>(&self, start: bool) -> Result<Built<D>, SceneError>
+    fn build_d<const D: usize>(&self, start: bool) -> Result<Specimen<D>, SceneError>
     where
         Dim<D>: Space<D>,
     {
@@ -419,7 +470,7 @@ impl Scene {
             record_every: ld.record_every,
             snapshots: Vec::new(),
         });
-        Ok(Built {
+        Ok(Specimen {
             model,
             bc,
             state,
@@ -542,25 +593,5 @@ fn selection<const D: usize>(s: &SelectDef) -> Selection<D> {
 }
 
 fn describe(s: &SelectDef) -> String {
-    let v = |x: &[f64]| {
-        format!(
-            "[{}]",
-            x.iter().map(|c| fmt_num(*c)).collect::<Vec<_>>().join(", ")
-        )
-    };
-    match s {
-        SelectDef::All => "{ all = true }".into(),
-        SelectDef::Face { axis, max } => format!(
-            "{{ face = \"{}_{}\" }}",
-            ["x", "y", "z"][*axis],
-            if *max { "max" } else { "min" }
-        ),
-        SelectDef::Box { min, max } => format!("{{ min = {}, max = {} }}", v(min), v(max)),
-        SelectDef::Nearest(p) => format!("{{ nearest = {} }}", v(p)),
-        SelectDef::Ball { center, radius } => format!(
-            "{{ center = {}, radius = {} }}",
-            v(center),
-            fmt_num(*radius)
-        ),
-    }
+    select_text(s, fmt_num)
 }

@@ -90,17 +90,56 @@ mod build;
 pub mod builtin;
 mod error;
 mod read;
+mod write;
 
-pub use build::{memory_estimate, Built, BuiltScene, PRELOAD_UNIT_INCREMENTS};
+pub use build::{memory_estimate, BuiltScene, Specimen, PRELOAD_UNIT_INCREMENTS};
 pub use error::{Loc, Problem, SceneError};
+pub use write::typed;
 
 use nlbm_core::failure::Compression;
 use nlbm_core::material::{BondModel, Elastic, Section};
 use nlbm_core::solver::adr::AdrParams;
 use nlbm_core::solver::loading::Scheme;
-use nlbm_core::solver::statics::StaticParams;
+use nlbm_core::solver::statics::{Method, Preconditioner, StaticParams};
+use nlbm_core::stability::TangentialForm;
 use std::collections::BTreeMap;
 use std::path::Path;
+
+/// The loading schemes by their scene name (`[loading] scheme`): the one
+/// place a scheme of [`nlbm_core::solver::loading`] gets its name; the
+/// reader, the writer and the run summary read it from here.
+pub const SCHEMES: [(&str, Scheme); 2] = [
+    ("quasi_static", Scheme::QuasiStatic),
+    ("step_per_increment", Scheme::StepPerIncrement),
+];
+/// The static solver's methods by their scene name (`[solver] krylov`).
+pub const KRYLOV: [(&str, Method); 3] = [
+    ("bicgstab", Method::BiCgStab),
+    ("cg", Method::Cg),
+    ("direct", Method::Direct),
+];
+/// The static solver's preconditioners by their scene name
+/// (`[solver] preconditioner`).
+pub const PRECONDITIONERS: [(&str, Preconditioner); 3] = [
+    ("multigrid", Preconditioner::Multigrid),
+    ("jacobi", Preconditioner::Jacobi),
+    ("none", Preconditioner::Identity),
+];
+/// The tangential forms a static solve takes, by their scene name
+/// (`[solver] form`).
+pub const FORMS: [(&str, TangentialForm); 2] = [
+    ("paper", TangentialForm::Paper),
+    ("variational", TangentialForm::Variational),
+];
+
+/// The scene name of `value` in one of the tables above (`?` when it has
+/// none: a value no scene file can hold).
+pub fn name_of<T: PartialEq>(table: &[(&'static str, T)], value: &T) -> &'static str {
+    table
+        .iter()
+        .find(|(_, v)| v == value)
+        .map_or("?", |(n, _)| n)
+}
 
 /// The lattice of a scene.
 #[derive(Debug, Clone, PartialEq)]
@@ -233,6 +272,27 @@ pub struct BoundaryDef {
     pub body_force: Option<Vec<f64>>,
 }
 
+impl BoundaryDef {
+    /// Components `fix` of `select` held at zero.
+    pub fn fixed(select: SelectDef, fix: &[usize]) -> Self {
+        Self {
+            select,
+            fix: fix.to_vec(),
+            prescribe: Vec::new(),
+            traction: None,
+            body_force: None,
+        }
+    }
+
+    /// `(component, rate [m/increment])` of `select` prescribed from zero.
+    pub fn driven(select: SelectDef, rates: &[(usize, f64)]) -> Self {
+        Self {
+            prescribe: rates.iter().map(|&(c, r)| (c, 0.0, r)).collect(),
+            ..Self::fixed(select, &[])
+        }
+    }
+}
+
 /// The `[loading]` schedule.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LoadingDef {
@@ -279,13 +339,37 @@ pub struct OutputDef {
     pub series_every: usize,
 }
 
-/// A scene, read and checked.
+impl Default for OutputDef {
+    /// Every field, a `.vtu` file, no checkpoints by count, no series.
+    fn default() -> Self {
+        Self {
+            fields: vec![
+                Field::Displacement,
+                Field::Damage,
+                Field::Strain,
+                Field::Stress,
+            ],
+            vtk: true,
+            checkpoint_every: 0,
+            checkpoint_minutes: None,
+            series_every: 0,
+        }
+    }
+}
+
+/// A scene, read and checked, or described in code by a case builder.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scene {
     /// The file name as given (for messages).
     pub file: String,
-    /// The scene text as read (a run keeps a copy beside its results).
+    /// The scene text as read (a run keeps a copy beside its results);
+    /// empty for a scene described in code, whose text is
+    /// [`Scene::to_toml`].
     pub source: String,
+    /// Comments the writer puts above a table, by key path (`""`: the
+    /// head of the file, `"lattice"`, `"crack[0]"`, `"boundary[2]"`, ...);
+    /// one line per `\n`. Not read from files.
+    pub comments: BTreeMap<String, String>,
     /// `[lattice]`.
     pub lattice: LatticeDef,
     /// `[material]`.
@@ -311,7 +395,69 @@ pub struct Scene {
     lines: BTreeMap<String, usize>,
 }
 
+/// The description of a scene: every table, without the file name, the
+/// text and the comments ([`Scene::description`]).
+pub type Description<'a> = (
+    &'a LatticeDef,
+    &'a MaterialDef,
+    &'a [ShapeDef],
+    &'a [CrackDef],
+    &'a [BoundaryDef],
+    &'a [SelectDef],
+    &'a AdrParams,
+    &'a Option<StaticParams>,
+    &'a Option<LoadingDef>,
+    &'a OutputDef,
+);
+
 impl Scene {
+    /// A scene described in code (a case builder), named `file` in
+    /// messages: the lattice and the material, nothing removed, cracked,
+    /// supported or loaded yet, relaxed with the default [`AdrParams`],
+    /// the default output. The builder fills in the rest.
+    pub fn new(file: &str, lattice: LatticeDef, material: MaterialDef) -> Self {
+        Self {
+            file: file.to_string(),
+            source: String::new(),
+            comments: BTreeMap::new(),
+            lattice,
+            material,
+            remove: Vec::new(),
+            cracks: Vec::new(),
+            boundary: Vec::new(),
+            unbreakable: Vec::new(),
+            solver: AdrParams::default(),
+            statics: None,
+            loading: None,
+            output: OutputDef::default(),
+            lines: BTreeMap::new(),
+        }
+    }
+
+    /// What the scene describes, for comparing two scenes (a scene and
+    /// its file read back): every table, not the file name, the text or
+    /// the comments.
+    pub fn description(&self) -> Description<'_> {
+        (
+            &self.lattice,
+            &self.material,
+            &self.remove,
+            &self.cracks,
+            &self.boundary,
+            &self.unbreakable,
+            &self.solver,
+            &self.statics,
+            &self.loading,
+            &self.output,
+        )
+    }
+
+    /// Sets the comment above the table at key path `key` (module docs of
+    /// [`Scene::comments`]).
+    pub fn comment(&mut self, key: &str, text: impl Into<String>) {
+        self.comments.insert(key.to_string(), text.into());
+    }
+
     /// Reads and checks a scene file.
     ///
     /// # Errors

@@ -173,6 +173,17 @@ impl<'s> Reader<'s> {
         }
     }
 
+    /// One of the names of `table` (a table of [`super`]: `SCHEMES`,
+    /// `KRYLOV`, ...), as the value it names.
+    fn named<T: Copy>(&self, v: &V, key: &str, table: &[(&'static str, T)]) -> R<T> {
+        let names: Vec<&str> = table.iter().map(|(n, _)| *n).collect();
+        let c = self.choice(v, key, &names)?;
+        Ok(table
+            .iter()
+            .find(|(n, _)| *n == c)
+            .map_or(table[0].1, |(_, t)| *t))
+    }
+
     fn boolean(&self, v: &V, key: &str) -> R<bool> {
         match v.get_ref() {
             DeValue::Boolean(b) => Ok(*b),
@@ -242,6 +253,16 @@ fn join(path: &str, key: &str) -> String {
         key.to_string()
     } else {
         format!("{path}.{key}")
+    }
+}
+
+/// `"a", "b" or "c"`.
+fn quoted_or(choices: &[&str]) -> String {
+    let q: Vec<String> = choices.iter().map(|c| format!("\"{c}\"")).collect();
+    match q.split_last() {
+        Some((last, [])) => last.clone(),
+        Some((last, rest)) => format!("{} or {last}", rest.join(", ")),
+        None => String::new(),
     }
 }
 
@@ -378,22 +399,12 @@ pub(crate) fn parse(file: &str, text: &str) -> R<Scene> {
             let t = r.table(v, "output")?;
             read_output(&mut r, &t, loading.is_some())?
         }
-        None => OutputDef {
-            fields: vec![
-                Field::Displacement,
-                Field::Damage,
-                Field::Strain,
-                Field::Stress,
-            ],
-            vtk: true,
-            checkpoint_every: 0,
-            checkpoint_minutes: None,
-            series_every: 0,
-        },
+        None => OutputDef::default(),
     };
     Ok(Scene {
         file: file.to_string(),
         source: text.to_string(),
+        comments: BTreeMap::new(),
         lattice,
         material,
         remove,
@@ -1044,28 +1055,13 @@ fn read_static(r: &mut Reader, t: &Tab) -> R<StaticParams> {
         ..StaticParams::default()
     };
     if let Some(v) = t.get("krylov") {
-        p.method = match r.choice(v, &t.key("krylov"), &["bicgstab", "cg", "direct"])? {
-            "cg" => Method::Cg,
-            "direct" => Method::Direct,
-            _ => Method::BiCgStab,
-        };
+        p.method = r.named(v, &t.key("krylov"), &KRYLOV)?;
     }
     if let Some(v) = t.get("preconditioner") {
-        p.preconditioner = match r.choice(
-            v,
-            &t.key("preconditioner"),
-            &["multigrid", "jacobi", "none"],
-        )? {
-            "jacobi" => Preconditioner::Jacobi,
-            "none" => Preconditioner::Identity,
-            _ => Preconditioner::Multigrid,
-        };
+        p.preconditioner = r.named(v, &t.key("preconditioner"), &PRECONDITIONERS)?;
     }
     if let Some(v) = t.get("form") {
-        p.form = match r.choice(v, &t.key("form"), &["paper", "variational"])? {
-            "variational" => TangentialForm::Variational,
-            _ => TangentialForm::Paper,
-        };
+        p.form = r.named(v, &t.key("form"), &FORMS)?;
     }
     if let Some(v) = t.get("tolerance") {
         p.tolerance = r.num(v, &t.key("tolerance"), "-")?;
@@ -1104,17 +1100,11 @@ fn read_loading(r: &mut Reader, t: &Tab, fractures: bool) -> R<LoadingDef> {
             "preload_fraction",
         ],
     )?;
+    let names: Vec<&str> = SCHEMES.iter().map(|(n, _)| *n).collect();
     let sv = t
         .get("scheme")
-        .ok_or_else(|| r.missing(t, "scheme", "\"quasi_static\" or \"step_per_increment\""))?;
-    let scheme = match r.choice(
-        sv,
-        &t.key("scheme"),
-        &["quasi_static", "step_per_increment"],
-    )? {
-        "quasi_static" => Scheme::QuasiStatic,
-        _ => Scheme::StepPerIncrement,
-    };
+        .ok_or_else(|| r.missing(t, "scheme", &quoted_or(&names)))?;
+    let scheme = r.named(sv, &t.key("scheme"), &SCHEMES)?;
     let iv = t
         .get("increments")
         .ok_or_else(|| r.missing(t, "increments", "the number of load increments (>= 1)"))?;

@@ -12,9 +12,9 @@ use crate::io::Table;
 use crate::plot::{Figure, Panel, Series, Style};
 use crate::reference;
 use crate::run::Context;
-use nlbm_cases::aa_plate::{self, AaPlate, AaScene};
+use nlbm_cases::aa_plate::{self, AaScene};
 use nlbm_cases::preload::elastic_start;
-use nlbm_cases::Fidelity;
+use nlbm_cases::{Fidelity, Specimen};
 use nlbm_core::failure::energy_balance;
 use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::LoadingReport;
@@ -24,7 +24,7 @@ pub struct AaPlateCase;
 
 /// Safety bound on the increments of one run [-]: at the paper's rate the
 /// runs of the standard fidelity need a few 10^4 after the preload.
-const MAX_INCREMENTS: usize = nlbm_cases::scene::builtin::AA_MAX_INCREMENTS;
+const MAX_INCREMENTS: usize = aa_plate::MAX_INCREMENTS;
 /// Displacement per step of the gated runs at the quick and standard
 /// fidelities [m/step]: ten times the paper's. At the paper's rate a
 /// 40x40 run needs about 2.3e5 steps after the preload (the crack grows
@@ -43,7 +43,7 @@ const UNIT_DISPLACEMENT: f64 = 1e-5;
 /// about 2 % of its displacement.
 const QS_INCREMENT_FRACTION: f64 = 0.02;
 /// Relaxation tolerance of the quasi-static scheme [-] (as the SEN plate).
-const QS_TOLERANCE: f64 = nlbm_cases::scene::builtin::AA_TOLERANCE;
+const QS_TOLERANCE: f64 = aa_plate::TOLERANCE;
 /// Radius of the ring of the initiation angle [spacings]: the chord to the
 /// path points 2 to 4 spacings from the tip ("the first few spacings").
 const INITIATION_SPACINGS: f64 = 4.0;
@@ -130,25 +130,20 @@ struct Measured {
     stop: String,
 }
 
-/// Whether `x` [m] lies in one of the plate's unbreakable pin zones.
-fn near_pin(plate: &AaPlate, x: [f64; 2]) -> bool {
-    plate
-        .holes
-        .iter()
-        .any(|c| ((x[0] - c[0]).powi(2) + (x[1] - c[1]).powi(2)).sqrt() < aa_plate::PROTECT_RADIUS)
-}
-
 /// Builds a plate and preloads it to [`aa_plate::PRELOAD_FRACTION`] of
 /// its elastic first-break displacement (`nlbm_cases::preload`, the path of
 /// the scene files' `preload_fraction` too); returns the plate, that
 /// displacement [m] and the preload in increments of the scene's rate.
-fn preloaded(scene: &AaScene) -> Result<(AaPlate, f64, f64), String> {
+fn preloaded(scene: &AaScene) -> Result<(Specimen<2>, f64, f64), String> {
     let mut plate = scene.build().map_err(|e| e.to_string())?;
+    let failure = plate
+        .failure
+        .ok_or("aa-plate: the plate has no failure criterion")?;
     let p = elastic_start(
         &plate.model,
         &mut plate.bc,
         &mut plate.state,
-        &plate.failure,
+        &failure,
         aa_plate::PRELOAD_FRACTION,
         UNIT_DISPLACEMENT / scene.rate,
     )
@@ -176,14 +171,15 @@ fn params(scheme: Scheme, snapshots: bool) -> LoadingParams {
         record_every: if scheme == Scheme::QuasiStatic {
             1
         } else {
-            nlbm_cases::scene::builtin::AA_RECORD_EVERY
+            aa_plate::RECORD_EVERY
         },
         snapshots,
     }
 }
 
 fn measure(
-    plate: &AaPlate,
+    scene: &AaScene,
+    plate: &Specimen<2>,
     r: &LoadingReport<2>,
     rate: f64,
     preload: f64,
@@ -192,18 +188,19 @@ fn measure(
     let m = &plate.model;
     let damage: Vec<f64> = (0..m.len()).map(|i| plate.state.damage(m, i)).collect();
     let a = m.lattice.spacing();
+    let tips = scene.tips();
     let tr = |k: usize| {
         trace(
             &m.lattice,
             &damage,
             aa_plate::DAMAGE_THRESHOLD,
-            plate.tips,
-            plate.tips[k],
-            &|x| near_pin(plate, x),
+            tips,
+            tips[k],
+            &|x| scene.near_pin(x),
         )
     };
     let traces = [tr(0), tr(1)];
-    let e = plate.axis();
+    let e = scene.axis();
     let initiation = [0, 1].map(|k| traces[k].initiation_angle(INITIATION_SPACINGS * a));
     let final_to_axis = [0, 1].map(|k| {
         traces[k]
@@ -232,7 +229,7 @@ fn measure(
         f64::NAN
     };
     Measured {
-        peak_load: plate.pin_load(r.peak_reaction),
+        peak_load: scene.pin_load(r.peak_reaction),
         peak_displacement: peak.map_or(f64::NAN, |h| (preload + h.increment as f64) * rate),
         first_break,
         traces,
@@ -248,7 +245,7 @@ fn measure(
 /// The history table: pin displacement along the loading axis, counting
 /// the `preload` increments of the scaled elastic start at `rate` [m/step],
 /// and the pin load.
-fn aa_history(name: &str, plate: &AaPlate, r: &LoadingReport<2>, rate: f64, preload: f64) -> Table {
+fn aa_history(name: &str, plate: &AaScene, r: &LoadingReport<2>, rate: f64, preload: f64) -> Table {
     history_table(
         name,
         r,
@@ -282,7 +279,8 @@ fn label(beta: f64) -> String {
 }
 
 struct Run {
-    plate: AaPlate,
+    scene: AaScene,
+    plate: Specimen<2>,
     report: LoadingReport<2>,
     m: Measured,
     preload: f64,
@@ -324,16 +322,14 @@ fn run_one(
                     format!("{:.2e} mm/step", rate * 1e3)
                 }
             ),
-            &plate.model,
-            &mut plate.bc,
-            &mut plate.state,
-            &plate.failure,
+            &mut plate,
             &params(scheme, snapshots),
         )
         .map_err(|e| e.to_string())?;
     let seconds = ctx.last_run_seconds();
-    let m = measure(&plate, &report, rate, preload, first_break);
+    let m = measure(&scene, &plate, &report, rate, preload, first_break);
     Ok(Run {
+        scene,
         plate,
         report,
         m,
@@ -430,7 +426,7 @@ impl VerifyCase for AaPlateCase {
             let b = label(beta);
             ctx.table(&aa_history(
                 &format!("load_beta{b}"),
-                &run.plate,
+                &run.scene,
                 &run.report,
                 run.rate,
                 run.preload,
@@ -464,7 +460,7 @@ impl VerifyCase for AaPlateCase {
                     .iter()
                     .rev()
                     .find(|h| h.increment <= inc)
-                    .map_or(f64::NAN, |h| run.plate.pin_load(h.reaction) * 1e-3)
+                    .map_or(f64::NAN, |h| run.scene.pin_load(h.reaction) * 1e-3)
             };
             ctx.figure(Figure::Maps {
                 file: format!("{c}/fig16_damage_beta{b}.png"),
@@ -697,7 +693,7 @@ impl VerifyCase for AaPlateCase {
                     },
                     label(beta)
                 );
-                ctx.table(&aa_history(&name, &r.plate, &r.report, r.rate, r.preload))?;
+                ctx.table(&aa_history(&name, &r.scene, &r.report, r.rate, r.preload))?;
                 rate_series.push(Series {
                     table: format!("{c}/{name}.csv"),
                     x: "pin_displacement_mm".into(),

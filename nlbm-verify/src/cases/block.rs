@@ -10,8 +10,8 @@ use crate::reference::{point_field, PointField};
 use crate::run::Context;
 use crate::sample::interpolate;
 use nlbm_cases::block::{self, BlockScene, Hole, Support};
-use nlbm_cases::solver::{Solved, Solver};
-use nlbm_cases::Fidelity;
+use nlbm_cases::solver::{Solved, Solver, SolverError};
+use nlbm_cases::{Fidelity, Specimen};
 use nlbm_core::analysis::affine_gradient;
 use nlbm_core::material::{Elastic, Section};
 use nlbm_core::prelude::*;
@@ -31,21 +31,17 @@ fn elastic(nu: f64) -> Elastic {
 fn solve_elastic(
     ctx: &mut Context,
     label: &str,
-    model: &Model<3>,
-    bc: &Boundary<3>,
-    state: &mut State<3>,
+    sp: &mut Specimen<3>,
     solver: &Solver,
-) -> (Result<Solved, SolveError>, Solver) {
-    let r = ctx.solve(
-        &format!("{label}, {}", solver.name()),
-        model,
-        bc,
-        state,
-        solver,
-    );
+) -> (Result<Solved<3>, SolverError>, Solver) {
+    let r = ctx.run(&format!("{label}, {}", solver.name()), sp, solver);
     match (&r, solver) {
         (
-            Err(e @ (SolveError::NoConvergence { .. } | SolveError::Singular { .. })),
+            Err(
+                e @ SolverError::Solve(
+                    SolveError::NoConvergence { .. } | SolveError::Singular { .. },
+                ),
+            ),
             Solver::Static(_),
         ) => {
             let adr = Solver::relaxation(block::ADR_TOLERANCE, block::ADR_MAX_STEPS);
@@ -54,8 +50,8 @@ fn solve_elastic(
                 solver.name(),
                 adr.name()
             ));
-            *state = State::new(model);
-            let r = ctx.solve(&format!("{label}, {}", adr.name()), model, bc, state, &adr);
+            sp.state = State::new(&sp.model);
+            let r = ctx.run(&format!("{label}, {}", adr.name()), sp, &adr);
             (r, adr)
         }
         _ => (r, solver.clone()),
@@ -204,19 +200,16 @@ impl VerifyCase for PoissonBlock {
             hole: None,
             bonds: BondModel::Classical,
         };
-        let (m, bc) = classical.build().map_err(|e| e.to_string())?;
-        let mut s = State::new(&m);
+        let mut sp = classical.build().map_err(|e| e.to_string())?;
         let cl = match solve_elastic(
             ctx,
             &format!("classical {n}x{}x{}", n / 2, n / 2),
-            &m,
-            &bc,
-            &mut s,
+            &mut sp,
             &solver,
         )
         .0
         {
-            Ok(_) => moduli(&m, &s)?,
+            Ok(_) => moduli(&sp.model, &sp.state)?,
             Err(_) => (f64::NAN, f64::NAN),
         };
         ctx.check(Check::near(
@@ -237,14 +230,13 @@ impl VerifyCase for PoissonBlock {
                 hole: None,
                 bonds: BondModel::Nlbm,
             };
-            let (m, bc) = scene.build().map_err(|e| e.to_string())?;
-            let mut s = State::new(&m);
+            let mut sp = scene.build().map_err(|e| e.to_string())?;
             let quantity = format!("nu at input {nu:.2}");
             let (result, solver) =
-                solve_elastic(ctx, &format!("NLBM nu={nu:.2}"), &m, &bc, &mut s, &solver);
+                solve_elastic(ctx, &format!("NLBM nu={nu:.2}"), &mut sp, &solver);
             match result {
                 Ok(_) => {
-                    let (e, nu_read) = moduli(&m, &s)?;
+                    let (e, nu_read) = moduli(&sp.model, &sp.state)?;
                     sweep.push(vec![
                         nu,
                         nu_read,
@@ -339,17 +331,15 @@ impl VerifyCase for PoissonBlock {
             hole: None,
             bonds: BondModel::Nlbm,
         };
-        let (m, bc) = scene.build().map_err(|e| e.to_string())?;
-        let mut s = State::new(&m);
+        let mut sp = scene.build().map_err(|e| e.to_string())?;
         let run = solve_elastic(
             ctx,
             &format!("NLBM nu=0.15 clamped {n}x{}x{}", n / 2, n / 2),
-            &m,
-            &bc,
-            &mut s,
+            &mut sp,
             &block::poisson_solver(block::NU_FEM),
         )
         .0;
+        let (m, s) = (&sp.model, &sp.state);
         let fem_tol = match ctx.fidelity {
             Fidelity::Quick => (0.03, "the issue's gate at quick size"),
             Fidelity::Standard => (0.03, "the quick gate (the clamp's half-cell offset and the surface softening are first order)"),
@@ -368,8 +358,8 @@ impl VerifyCase for PoissonBlock {
                 err.to_string(),
             )),
             Ok(_) => {
-                let lx = dense(fem_x.points.len(), &sample_at(&m, &s, &fem_x));
-                let ly = dense(fem_y.points.len(), &sample_at(&m, &s, &fem_y));
+                let lx = dense(fem_x.points.len(), &sample_at(m, s, &fem_x));
+                let ly = dense(fem_y.points.len(), &sample_at(m, s, &fem_y));
                 let mut a = Vec::new();
                 let mut b = Vec::new();
                 for (lat, fem) in [(&lx, &fem_x), (&ly, &fem_y)] {
@@ -392,7 +382,7 @@ impl VerifyCase for PoissonBlock {
                 ctx.note(format!("Fig. 8 comparison at nu = 0.15, clamped: {} of {} centre-line points interpolated (the rest lie outside the hull of particle centres, within half a spacing of a face).", a.len(), fem_x.points.len() + fem_y.points.len()));
                 ctx.table(&profile("centerline_x", 0, 0, &fem_x, &lx, "nlbm"))?;
                 ctx.table(&profile("centerline_y", 1, 1, &fem_y, &ly, "nlbm"))?;
-                let lm = dense(fem_m.points.len(), &sample_at(&m, &s, &fem_m));
+                let lm = dense(fem_m.points.len(), &sample_at(m, s, &fem_m));
                 let mut mid = Table::new(
                     "midplane",
                     &[
@@ -480,8 +470,8 @@ impl VerifyCase for PoissonBlock {
                 });
                 ctx.vtu(
                     "nu015_clamped",
-                    &m,
-                    &s,
+                    m,
+                    s,
                     &elastic(block::NU_FEM),
                     Section::Solid,
                 )?;
@@ -633,8 +623,7 @@ impl Study {
                 hole: Some(hole),
                 bonds: BondModel::Nlbm,
             };
-            let (m, bc) = scene.build().map_err(|e| e.to_string())?;
-            let mut s = State::new(&m);
+            let mut sp = scene.build().map_err(|e| e.to_string())?;
             let t = std::time::Instant::now();
             let label = format!(
                 "{prefix}NLBM {n}x{}x{} (2R = {:.4} m)",
@@ -642,10 +631,10 @@ impl Study {
                 n / 2,
                 scene.spacing()
             );
-            match solve_elastic(ctx, &label, &m, &bc, &mut s, solver).0 {
+            match solve_elastic(ctx, &label, &mut sp, solver).0 {
                 Ok(info) => {
                     timing.push((t.elapsed().as_secs_f64(), info.iterations));
-                    runs.push((n, m, s));
+                    runs.push((n, sp.model, sp.state));
                 }
                 Err(err) => ctx.check(Check::failed(
                     &format!("{prefix}run at {n} cells"),
@@ -896,7 +885,7 @@ fn solver_check(ctx: &mut Context) -> Result<(), String> {
         hole: Some(Hole::Square),
         bonds: BondModel::Nlbm,
     };
-    let (m, bc) = scene.build().map_err(|e| e.to_string())?;
+    let built = scene.build().map_err(|e| e.to_string())?;
     let adr = Solver::relaxation(block::ADR_TOLERANCE, block::ADR_MAX_STEPS);
     let exact =
         Solver::bicgstab_multigrid(block::SOLVER_CHECK_TOLERANCE, block::STATIC_MAX_ITERATIONS);
@@ -915,11 +904,12 @@ fn solver_check(ctx: &mut Context) -> Result<(), String> {
     );
     let mut runs = Vec::new();
     for solver in [&adr, &exact] {
-        let mut s = State::new(&m);
+        let mut sp = built.clone();
         let label = format!("solver check {n}x{}x{}, {}", n / 2, n / 2, solver.name());
-        let r = ctx.solve(&label, &m, &bc, &mut s, solver);
-        runs.push((r, ctx.last_run_seconds(), s));
+        let r = ctx.run(&label, &mut sp, solver);
+        runs.push((r, ctx.last_run_seconds(), sp.state));
     }
+    let m = &built.model;
     let quantity = "ADR against the static solve, max |u_ADR - u_static| / max |u_static|";
     let why = "ADR stops at relative residual 1e-8, which leaves a displacement error of 2.7e-8 to 7.1e-8 (relative L2) against the exact lattice solution on blocks of 1,024-250,000 particles (reports/solvers/report.md); 1e-6 (max norm) is the gate of ADR against sparse LU in nlbm-core/tests/direct.rs";
     let source = format!("{} of the same system", exact.name());

@@ -8,8 +8,8 @@ use crate::compare::{Check, Tolerance};
 use crate::io::Table;
 use crate::plot::{Figure, Panel, Series, Style};
 use crate::run::Context;
-use nlbm_cases::jenq_shah::{self as js, Beam, BeamPath, BeamScene};
-use nlbm_cases::Fidelity;
+use nlbm_cases::jenq_shah::{self as js, BeamPath, BeamScene};
+use nlbm_cases::{Fidelity, Specimen};
 use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::LoadingReport;
 
@@ -19,7 +19,7 @@ pub struct JenqShahBeamCase;
 /// Safety bound on the increments of one run [-]: 1 mm of load-line travel
 /// at the paper's 1e-5 mm/step; the runs measured stop (reaction below 5 %
 /// of the peak) after 0.1-0.2 mm.
-const MAX_INCREMENTS: usize = nlbm_cases::scene::builtin::JENQ_SHAH_MAX_INCREMENTS;
+const MAX_INCREMENTS: usize = js::MAX_INCREMENTS;
 /// The slow step-per-increment rate of the speed-accuracy table [m/step]:
 /// a quarter of the paper's, to show how far the paper's rate is from the
 /// quasi-static limit.
@@ -33,7 +33,7 @@ const ANGLE_TOLERANCE: f64 = 5.0;
 /// Record a history row every this many increments [-]: the stored energy
 /// of a row costs a pass over the lattice, and 10 increments (1e-4 mm at
 /// the paper's rate) resolve the load-displacement curve finely enough.
-const RECORD_EVERY: usize = nlbm_cases::scene::builtin::JENQ_SHAH_RECORD_EVERY;
+const RECORD_EVERY: usize = js::RECORD_EVERY;
 /// Cells over the depth of the coarse lattice of the rate and offset
 /// studies [-]: the quick lattice at quick fidelity (its main run is
 /// reused, which keeps the CI time down), 16 at standard (12 cells leave
@@ -72,11 +72,16 @@ struct Measured {
     seconds: f64,
 }
 
-fn measure(beam: &Beam, r: &LoadingReport<3>, seconds: f64) -> Measured {
+fn measure(scene: &BeamScene, beam: &Specimen<3>, r: &LoadingReport<3>, seconds: f64) -> Measured {
     let damage: Vec<f64> = (0..beam.model.len())
         .map(|i| beam.state.damage(&beam.model, i))
         .collect();
-    let path = BeamPath::measure(&beam.model.lattice, &damage, beam.notch_x, beam.load_x);
+    let path = BeamPath::measure(
+        &beam.model.lattice,
+        &damage,
+        scene.notch_x(),
+        scene.load_x(),
+    );
     let peak = r
         .history
         .iter()
@@ -131,7 +136,7 @@ fn run_scene(
     scheme: Scheme,
     snapshots: Vec<usize>,
     what: &str,
-) -> Result<(Beam, LoadingReport<3>, Measured), String> {
+) -> Result<(Specimen<3>, LoadingReport<3>, Measured), String> {
     let mut beam = scene.build().map_err(|e| e.to_string())?;
     let [nx, ny, nz] = scene.cells();
     let label = format!(
@@ -140,16 +145,9 @@ fn run_scene(
         1e3 * scene.built_offset()
     );
     let r = ctx
-        .load(
-            &label,
-            &beam.model,
-            &mut beam.bc,
-            &mut beam.state,
-            &beam.failure,
-            &params(scheme, snapshots),
-        )
+        .load(&label, &mut beam, &params(scheme, snapshots))
         .map_err(|e| e.to_string())?;
-    let m = measure(&beam, &r, ctx.last_run_seconds());
+    let m = measure(scene, &beam, &r, ctx.last_run_seconds());
     Ok((beam, r, m))
 }
 
@@ -276,14 +274,14 @@ impl VerifyCase for JenqShahBeamCase {
         // path, load-displacement history, damage maps (mid-thickness slice)
         let mut path_t = Table::new("crack_path", &["z_mm", "x_mm", "x_minus_notch_mm"]);
         for p in &m.path.points {
-            path_t.push(vec![1e3 * p[0], 1e3 * p[1], 1e3 * (p[1] - beam.notch_x)]);
+            path_t.push(vec![1e3 * p[0], 1e3 * p[1], 1e3 * (p[1] - scene.notch_x())]);
         }
         ctx.table(&path_t)?;
         ctx.table(&beam_history("load_paper_rate", &r))?;
         let st = stages(&r);
         let lat = &beam.model.lattice;
         let mid_y = lat.counts()[1] / 2;
-        let centre = 0.5 * (beam.notch_x + beam.load_x);
+        let centre = 0.5 * (scene.notch_x() + scene.load_x());
         let mut maps = Table::new("damage_maps", &["x_mm", "z_mm"]);
         for s in &st {
             maps.columns.push(format!("damage_inc{s}"));

@@ -7,8 +7,8 @@ use crate::compare::{Check, Tolerance};
 use crate::io::Table;
 use crate::plot::{Figure, Panel, Series, Style};
 use crate::run::Context;
-use nlbm_cases::sen::{self, CrackPath, SenPlate, SenScene};
-use nlbm_cases::Fidelity;
+use nlbm_cases::sen::{self, CrackPath, SenScene};
+use nlbm_cases::{Fidelity, Specimen};
 use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::{LoadingReport, Snapshot};
 
@@ -17,11 +17,11 @@ pub struct SenPlateCase;
 
 /// Safety bound on the increments of one run [-]: at 0.0002 mm/step the
 /// slowest run of the table needs about 10^4.
-const MAX_INCREMENTS: usize = nlbm_cases::scene::builtin::SEN_MAX_INCREMENTS;
+const MAX_INCREMENTS: usize = sen::MAX_INCREMENTS;
 /// Relaxation tolerance of the quasi-static reference run [-]: the scaled
 /// residual of `loading` (force over the peak reaction); 1e-5 keeps the
 /// reaction to about 1e-5 of its peak.
-const QS_TOLERANCE: f64 = nlbm_cases::scene::builtin::SEN_TOLERANCE;
+const QS_TOLERANCE: f64 = sen::TOLERANCE;
 /// Displacement per increment of the quasi-static reference [m]: 1/50 of
 /// the per-edge displacement at the first break of the 24-cell plate
 /// (0.26 mm, measured), so the peak is resolved to about 2 %.
@@ -75,11 +75,11 @@ struct Measured {
     separated: bool,
 }
 
-fn measure(plate: &SenPlate, r: &LoadingReport<2>, state: &State<2>) -> Measured {
+fn measure(plate: &Specimen<2>, notch: f64, r: &LoadingReport<2>, state: &State<2>) -> Measured {
     let damage: Vec<f64> = (0..plate.model.len())
         .map(|i| state.damage(&plate.model, i))
         .collect();
-    let path = CrackPath::measure(&plate.model.lattice, &damage, plate.notch_length);
+    let path = CrackPath::measure(&plate.model.lattice, &damage, notch);
     let peak = r
         .history
         .iter()
@@ -274,10 +274,7 @@ impl VerifyCase for SenPlateCase {
         let first = ctx
             .load(
                 &format!("{label} (finding the stages)"),
-                &plate.model,
-                &mut plate.bc,
-                &mut plate.state,
-                &plate.failure,
+                &mut plate,
                 &params(Scheme::StepPerIncrement, Vec::new()),
             )
             .map_err(|e| e.to_string())?;
@@ -287,10 +284,7 @@ impl VerifyCase for SenPlateCase {
         let r = ctx
             .load(
                 &label,
-                &plate.model,
-                &mut plate.bc,
-                &mut plate.state,
-                &plate.failure,
+                &mut plate,
                 &params(
                     Scheme::StepPerIncrement,
                     replay_frames(first.increments, &stages),
@@ -310,7 +304,7 @@ impl VerifyCase for SenPlateCase {
             ));
             return Ok(());
         }
-        let m = measure(&plate, &r, &plate.state);
+        let m = measure(&plate, scene.notch_length(), &r, &plate.state);
 
         // gates: the crack crosses the ligament along the notch line
         ctx.check(Check::near(
@@ -495,7 +489,7 @@ impl VerifyCase for SenPlateCase {
             let (rr, mm, secs, steps) = if n == nx && rate == scene.rate && !qs {
                 (
                     r.clone(),
-                    measure(&plate, &r, &plate.state),
+                    measure(&plate, scene.notch_length(), &r, &plate.state),
                     main_seconds,
                     r.steps,
                 )
@@ -514,14 +508,11 @@ impl VerifyCase for SenPlateCase {
                             rate_label(rate),
                             if qs { "increment" } else { "step" }
                         ),
-                        &p.model,
-                        &mut p.bc,
-                        &mut p.state,
-                        &p.failure,
+                        &mut p,
                         &params(scheme, Vec::new()),
                     )
                     .map_err(|e| e.to_string())?;
-                let mm = measure(&p, &rr, &p.state);
+                let mm = measure(&p, s.notch_length(), &rr, &p.state);
                 let steps = rr.steps;
                 (rr, mm, ctx.last_run_seconds(), steps)
             };
@@ -641,21 +632,18 @@ impl VerifyCase for SenPlateCase {
                         "{}x{} notch a/W = {:.3} at {} mm/step",
                         s.cells_x,
                         s.cells_y(),
-                        p.notch_length / sen::WIDTH,
+                        s.notch_length() / sen::WIDTH,
                         rate_label(SLOW_RATE)
                     ),
-                    &p.model,
-                    &mut p.bc,
-                    &mut p.state,
-                    &p.failure,
+                    &mut p,
                     &params(Scheme::StepPerIncrement, Vec::new()),
                 )
                 .map_err(|e| e.to_string())?;
-            let mm = measure(&p, &rr, &p.state);
-            let lefm = sen::lefm_failure_stress(p.notch_length);
+            let mm = measure(&p, s.notch_length(), &rr, &p.state);
+            let lefm = sen::lefm_failure_stress(s.notch_length());
             notch_t.push(vec![
                 s.cells_x as f64,
-                p.notch_length / sen::WIDTH,
+                s.notch_length() / sen::WIDTH,
                 1e3 * SLOW_RATE,
                 1e-3 * mm.peak_force,
                 1e-6 * mm.nominal,
@@ -666,7 +654,7 @@ impl VerifyCase for SenPlateCase {
             ]);
             lines.push(format!(
                 "a/W = {:.3}: {:.1} MPa vs LEFM {:.1} MPa, ratio {:.2}",
-                p.notch_length / sen::WIDTH,
+                s.notch_length() / sen::WIDTH,
                 1e-6 * mm.nominal,
                 1e-6 * lefm,
                 mm.nominal / lefm

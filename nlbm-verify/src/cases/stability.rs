@@ -32,7 +32,8 @@ use crate::compare::{Check, Tolerance};
 use crate::io::Table;
 use crate::run::Context;
 use crate::stability::{ratio_figure, stem, sweep_table};
-use nlbm_cases::Fidelity;
+use nlbm_cases::solver::{Solved, Solver, SolverError};
+use nlbm_cases::{Fidelity, Specimen};
 use nlbm_core::analysis::affine_gradient;
 use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::LoadingReport;
@@ -457,17 +458,15 @@ where
         k,
     );
     let bc = uniaxial_bc(&m.lattice, sigma)?;
-    let mut s = State::new(&m);
-    let r = ctx.relax(
+    let mut sp = Specimen::elastic(m, bc, el, section);
+    let r = ctx.run(
         &format!("{} bar nu={nu}", section.name()),
-        &m,
-        &bc,
-        &mut s,
-        &adr_params(),
+        &mut sp,
+        &Solver::Relaxation(adr_params()),
     );
     Ok(match r {
         Ok(info) => {
-            let (ea, na) = apparent(&m.lattice, &s.u, sigma)?;
+            let (ea, na) = apparent(&sp.model.lattice, &sp.state.u, sigma)?;
             PoissonRun {
                 converged: true,
                 iterations: info.iterations,
@@ -479,8 +478,8 @@ where
         }
         Err(err) => {
             let steps = match &err {
-                SolveError::Diverged { step, .. } => *step,
-                SolveError::NoConvergence { steps, .. } => *steps,
+                SolverError::Solve(SolveError::Diverged { step, .. }) => *step,
+                SolverError::Solve(SolveError::NoConvergence { steps, .. }) => *steps,
                 _ => 0,
             };
             PoissonRun {
@@ -740,19 +739,19 @@ where
         poisson_ratio: 0.2,
         density: 7850.0,
     };
-    let outcome: Result<(AdrInfo, Result<f64, String>, bool), String> = (|| {
+    let outcome: Result<(Solved<D>, Result<f64, String>, bool), String> = (|| {
         let k = calibrate::<D>(&el, section, a, BondModel::Nlbm).map_err(|e| e.to_string())?;
         let m = Model::new(
             Lattice::new(&LatticeSpec::boxed(a, counts)).map_err(|e| e.to_string())?,
             k,
         );
         let bc = uniaxial_bc(&m.lattice, sigma)?;
-        let mut s = State::new(&m);
+        let mut sp = Specimen::elastic(m, bc, el, section);
         let info = ctx
-            .relax(&label, &m, &bc, &mut s, &adr_params())
+            .run(&label, &mut sp, &Solver::Relaxation(adr_params()))
             .map_err(|e| e.to_string())?;
-        let finite = s.u.iter().flatten().all(|x| x.is_finite());
-        let ea = apparent(&m.lattice, &s.u, sigma).map(|x| x.0 / e);
+        let finite = sp.state.u.iter().flatten().all(|x| x.is_finite());
+        let ea = apparent(&sp.model.lattice, &sp.state.u, sigma).map(|x| x.0 / e);
         Ok((info, ea, finite))
     })();
     let (clean, row, text) = match &outcome {

@@ -1,0 +1,47 @@
+//! The error type of the case builders, the built-in case registry and
+//! the solver interface: what the caller did wrong, with the messages the
+//! library's own errors give.
+
+use crate::scene::SceneError;
+use crate::solver::SolverError;
+use nlbm_core::error::InvalidParameter;
+use thiserror::Error;
+
+/// Why a case cannot be described, built or run.
+#[derive(Debug, Error)]
+pub enum Error {
+    /// A parameter of a case builder out of its range (the parameter, its
+    /// value and what is allowed).
+    #[error(transparent)]
+    Invalid(#[from] InvalidParameter),
+    /// The scene of a case does not build (a builder bug: the scene names
+    /// the key).
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// The model refused an input (calibration, lattice, boundary).
+    #[error(transparent)]
+    Model(#[from] nlbm_core::error::Error),
+    /// A solve or loading run gave no result.
+    #[error(transparent)]
+    Solve(#[from] SolverError),
+    /// A built-in case name that does not exist.
+    #[error("unknown case `{name}`: expected one of {known}")]
+    UnknownCase {
+        /// The name given.
+        name: String,
+        /// The known names, comma-separated.
+        known: String,
+    },
+    /// A fidelity name that does not exist.
+    #[error("unknown fidelity `{0}`: expected quick, standard or paper")]
+    UnknownFidelity(String),
+}
+
+/// A builder parameter out of range: `parameter` = `value`, `allowed`.
+pub(crate) fn invalid(parameter: &'static str, value: f64, allowed: &str) -> Error {
+    Error::Invalid(InvalidParameter {
+        parameter,
+        value,
+        allowed: allowed.into(),
+    })
+}

@@ -26,13 +26,11 @@
 //! are in plate coordinates, which are the lattice's for the case; an
 //! [`AaPlate`] carries its own in lattice coordinates.
 
-use crate::error::invalid;
+use crate::error::{invalid, positive_rate};
 use crate::scene::{
-    typed, BoundaryDef, CrackDef, FailureDef, LatticeDef, LoadingDef, MaterialDef, Scene,
-    SelectDef, ShapeDef,
+    typed, BoundaryDef, CrackDef, LatticeDef, LoadingDef, MaterialDef, Scene, SelectDef, ShapeDef,
 };
 use crate::{Choice, Error, Fidelity, Specimen};
-use nlbm_core::failure::Compression;
 use nlbm_core::material::critical_bond_energy;
 use nlbm_core::prelude::*;
 
@@ -334,13 +332,7 @@ impl AaScene {
         if !(0.0..=90.0).contains(&self.beta_deg) {
             return Err(invalid("beta", self.beta_deg, "must lie in [0, 90] deg"));
         }
-        if !(self.rate.is_finite() && self.rate > 0.0) {
-            return Err(invalid(
-                "rate",
-                self.rate,
-                "must be a positive finite number [m/step]",
-            ));
-        }
+        positive_rate(self.rate)?;
         let place = self.placement();
         let mut s = Scene::new(
             "<aa-plate>",
@@ -354,15 +346,7 @@ impl AaScene {
                 },
                 bonds: BondModel::Nlbm,
             },
-            MaterialDef {
-                elastic: Elastic {
-                    youngs_modulus: YOUNGS_MODULUS,
-                    poisson_ratio: POISSON_RATIO,
-                    density: DENSITY,
-                },
-                failure: Some(FailureDef::FractureEnergy(FRACTURE_ENERGY)),
-                compression: Compression::Holds,
-            },
+            MaterialDef::brittle(YOUNGS_MODULUS, POISSON_RATIO, DENSITY, FRACTURE_ENERGY),
         );
         s.remove = place.outside();
         let tips = self.tips();

@@ -37,6 +37,20 @@ pub enum Error {
     UnknownFidelity(String),
 }
 
+/// The displacement per step of a loaded case [m/step]: positive and
+/// finite.
+pub(crate) fn positive_rate(rate: f64) -> Result<(), Error> {
+    if rate.is_finite() && rate > 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(
+            "rate",
+            rate,
+            "must be a positive finite number [m/step]",
+        ))
+    }
+}
+
 /// A builder parameter out of range: `parameter` = `value`, `allowed`.
 pub(crate) fn invalid(parameter: &'static str, value: f64, allowed: &str) -> Error {
     Error::Invalid(InvalidParameter {

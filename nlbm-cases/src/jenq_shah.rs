@@ -16,12 +16,11 @@
 //! side of the load line; the supports are line supports along `y` on the
 //! bottom face, the load a line along `y` on the top face.
 
-use crate::error::invalid;
+use crate::error::{invalid, positive_rate};
 use crate::scene::{
-    typed, BoundaryDef, CrackDef, FailureDef, LatticeDef, LoadingDef, MaterialDef, Scene, SelectDef,
+    typed, BoundaryDef, CrackDef, LatticeDef, LoadingDef, MaterialDef, Scene, SelectDef,
 };
 use crate::{Choice, Error, Fidelity, Specimen};
-use nlbm_core::failure::Compression;
 use nlbm_core::material::critical_bond_energy;
 use nlbm_core::prelude::*;
 
@@ -249,13 +248,7 @@ impl BeamScene {
                 "must be even and >= 4 (the notch tip, at half the depth, must fall on a cell boundary)",
             ));
         }
-        if !(self.rate.is_finite() && self.rate > 0.0) {
-            return Err(invalid(
-                "rate",
-                self.rate,
-                "must be a positive finite number [m/step]",
-            ));
-        }
+        positive_rate(self.rate)?;
         let a = self.spacing();
         if !(self.offset.is_finite() && self.offset >= 0.5 * a && self.offset < 0.5 * SPAN - a) {
             return Err(invalid(
@@ -274,15 +267,7 @@ impl BeamScene {
                 section: Section::Solid,
                 bonds: BondModel::Nlbm,
             },
-            MaterialDef {
-                elastic: Elastic {
-                    youngs_modulus: YOUNGS_MODULUS,
-                    poisson_ratio: POISSON_RATIO,
-                    density: DENSITY,
-                },
-                failure: Some(FailureDef::FractureEnergy(FRACTURE_ENERGY)),
-                compression: Compression::Holds,
-            },
+            MaterialDef::brittle(YOUNGS_MODULUS, POISSON_RATIO, DENSITY, FRACTURE_ENERGY),
         );
         s.comment(
             "lattice",

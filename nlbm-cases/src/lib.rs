@@ -5,6 +5,14 @@
 //! a named constant here and is listed by the case's `choices()`, so that
 //! the report can print it.
 //!
+//! A case is described once: its builder (`SenScene`, `BeamScene`,
+//! `AaScene`, `BlockScene`) yields the [`scene::Scene`] that `nlbm run`
+//! reads (`scene()`), builds it into a [`Specimen`] (`build()`), and knows
+//! where the case's features sit (notch, tips, pins); the committed scene
+//! files are those scenes written ([`scene::Scene::to_toml`]). Every run,
+//! of the harness, of `nlbm run` and of the tests, goes through the one
+//! [`solver::Solver`].
+//!
 //! Fidelity changes only the resolution (and, in the harness, the
 //! tolerances), never the physics.
 
@@ -45,6 +53,16 @@ impl Fidelity {
             "standard" => Ok(Self::Standard),
             "paper" => Ok(Self::Paper),
             other => Err(Error::UnknownFidelity(other.to_string())),
+        }
+    }
+
+    /// Position in quick, standard, paper order (0, 1, 2): the index of a
+    /// per-fidelity table.
+    pub const fn index(self) -> usize {
+        match self {
+            Self::Quick => 0,
+            Self::Standard => 1,
+            Self::Paper => 2,
         }
     }
 

@@ -13,12 +13,11 @@
 //! along the height (the loading axis); particles at cell centres, the body
 //! spans `[0, W] x [0, H]`.
 
-use crate::error::invalid;
+use crate::error::{invalid, positive_rate};
 use crate::scene::{
-    typed, BoundaryDef, CrackDef, FailureDef, LatticeDef, LoadingDef, MaterialDef, Scene, SelectDef,
+    typed, BoundaryDef, CrackDef, LatticeDef, LoadingDef, MaterialDef, Scene, SelectDef,
 };
 use crate::{Choice, Error, Fidelity, Specimen};
-use nlbm_core::failure::Compression;
 use nlbm_core::material::critical_bond_energy;
 use nlbm_core::prelude::*;
 
@@ -217,13 +216,7 @@ impl SenScene {
                 "must round to between 1 cell and the width less one cell [m]",
             ));
         }
-        if !(self.rate.is_finite() && self.rate > 0.0) {
-            return Err(invalid(
-                "rate",
-                self.rate,
-                "must be a positive finite number [m/step]",
-            ));
-        }
+        positive_rate(self.rate)?;
         let mut s = Scene::new(
             "<sen-plate>",
             LatticeDef {
@@ -236,11 +229,7 @@ impl SenScene {
                 },
                 bonds: BondModel::Nlbm,
             },
-            MaterialDef {
-                elastic: elastic(),
-                failure: Some(FailureDef::FractureEnergy(fracture_energy())),
-                compression: Compression::Holds,
-            },
+            MaterialDef::brittle(YOUNGS_MODULUS, POISSON_RATIO, DENSITY, fracture_energy()),
         );
         let mid = typed(0.5 * HEIGHT);
         s.cracks.push(CrackDef::Segment {
@@ -288,15 +277,6 @@ impl SenScene {
     /// As [`SenScene::scene`].
     pub fn build(&self) -> Result<Specimen<2>, Error> {
         Ok(self.scene()?.specimen::<2>()?)
-    }
-}
-
-/// The plate's material.
-fn elastic() -> Elastic {
-    Elastic {
-        youngs_modulus: YOUNGS_MODULUS,
-        poisson_ratio: POISSON_RATIO,
-        density: DENSITY,
     }
 }
 

@@ -10,11 +10,11 @@ use nlbm_core::bc::{BoundaryError, Face};
 use nlbm_core::crack::CrackError;
 use nlbm_core::error::InvalidParameter;
 use nlbm_core::lattice::LatticeError;
-use nlbm_core::material::MaterialError;
+use nlbm_core::material::{BondStiffness, MaterialError};
 use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::LoadingParams;
 use nlbm_core::solver::statics::StaticParams;
-use nlbm_core::stability::{calibrate_checked, Policy, StabilityError, TangentialForm};
+use nlbm_core::stability::{calibrate_checked, Assessment, Policy, StabilityError, TangentialForm};
 
 /// Load of the unit solve of an elastic start, in increments [-] (any
 /// positive value: the problem is linear).
@@ -215,6 +215,78 @@ impl Scene {
         Dim<D>: Space<D>,
     {
         let l = &self.lattice;
+        let spec = self.lattice_spec::<D>()?;
+        let lattice = Lattice::new(&spec).map_err(|e| match e {
+            LatticeError::Empty => self.error(
+                "remove",
+                Problem::OutsideBody {
+                    detail: "the removed shapes leave no particle, allowed: shapes that leave \
+                             material"
+                        .into(),
+                },
+            ),
+            LatticeError::Invalid(p) => self.invalid(&p),
+            other => self.model_error("lattice", other),
+        })?;
+        let (k, assessment) = self.calibration::<D>()?;
+        let model = Model::new(lattice, k);
+        let lat = &model.lattice;
+        let mut bc = Boundary::new(lat);
+        for (i, b) in self.boundary.iter().enumerate() {
+            self.apply_boundary(i, b, lat, &mut bc)?;
+        }
+        let mut state = State::new(&model);
+        self.mark_unbreakable(lat, &mut state)?;
+        let crack_bonds = self.pre_crack(lat, &mut state, &spec)?;
+        let failure = self.failure_criterion::<D>()?;
+        let preload = match (start, &self.loading, &failure) {
+            (true, Some(ld), Some(f)) => match ld.preload_fraction {
+                Some(fraction) => Some(
+                    elastic_start(
+                        &model,
+                        &mut bc,
+                        &mut state,
+                        f,
+                        fraction,
+                        PRELOAD_UNIT_INCREMENTS,
+                    )
+                    .map_err(|e| self.model_error("loading.preload_fraction", e))?,
+                ),
+                None => None,
+            },
+            _ => None,
+        };
+        let loading = self.loading.as_ref().map(|ld| LoadingParams {
+            scheme: ld.scheme,
+            increments: ld.increments,
+            adr: self.solver.clone(),
+            drop_fraction: ld.drop_fraction,
+            record_every: ld.record_every,
+            snapshots: Vec::new(),
+        });
+        Ok(Specimen {
+            model,
+            bc,
+            state,
+            failure,
+            elastic: self.material.elastic,
+            section: l.section,
+            warnings: assessment.warnings,
+            crack_bonds,
+            adr: self.solver.clone(),
+            statics: self.statics.clone(),
+            loading,
+            preload,
+        })
+    }
+
+    /// The lattice box less the removed shapes (each must hold a particle
+    /// centre).
+    fn lattice_spec<const D: usize>(&self) -> Result<LatticeSpec<D>, SceneError>
+    where
+        Dim<D>: Space<D>,
+    {
+        let l = &self.lattice;
         let a = l.spacing;
         let counts: [usize; D] = std::array::from_fn(|d| l.counts[d]);
         let origin: [f64; D] = arr(&l.origin);
@@ -261,19 +333,17 @@ impl Scene {
             }
             spec = spec.remove(shape);
         }
-        let lattice = Lattice::new(&spec).map_err(|e| match e {
-            LatticeError::Empty => self.error(
-                "remove",
-                Problem::OutsideBody {
-                    detail: "the removed shapes leave no particle, allowed: shapes that leave \
-                             material"
-                        .into(),
-                },
-            ),
-            LatticeError::Invalid(p) => self.invalid(&p),
-            other => self.model_error("lattice", other),
-        })?;
-        let (k, assessment) = calibrate_checked::<D>(
+        Ok(spec)
+    }
+
+    /// The bond stiffnesses, checked against calibration and stability.
+    fn calibration<const D: usize>(&self) -> Result<(BondStiffness, Assessment), SceneError>
+    where
+        Dim<D>: Space<D>,
+    {
+        let l = &self.lattice;
+        let a = l.spacing;
+        calibrate_checked::<D>(
             &self.material.elastic,
             l.section,
             a,
@@ -293,77 +363,97 @@ impl Scene {
                 },
             ),
             other => self.model_error("material", other),
-        })?;
-        let model = Model::new(lattice, k);
-        let lat = &model.lattice;
-        let mut bc = Boundary::new(lat);
-        for (i, b) in self.boundary.iter().enumerate() {
-            let sel = selection(&b.select);
-            let here = format!("boundary[{i}]");
-            let map = |e: BoundaryError, what: &str| match e {
-                BoundaryError::EmptySelection { .. } => self.error(
-                    &format!("{here}.select"),
-                    Problem::EmptySelection {
-                        selection: describe(&b.select),
-                    },
-                ),
-                BoundaryError::Conflict {
-                    particle,
-                    position,
-                    component,
-                } => self.error(
-                    &if what == "prescribe" {
-                        // the key of the component that collided
-                        let rate = b.prescribe.iter().any(|p| p.0 == component && p.2 != 0.0);
-                        format!("{here}.{}", if rate { "rate" } else { "displacement" })
-                    } else {
-                        format!("{here}.{what}")
-                    },
-                    Problem::Conflict {
-                        detail: format!(
-                            "component `{}` of particle {particle} at {:?} m already has a \
-                             condition from an earlier [[boundary]]",
-                            ["x", "y", "z"][component.min(2)],
-                            position
-                        ),
-                    },
-                ),
-                BoundaryError::Invalid(p) => self.error(
-                    &format!("{here}.{what}"),
-                    Problem::OutOfRange {
-                        value: fmt_num(p.value),
-                        allowed: p.allowed,
-                    },
-                ),
-                other => self.model_error(&here, other),
-            };
-            if !b.fix.is_empty() {
-                bc.fix(lat, &sel, &b.fix).map_err(|e| map(e, "fix"))?;
-            }
-            if !b.prescribe.is_empty() {
-                // particle by particle, components in axis order
-                let mut comps = b.prescribe.clone();
-                comps.sort_by_key(|p| p.0);
-                bc.prescribe_each(lat, &sel, &comps)
-                    .map_err(|e| map(e, "prescribe"))?;
-            }
-            if let (Some(t), SelectDef::Face { axis, max }) = (&b.traction, &b.select) {
-                bc.traction(
-                    lat,
-                    Face {
-                        axis: *axis,
-                        max: *max,
-                    },
-                    arr(t),
-                )
-                .map_err(|e| map(e, "traction"))?;
-            }
-            if let Some(f) = &b.body_force {
-                bc.body_force(lat, &sel, arr(f))
-                    .map_err(|e| map(e, "body_force"))?;
-            }
+        })
+    }
+
+    /// `[[boundary]]` entry `i`, applied to `bc`; what the model refuses is
+    /// reported on the entry's key.
+    fn apply_boundary<const D: usize>(
+        &self,
+        i: usize,
+        b: &BoundaryDef,
+        lat: &Lattice<D>,
+        bc: &mut Boundary<D>,
+    ) -> Result<(), SceneError>
+    where
+        Dim<D>: Space<D>,
+    {
+        let sel = selection(&b.select);
+        let here = format!("boundary[{i}]");
+        let map = |e: BoundaryError, what: &str| match e {
+            BoundaryError::EmptySelection { .. } => self.error(
+                &format!("{here}.select"),
+                Problem::EmptySelection {
+                    selection: describe(&b.select),
+                },
+            ),
+            BoundaryError::Conflict {
+                particle,
+                position,
+                component,
+            } => self.error(
+                &if what == "prescribe" {
+                    // the key of the component that collided
+                    let rate = b.prescribe.iter().any(|p| p.0 == component && p.2 != 0.0);
+                    format!("{here}.{}", if rate { "rate" } else { "displacement" })
+                } else {
+                    format!("{here}.{what}")
+                },
+                Problem::Conflict {
+                    detail: format!(
+                        "component `{}` of particle {particle} at {:?} m already has a \
+                         condition from an earlier [[boundary]]",
+                        ["x", "y", "z"][component.min(2)],
+                        position
+                    ),
+                },
+            ),
+            BoundaryError::Invalid(p) => self.error(
+                &format!("{here}.{what}"),
+                Problem::OutOfRange {
+                    value: fmt_num(p.value),
+                    allowed: p.allowed,
+                },
+            ),
+            other => self.model_error(&here, other),
+        };
+        if !b.fix.is_empty() {
+            bc.fix(lat, &sel, &b.fix).map_err(|e| map(e, "fix"))?;
         }
-        let mut state = State::new(&model);
+        if !b.prescribe.is_empty() {
+            // particle by particle, components in axis order
+            let mut comps = b.prescribe.clone();
+            comps.sort_by_key(|p| p.0);
+            bc.prescribe_each(lat, &sel, &comps)
+                .map_err(|e| map(e, "prescribe"))?;
+        }
+        if let (Some(t), SelectDef::Face { axis, max }) = (&b.traction, &b.select) {
+            bc.traction(
+                lat,
+                Face {
+                    axis: *axis,
+                    max: *max,
+                },
+                arr(t),
+            )
+            .map_err(|e| map(e, "traction"))?;
+        }
+        if let Some(f) = &b.body_force {
+            bc.body_force(lat, &sel, arr(f))
+                .map_err(|e| map(e, "body_force"))?;
+        }
+        Ok(())
+    }
+
+    /// Bonds with an end in an `[[unbreakable]]` selection never break.
+    fn mark_unbreakable<const D: usize>(
+        &self,
+        lat: &Lattice<D>,
+        state: &mut State<D>,
+    ) -> Result<(), SceneError>
+    where
+        Dim<D>: Space<D>,
+    {
         for (i, z) in self.unbreakable.iter().enumerate() {
             let picked = Boundary::select(lat, &selection(z)).map_err(|e| match e {
                 BoundaryError::EmptySelection { .. } => self.error(
@@ -387,6 +477,19 @@ impl Scene {
                 }
             }
         }
+        Ok(())
+    }
+
+    /// Breaks the bonds the `[[crack]]`s cross; the number broken.
+    fn pre_crack<const D: usize>(
+        &self,
+        lat: &Lattice<D>,
+        state: &mut State<D>,
+        spec: &LatticeSpec<D>,
+    ) -> Result<usize, SceneError>
+    where
+        Dim<D>: Space<D>,
+    {
         let mut crack_bonds = 0;
         for (i, c) in self.cracks.iter().enumerate() {
             let crack = match c {
@@ -422,13 +525,23 @@ impl Scene {
                         detail: format!(
                             "the crack cuts no intact bond, allowed: a crack that crosses bonds \
                              of the body [{}] m",
-                            body(&spec)
+                            body(spec)
                         ),
                     },
                 ));
             }
             crack_bonds += cut;
         }
+        Ok(crack_bonds)
+    }
+
+    /// The failure criterion of `[material]`, if any.
+    fn failure_criterion<const D: usize>(&self) -> Result<Option<Failure>, SceneError>
+    where
+        Dim<D>: Space<D>,
+    {
+        let l = &self.lattice;
+        let a = l.spacing;
         let failure = match self.material.failure {
             None => None,
             Some(FailureDef::FractureEnergy(gc)) => Some(
@@ -445,45 +558,7 @@ impl Scene {
             f.compression = self.material.compression;
             f
         });
-        let preload = match (start, &self.loading, &failure) {
-            (true, Some(ld), Some(f)) => match ld.preload_fraction {
-                Some(fraction) => Some(
-                    elastic_start(
-                        &model,
-                        &mut bc,
-                        &mut state,
-                        f,
-                        fraction,
-                        PRELOAD_UNIT_INCREMENTS,
-                    )
-                    .map_err(|e| self.model_error("loading.preload_fraction", e))?,
-                ),
-                None => None,
-            },
-            _ => None,
-        };
-        let loading = self.loading.as_ref().map(|ld| LoadingParams {
-            scheme: ld.scheme,
-            increments: ld.increments,
-            adr: self.solver.clone(),
-            drop_fraction: ld.drop_fraction,
-            record_every: ld.record_every,
-            snapshots: Vec::new(),
-        });
-        Ok(Specimen {
-            model,
-            bc,
-            state,
-            failure,
-            elastic: self.material.elastic,
-            section: l.section,
-            warnings: assessment.warnings,
-            crack_bonds,
-            adr: self.solver.clone(),
-            statics: self.statics.clone(),
-            loading,
-            preload,
-        })
+        Ok(failure)
     }
 }
 

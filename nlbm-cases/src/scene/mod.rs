@@ -3,7 +3,8 @@
 //! loading schedule and outputs), in SI units.
 //!
 //! [`Scene::parse`] reads and checks the file; [`Scene::build`] builds the
-//! nlbm-core objects through their public constructors. Every error is a
+//! nlbm-core objects through their public constructors; [`Scene::to_toml`]
+//! writes a scene (a case builder's) as the text that reads back to it. Every error is a
 //! [`SceneError`] whose message reads
 //! `FILE:LINE: key `x`: value ..., allowed ...`.
 //!
@@ -176,6 +177,23 @@ pub struct MaterialDef {
     pub failure: Option<FailureDef>,
     /// Whether compressed bonds may break.
     pub compression: Compression,
+}
+
+impl MaterialDef {
+    /// A brittle material of Young's modulus `e` [Pa], Poisson's ratio
+    /// `nu` [-], density `rho` [kg/m^3] and fracture energy `gc` [J/m^2]
+    /// (Gc), whose compressed bonds hold.
+    pub fn brittle(e: f64, nu: f64, rho: f64, gc: f64) -> Self {
+        Self {
+            elastic: Elastic {
+                youngs_modulus: e,
+                poisson_ratio: nu,
+                density: rho,
+            },
+            failure: Some(FailureDef::FractureEnergy(gc)),
+            compression: Compression::Holds,
+        }
+    }
 }
 
 /// A removed shape [m].

@@ -212,6 +212,23 @@ impl<'s> Reader<'s> {
             .collect()
     }
 
+    /// Every table of the array of tables `key` of `root` (none when
+    /// absent), read by `read`.
+    fn each<T>(
+        &mut self,
+        root: &Tab,
+        key: &str,
+        mut read: impl FnMut(&mut Self, &Tab) -> R<T>,
+    ) -> R<Vec<T>> {
+        let mut out = Vec::new();
+        if let Some(v) = root.get(key) {
+            for t in self.tables(v, key)? {
+                out.push(read(self, &t)?);
+            }
+        }
+        Ok(out)
+    }
+
     fn missing(&self, tab: &Tab, key: &str, expected: &str) -> SceneError {
         self.err(
             tab.line,
@@ -328,59 +345,17 @@ pub(crate) fn parse(file: &str, text: &str) -> R<Scene> {
         let t = r.table(v, "material")?;
         read_material(&mut r, &t)?
     };
-    let mut remove = Vec::new();
-    if let Some(v) = root.get("remove") {
-        for t in r.tables(v, "remove")? {
-            remove.push(read_shape(&mut r, &t, d)?);
-        }
-    }
-    let mut cracks = Vec::new();
-    if let Some(v) = root.get("crack") {
-        for t in r.tables(v, "crack")? {
-            cracks.push(read_crack(&mut r, &t, d)?);
-        }
-    }
-    let mut boundary = Vec::new();
-    if let Some(v) = root.get("boundary") {
-        for t in r.tables(v, "boundary")? {
-            boundary.push(read_boundary(&mut r, &t, d)?);
-        }
-    }
-    let mut unbreakable = Vec::new();
-    if let Some(v) = root.get("unbreakable") {
-        for t in r.tables(v, "unbreakable")? {
-            unbreakable.push(read_unbreakable(&mut r, &t, d, material.failure.is_some())?);
-        }
-    }
+    let remove = r.each(&root, "remove", |r, t| read_shape(r, t, d))?;
+    let cracks = r.each(&root, "crack", |r, t| read_crack(r, t, d))?;
+    let boundary = r.each(&root, "boundary", |r, t| read_boundary(r, t, d))?;
+    let fractures = material.failure.is_some();
+    let unbreakable = r.each(&root, "unbreakable", |r, t| {
+        read_unbreakable(r, t, d, fractures)
+    })?;
     let loaded = boundary
         .iter()
         .any(|b| b.prescribe.iter().any(|p| p.2 != 0.0));
-    let loading = match (root.get("loading"), loaded) {
-        (Some(v), true) => {
-            let t = r.table(v, "loading")?;
-            Some(read_loading(&mut r, &t, material.failure.is_some())?)
-        }
-        (Some(v), false) => {
-            return Err(r.err(
-                r.line(v.span()),
-                "loading",
-                Problem::OutOfRange {
-                    value: "a [loading] table".into(),
-                    allowed: "[loading] only when a [[boundary]] has a nonzero `rate` \
-                              [m/increment] to drive; remove it for a static scene"
-                        .into(),
-                },
-            ))
-        }
-        (None, true) => {
-            return Err(r.missing(
-                &root,
-                "loading",
-                "a [loading] table (scheme, increments): a [[boundary]] has a `rate`",
-            ))
-        }
-        (None, false) => None,
-    };
+    let loading = read_schedule(&mut r, &root, loaded, fractures)?;
     let defaults = if loading.is_some() {
         LoadingParams::default().adr
     } else {
@@ -417,6 +392,37 @@ pub(crate) fn parse(file: &str, text: &str) -> R<Scene> {
         output,
         lines: r.lines,
     })
+}
+
+/// `[loading]`: present exactly when a boundary is `loaded` (has a rate).
+fn read_schedule(
+    r: &mut Reader,
+    root: &Tab,
+    loaded: bool,
+    fractures: bool,
+) -> R<Option<LoadingDef>> {
+    match (root.get("loading"), loaded) {
+        (Some(v), true) => {
+            let t = r.table(v, "loading")?;
+            Ok(Some(read_loading(r, &t, fractures)?))
+        }
+        (Some(v), false) => Err(r.err(
+            r.line(v.span()),
+            "loading",
+            Problem::OutOfRange {
+                value: "a [loading] table".into(),
+                allowed: "[loading] only when a [[boundary]] has a nonzero `rate` \
+                          [m/increment] to drive; remove it for a static scene"
+                    .into(),
+            },
+        )),
+        (None, true) => Err(r.missing(
+            root,
+            "loading",
+            "a [loading] table (scheme, increments): a [[boundary]] has a `rate`",
+        )),
+        (None, false) => Ok(None),
+    }
 }
 
 fn read_lattice(r: &mut Reader, t: &Tab) -> R<LatticeDef> {
@@ -708,6 +714,31 @@ fn read_components(r: &Reader, v: &V, key: &str, d: usize, unit: &str) -> R<Vec<
     Ok(out)
 }
 
+/// `fix`: component names, each at most once.
+fn read_fix(r: &Reader, v: &V, key: &str, d: usize) -> R<Vec<usize>> {
+    let what = format!("an array of component names, from {}", quoted(&AXES[..d]));
+    let DeValue::Array(a) = v.get_ref() else {
+        return Err(r.wrong(v, key, &what));
+    };
+    let mut fix = Vec::new();
+    for (i, x) in a.iter().enumerate() {
+        let key = format!("{key}[{i}]");
+        let c = r.choice(x, &key, &AXES[..d])?;
+        let c = AXES.iter().position(|a| *a == c).unwrap_or(0);
+        if fix.contains(&c) {
+            return Err(r.err(
+                r.line(x.span()),
+                &key,
+                Problem::Conflict {
+                    detail: format!("component `{}` is listed twice", AXES[c]),
+                },
+            ));
+        }
+        fix.push(c);
+    }
+    Ok(fix)
+}
+
 fn read_boundary(r: &mut Reader, t: &Tab, d: usize) -> R<BoundaryDef> {
     r.keys(
         t,
@@ -724,28 +755,10 @@ fn read_boundary(r: &mut Reader, t: &Tab, d: usize) -> R<BoundaryDef> {
         .get("select")
         .ok_or_else(|| r.missing(t, "select", SELECTIONS))?;
     let select = read_select(r, sv, &t.key("select"), d)?;
-    let mut fix = Vec::new();
-    if let Some(v) = t.get("fix") {
-        let what = format!("an array of component names, from {}", quoted(&AXES[..d]));
-        let DeValue::Array(a) = v.get_ref() else {
-            return Err(r.wrong(v, &t.key("fix"), &what));
-        };
-        for (i, x) in a.iter().enumerate() {
-            let key = format!("{}[{i}]", t.key("fix"));
-            let c = r.choice(x, &key, &AXES[..d])?;
-            let c = AXES.iter().position(|a| *a == c).unwrap_or(0);
-            if fix.contains(&c) {
-                return Err(r.err(
-                    r.line(x.span()),
-                    &key,
-                    Problem::Conflict {
-                        detail: format!("component `{}` is listed twice", AXES[c]),
-                    },
-                ));
-            }
-            fix.push(c);
-        }
-    }
+    let fix = match t.get("fix") {
+        Some(v) => read_fix(r, v, &t.key("fix"), d)?,
+        None => Vec::new(),
+    };
     let disp = match t.get("displacement") {
         Some(v) => read_components(r, v, &t.key("displacement"), d, "m")?,
         None => Vec::new(),

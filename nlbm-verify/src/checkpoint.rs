@@ -7,6 +7,39 @@ use nlbm_core::failure::BrokenBond;
 use nlbm_core::solver::adr::AdrState;
 use nlbm_core::solver::loading::{Breakage, Checkpoint, HistoryRow, LoadingReport, Snapshot, Stop};
 
+/// Why a checkpoint file cannot be read.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CheckpointError {
+    /// Shorter than its contents say.
+    #[error("the checkpoint file is truncated")]
+    Truncated,
+    /// A count that does not fit this machine's `usize`.
+    #[error("{0}")]
+    Count(#[from] std::num::TryFromIntError),
+    /// Written by another version of the format.
+    #[error(
+        "a checkpoint of format {found} written by another nlbm version (this one reads \
+         {reads}): start the run again"
+    )]
+    Version {
+        /// The file's format version.
+        found: String,
+        /// The version this build reads.
+        reads: String,
+    },
+    /// Not a checkpoint at all.
+    #[error("not an nlbm checkpoint (signature NLBMCK02)")]
+    Signature,
+    /// A checkpoint of another dimension.
+    #[error("a {found}D checkpoint for a {wanted}D scene")]
+    Dimension {
+        /// The checkpoint's dimension.
+        found: usize,
+        /// The scene's.
+        wanted: usize,
+    },
+}
+
 /// File signature and format version (02: with the snapshots).
 const MAGIC: &[u8; 8] = b"NLBMCK02";
 
@@ -30,27 +63,27 @@ impl W {
 struct Rd<'a>(&'a [u8]);
 
 impl Rd<'_> {
-    fn u(&mut self) -> Result<usize, String> {
+    fn u(&mut self) -> Result<usize, CheckpointError> {
         if self.0.len() < 8 {
-            return Err("the checkpoint file is truncated".into());
+            return Err(CheckpointError::Truncated);
         }
         let (a, b) = self.0.split_at(8);
         self.0 = b;
         let mut x = [0u8; 8];
         x.copy_from_slice(a);
-        usize::try_from(u64::from_le_bytes(x)).map_err(|e| e.to_string())
+        Ok(usize::try_from(u64::from_le_bytes(x))?)
     }
-    fn f(&mut self) -> Result<f64, String> {
+    fn f(&mut self) -> Result<f64, CheckpointError> {
         Ok(f64::from_bits(self.u()? as u64))
     }
-    fn len(&mut self, per: usize) -> Result<usize, String> {
+    fn len(&mut self, per: usize) -> Result<usize, CheckpointError> {
         let n = self.u()?;
         if n.saturating_mul(per.max(1)).saturating_mul(8) > self.0.len() {
-            return Err("the checkpoint file is truncated".into());
+            return Err(CheckpointError::Truncated);
         }
         Ok(n)
     }
-    fn vecs<const D: usize>(&mut self) -> Result<Vec<[f64; D]>, String> {
+    fn vecs<const D: usize>(&mut self) -> Result<Vec<[f64; D]>, CheckpointError> {
         let n = self.len(D)?;
         (0..n)
             .map(|_| {
@@ -134,94 +167,33 @@ pub fn encode<const D: usize>(c: &Checkpoint<D>) -> Vec<u8> {
 ///
 /// # Errors
 /// A wrong signature, dimension or a truncated file.
-pub fn decode<const D: usize>(bytes: &[u8]) -> Result<Checkpoint<D>, String> {
+pub fn decode<const D: usize>(bytes: &[u8]) -> Result<Checkpoint<D>, CheckpointError> {
     if bytes.len() >= 8 && bytes[..6] == MAGIC[..6] && &bytes[..8] != MAGIC {
-        return Err(format!(
-            "a checkpoint of format {} written by another nlbm version (this one reads {}): \
-             start the run again",
-            String::from_utf8_lossy(&bytes[6..8]),
-            String::from_utf8_lossy(&MAGIC[6..8])
-        ));
+        return Err(CheckpointError::Version {
+            found: String::from_utf8_lossy(&bytes[6..8]).to_string(),
+            reads: String::from_utf8_lossy(&MAGIC[6..8]).to_string(),
+        });
     }
     if bytes.len() < 8 || &bytes[..8] != MAGIC {
-        return Err("not an nlbm checkpoint (signature NLBMCK02)".into());
+        return Err(CheckpointError::Signature);
     }
     let mut r = Rd(&bytes[8..]);
     let d = r.u()?;
     if d != D {
-        return Err(format!("a {d}D checkpoint for a {D}D scene"));
+        return Err(CheckpointError::Dimension {
+            found: d,
+            wanted: D,
+        });
     }
+    // in the order `encode` wrote them
     let increment = r.u()?;
     let peak_norm = r.f()?;
-    let increments = r.u()?;
-    let steps = r.u()?;
-    let peak_reaction = r.f()?;
-    let dissipated_energy = r.f()?;
-    let nh = r.len(8)?;
-    let mut history = Vec::with_capacity(nh);
-    for _ in 0..nh {
-        history.push(HistoryRow {
-            increment: r.u()?,
-            steps: r.u()?,
-            displacement: r.f()?,
-            reaction: r.f()?,
-            broken: r.u()?,
-            stored_energy: r.f()?,
-            dissipated_energy: r.f()?,
-            residual: r.f()?,
-        });
-    }
-    let nb = r.len(6)?;
-    let mut breakages = Vec::with_capacity(nb);
-    for _ in 0..nb {
-        breakages.push(Breakage {
-            increment: r.u()?,
-            bond: BrokenBond {
-                particle: r.u()?,
-                bond: r.u()?,
-                partner: r.u()?,
-                energy: r.f()?,
-                stretch: r.f()?,
-            },
-        });
-    }
-    let nsn = r.len(1)?;
-    let mut snapshots = Vec::with_capacity(nsn);
-    for _ in 0..nsn {
-        let increment = r.u()?;
-        let displacement = r.vecs::<D>()?;
-        let nd = r.len(1)?;
-        let damage = (0..nd).map(|_| r.f()).collect::<Result<Vec<_>, _>>()?;
-        snapshots.push(Snapshot {
-            increment,
-            displacement,
-            damage,
-        });
-    }
-    let nl = r.len(1)?;
-    let lambda = (0..nl).map(|_| r.f()).collect::<Result<Vec<_>, _>>()?;
-    let f_old = r.vecs::<D>()?;
-    let step = r.u()?;
-    let reference = r.f()?;
-    let damping = r.f()?;
-    let log_seen = r.u()?;
-    let na = r.len(1)?;
-    let affected = (0..na).map(|_| r.u()).collect::<Result<Vec<_>, _>>()?;
-    let pending = r.u()? != 0;
+    let report = r.report::<D>()?;
+    let adr = r.adr::<D>()?;
     let u = r.vecs::<D>()?;
     let v = r.vecs::<D>()?;
     let force = r.vecs::<D>()?;
-    let ns = r.len(D * D)?;
-    let mut strain = Vec::with_capacity(ns);
-    for _ in 0..ns {
-        let mut t = [[0.0; D]; D];
-        for row in &mut t {
-            for x in row.iter_mut() {
-                *x = r.f()?;
-            }
-        }
-        strain.push(t);
-    }
+    let strain = r.strains::<D>()?;
     let nk = r.len(2)?;
     let mut broken = Vec::with_capacity(nk);
     for _ in 0..nk {
@@ -231,7 +203,66 @@ pub fn decode<const D: usize>(bytes: &[u8]) -> Result<Checkpoint<D>, String> {
     Ok(Checkpoint {
         increment,
         peak_norm,
-        report: LoadingReport {
+        report,
+        adr,
+        u,
+        v,
+        strain,
+        force,
+        broken,
+        in_progress,
+    })
+}
+
+impl Rd<'_> {
+    /// The loading report so far: counts, history, breakages, snapshots.
+    fn report<const D: usize>(&mut self) -> Result<LoadingReport<D>, CheckpointError> {
+        let increments = self.u()?;
+        let steps = self.u()?;
+        let peak_reaction = self.f()?;
+        let dissipated_energy = self.f()?;
+        let nh = self.len(8)?;
+        let mut history = Vec::with_capacity(nh);
+        for _ in 0..nh {
+            history.push(HistoryRow {
+                increment: self.u()?,
+                steps: self.u()?,
+                displacement: self.f()?,
+                reaction: self.f()?,
+                broken: self.u()?,
+                stored_energy: self.f()?,
+                dissipated_energy: self.f()?,
+                residual: self.f()?,
+            });
+        }
+        let nb = self.len(6)?;
+        let mut breakages = Vec::with_capacity(nb);
+        for _ in 0..nb {
+            breakages.push(Breakage {
+                increment: self.u()?,
+                bond: BrokenBond {
+                    particle: self.u()?,
+                    bond: self.u()?,
+                    partner: self.u()?,
+                    energy: self.f()?,
+                    stretch: self.f()?,
+                },
+            });
+        }
+        let nsn = self.len(1)?;
+        let mut snapshots = Vec::with_capacity(nsn);
+        for _ in 0..nsn {
+            let increment = self.u()?;
+            let displacement = self.vecs::<D>()?;
+            let nd = self.len(1)?;
+            let damage = (0..nd).map(|_| self.f()).collect::<Result<Vec<_>, _>>()?;
+            snapshots.push(Snapshot {
+                increment,
+                displacement,
+                damage,
+            });
+        }
+        Ok(LoadingReport {
             stop: Stop::Completed,
             increments,
             steps,
@@ -240,8 +271,22 @@ pub fn decode<const D: usize>(bytes: &[u8]) -> Result<Checkpoint<D>, String> {
             history,
             snapshots,
             breakages,
-        },
-        adr: AdrState {
+        })
+    }
+
+    /// The relaxation stepper's state.
+    fn adr<const D: usize>(&mut self) -> Result<AdrState<D>, CheckpointError> {
+        let nl = self.len(1)?;
+        let lambda = (0..nl).map(|_| self.f()).collect::<Result<Vec<_>, _>>()?;
+        let f_old = self.vecs::<D>()?;
+        let step = self.u()?;
+        let reference = self.f()?;
+        let damping = self.f()?;
+        let log_seen = self.u()?;
+        let na = self.len(1)?;
+        let affected = (0..na).map(|_| self.u()).collect::<Result<Vec<_>, _>>()?;
+        let pending = self.u()? != 0;
+        Ok(AdrState {
             lambda,
             f_old,
             step,
@@ -250,12 +295,22 @@ pub fn decode<const D: usize>(bytes: &[u8]) -> Result<Checkpoint<D>, String> {
             log_seen,
             affected,
             pending,
-        },
-        u,
-        v,
-        strain,
-        force,
-        broken,
-        in_progress,
-    })
+        })
+    }
+
+    /// A list of `D x D` tensors.
+    fn strains<const D: usize>(&mut self) -> Result<Vec<[[f64; D]; D]>, CheckpointError> {
+        let ns = self.len(D * D)?;
+        let mut strain = Vec::with_capacity(ns);
+        for _ in 0..ns {
+            let mut t = [[0.0; D]; D];
+            for row in &mut t {
+                for x in row.iter_mut() {
+                    *x = self.f()?;
+                }
+            }
+            strain.push(t);
+        }
+        Ok(strain)
+    }
 }

@@ -16,7 +16,7 @@ pub struct Tolerance {
 
 impl Tolerance {
     /// An absolute band only.
-    pub fn abs(abs_floor: f64) -> Self {
+    pub const fn abs(abs_floor: f64) -> Self {
         Self {
             abs_floor,
             rel: 0.0,
@@ -24,7 +24,7 @@ impl Tolerance {
     }
 
     /// A relative band only.
-    pub fn rel(rel: f64) -> Self {
+    pub const fn rel(rel: f64) -> Self {
         Self {
             abs_floor: 0.0,
             rel,
@@ -125,6 +125,12 @@ impl Check {
         }
     }
 
+    /// The check with its source named by the run (a reference file).
+    pub fn sourced(mut self, source: &str) -> Self {
+        self.source = source.into();
+        self
+    }
+
     /// A check that could not be made: always failed.
     pub fn failed(quantity: &str, unit: &str, source: &str, reason: &str, failure: String) -> Self {
         Self {
@@ -139,6 +145,89 @@ impl Check {
             passed: false,
             failure: Some(failure),
         }
+    }
+}
+
+/// How a [`Gate`] judges its measurement.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Bound {
+    /// Within `tol` of the reference `of` (`None`: a reference the run
+    /// gives, such as the input Poisson's ratio).
+    Near {
+        /// The reference, when the table fixes it.
+        of: Option<f64>,
+        /// The band.
+        tol: Tolerance,
+    },
+    /// Strictly below this value.
+    Below(f64),
+}
+
+/// A gate of a verification case, a row of the table at the top of each
+/// case file: what is measured, in what unit, against which reference,
+/// how close it must come and why. [`Gate::check`] turns a measurement
+/// into the [`Check`] the report shows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gate {
+    /// What is measured; `{}` stands for the run it is measured on (a
+    /// lattice, an input value), given to [`Gate::check`].
+    pub quantity: &'static str,
+    /// Its unit.
+    pub unit: &'static str,
+    /// Where the reference comes from (a run may name its file instead:
+    /// [`Check::sourced`]).
+    pub source: &'static str,
+    /// How it is judged.
+    pub bound: Bound,
+    /// Why the tolerance is what it is.
+    pub reason: &'static str,
+}
+
+impl Gate {
+    /// The quantity on `run` (`run` in place of `{}`).
+    pub fn quantity(&self, run: &str) -> String {
+        self.quantity.replacen("{}", run, 1)
+    }
+
+    /// `measured` on `run` against the table's reference or bound (a gate
+    /// whose reference the run gives fails here: use
+    /// [`Gate::check_against`]).
+    pub fn check(&self, run: &str, measured: f64) -> Check {
+        match self.bound {
+            Bound::Near { of, .. } => self.check_against(run, measured, of.unwrap_or(f64::NAN)),
+            Bound::Below(_) => self.check_against(run, measured, f64::NAN),
+        }
+    }
+
+    /// `measured` on `run` against `reference` (a [`Bound::Below`] gate
+    /// keeps its bound).
+    pub fn check_against(&self, run: &str, measured: f64, reference: f64) -> Check {
+        let q = self.quantity(run);
+        match self.bound {
+            Bound::Near { tol, .. } => Check::near(
+                &q,
+                self.unit,
+                measured,
+                reference,
+                self.source,
+                tol,
+                self.reason,
+            ),
+            Bound::Below(bound) => {
+                Check::below(&q, self.unit, measured, bound, self.source, self.reason)
+            }
+        }
+    }
+
+    /// The check on `run` could not be made: the run behind it failed.
+    pub fn failed(&self, run: &str, failure: String) -> Check {
+        Check::failed(
+            &self.quantity(run),
+            self.unit,
+            self.source,
+            self.reason,
+            failure,
+        )
     }
 }
 

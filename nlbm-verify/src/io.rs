@@ -1,6 +1,7 @@
 //! Files written whole or not at all: every output goes to a temporary file
 //! in the same directory and is renamed into place.
 
+use crate::error::Error;
 use std::io::Write;
 use std::path::Path;
 
@@ -8,19 +9,19 @@ use std::path::Path;
 ///
 /// # Errors
 /// Any I/O error, with the path in the message.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     let dir = path.parent().unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().to_string())
         .unwrap_or_default();
     let tmp = dir.join(format!(".{name}.partial"));
-    let mut f = std::fs::File::create(&tmp).map_err(|e| format!("{}: {e}", tmp.display()))?;
+    let mut f = std::fs::File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
     f.write_all(bytes)
         .and_then(|_| f.sync_all())
-        .map_err(|e| format!("{}: {e}", tmp.display()))?;
-    std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
+        .map_err(|e| Error::io(&tmp, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
 }
 
 /// A table of named numeric columns, written as CSV.
@@ -77,20 +78,24 @@ impl Table {
     ///
     /// # Errors
     /// Unreadable file or a non-numeric field, with the path and line.
-    pub fn read(path: &Path) -> Result<Self, String> {
+    pub fn read(path: &Path) -> Result<Self, Error> {
+        let csv = |source| Error::Csv {
+            path: path.display().to_string(),
+            source,
+        };
         let mut rdr = csv::ReaderBuilder::new()
             .comment(Some(b'#'))
             .from_path(path)
-            .map_err(|e| format!("{}: {e}", path.display()))?;
+            .map_err(csv)?;
         let columns: Vec<String> = rdr
             .headers()
-            .map_err(|e| format!("{}: {e}", path.display()))?
+            .map_err(csv)?
             .iter()
             .map(|h| h.trim().to_string())
             .collect();
         let mut rows = Vec::new();
         for (line, rec) in rdr.records().enumerate() {
-            let rec = rec.map_err(|e| format!("{}: {e}", path.display()))?;
+            let rec = rec.map_err(csv)?;
             let row = rec
                 .iter()
                 .map(|f| {
@@ -98,12 +103,15 @@ impl Table {
                     if f.is_empty() {
                         Ok(f64::NAN)
                     } else {
-                        f.parse::<f64>().map_err(|e| {
-                            format!("{} line {}: `{f}`: {e}", path.display(), line + 2)
+                        f.parse::<f64>().map_err(|source| Error::NotANumber {
+                            path: path.display().to_string(),
+                            line: line + 2,
+                            field: f.to_string(),
+                            source,
                         })
                     }
                 })
-                .collect::<Result<Vec<f64>, String>>()?;
+                .collect::<Result<Vec<f64>, Error>>()?;
             rows.push(row);
         }
         let name = path
@@ -121,13 +129,16 @@ impl Table {
     ///
     /// # Errors
     /// When the column does not exist.
-    pub fn column(&self, name: &str) -> Result<Vec<f64>, String> {
-        let k = self.columns.iter().position(|c| c == name).ok_or_else(|| {
-            format!(
-                "table {} has no column `{name}` ({:?})",
-                self.name, self.columns
-            )
-        })?;
+    pub fn column(&self, name: &str) -> Result<Vec<f64>, Error> {
+        let k = self
+            .columns
+            .iter()
+            .position(|c| c == name)
+            .ok_or_else(|| Error::NoColumn {
+                table: self.name.clone(),
+                column: name.to_string(),
+                columns: self.columns.clone(),
+            })?;
         Ok(self.rows.iter().map(|r| r[k]).collect())
     }
 }

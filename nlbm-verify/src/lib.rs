@@ -5,7 +5,8 @@
 //! run's CSV tables and VTK files, and renders `report.md` with PNG figures
 //! from those files alone.
 //!
-//! - [`compare`]: tolerances and checks (one meaning everywhere).
+//! - [`compare`]: tolerances, gates and checks (one meaning everywhere).
+//! - [`error`]: what can go wrong, typed.
 //! - [`crack_trace`]: crack paths traced from a damage field in any direction.
 //! - [`reference`]: reference data with provenance from `reference-data/`.
 //! - [`sample`]: lattice fields evaluated at arbitrary points.
@@ -20,6 +21,7 @@ pub mod cases;
 pub mod checkpoint;
 pub mod compare;
 pub mod crack_trace;
+pub mod error;
 pub mod io;
 pub mod plot;
 pub mod reference;

@@ -20,9 +20,10 @@ use clap::{Parser, Subcommand};
 use nlbm_cases::Fidelity;
 use nlbm_core::material::Section;
 use nlbm_core::stability::{check_poisson_ratio, BlochParams, Policy, TangentialForm, Verdict};
+use nlbm_verify::error::Error;
 use nlbm_verify::report::render;
 use nlbm_verify::run::{verify, Progress, VerifyOptions};
-use nlbm_verify::stability as stab;
+use nlbm_verify::stability::{self as stab, UsageError};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -315,7 +316,7 @@ fn scene_command(
             );
             ExitCode::from(130)
         }
-        Err(e @ sc::RunError::Usage(_)) => fail(&e),
+        Err(e) if e.is_usage() => fail(&e),
         Err(e) => {
             eprintln!("nlbm {cmd}: {e}");
             ExitCode::from(1)
@@ -331,7 +332,7 @@ fn stability_command(
     forms: &[String],
     sweep: Option<&str>,
     out: Option<PathBuf>,
-) -> Result<ExitCode, String> {
+) -> Result<ExitCode, Error> {
     let section = stab::section(dim, plane)?;
     let mut fs = forms
         .iter()
@@ -339,82 +340,113 @@ fn stability_command(
         .collect::<Result<Vec<_>, _>>()?;
     let params = BlochParams::default();
     match (nu, sweep) {
-        (Some(_), Some(_)) => Err("give either --nu V or --sweep FROM:TO:STEP, not both".into()),
-        (None, None) => Err("give --nu V (one point) or --sweep FROM:TO:STEP --out DIR".into()),
+        (Some(_), Some(_)) => {
+            Err(UsageError::Options("give either --nu V or --sweep FROM:TO:STEP, not both").into())
+        }
+        (None, None) => Err(UsageError::Options(
+            "give --nu V (one point) or --sweep FROM:TO:STEP --out DIR",
+        )
+        .into()),
         (None, Some(spec)) => {
             let nus = stab::sweep_values(spec)?;
-            let out = out.ok_or("--sweep needs --out DIR for the table and the plot")?;
+            let out = out.ok_or(UsageError::Options(
+                "--sweep needs --out DIR for the table and the plot",
+            ))?;
             if fs.is_empty() {
                 fs = TangentialForm::ALL.to_vec();
             }
-            // every value is checked before any is analysed
-            for &f in &fs {
-                for &v in &nus {
-                    check(section, f, v)?;
-                }
-            }
-            let (files, points) = stab::write_sweep(section, &fs, &nus, &out, &params)?;
-            for p in &points {
-                println!(
-                    "{:<12} nu = {:>8.4}  min ratio = {:>11.4e}  {}",
-                    p.form.name(),
-                    p.nu,
-                    p.min_ratio,
-                    p.verdict.to_string().to_uppercase()
-                );
-            }
-            for f in files {
-                println!("wrote {}", out.join(f).display());
-            }
-            Ok(ExitCode::SUCCESS)
+            sweep_command(section, &fs, &nus, &out, &params)
         }
         (Some(v), None) => {
             if out.is_some() {
-                return Err("--out goes with --sweep only".into());
+                return Err(UsageError::Options("--out goes with --sweep only").into());
             }
             if fs.is_empty() {
                 fs = vec![TangentialForm::Paper];
             }
-            for &f in &fs {
-                check(section, f, v)?;
-            }
-            let mut stable = true;
-            for &f in &fs {
-                let p = stab::analyse(section, f, v, &params).map_err(|e| e.to_string())?;
-                let q: Vec<String> = p.q_over_pi.iter().map(|x| format!("{x:.3}")).collect();
-                println!(
-                    "{}D {}, {} form, nu = {v}: min lambda_min(K(q)) / (E |q a|^2) = {:.6e} at \
-                     q a = ({}) pi: {}",
-                    dim,
-                    section.name(),
-                    f.name(),
-                    p.min_ratio,
-                    q.join(", "),
-                    match p.verdict {
-                        Verdict::Stable => "STABLE",
-                        Verdict::Marginal => "UNSTABLE (marginal: a zero-energy mechanism)",
-                        Verdict::Unstable => "UNSTABLE",
-                    }
-                );
-                for w in &p.assessment.warnings {
-                    println!("  warning: {w}");
-                }
-                stable &= p.verdict == Verdict::Stable;
-            }
-            Ok(if stable {
-                ExitCode::SUCCESS
-            } else {
-                ExitCode::from(1)
-            })
+            point_command(dim, section, &fs, v, &params)
         }
     }
 }
 
+/// `nlbm stability --sweep`: every value checked before any is analysed,
+/// then the table and the plot per form.
+fn sweep_command(
+    section: Section,
+    fs: &[TangentialForm],
+    nus: &[f64],
+    out: &std::path::Path,
+    params: &BlochParams,
+) -> Result<ExitCode, Error> {
+    for &f in fs {
+        for &v in nus {
+            check(section, f, v)?;
+        }
+    }
+    let (files, points) = stab::write_sweep(section, fs, nus, out, params)?;
+    for p in &points {
+        println!(
+            "{:<12} nu = {:>8.4}  min ratio = {:>11.4e}  {}",
+            p.form.name(),
+            p.nu,
+            p.min_ratio,
+            p.verdict.to_string().to_uppercase()
+        );
+    }
+    for f in files {
+        println!("wrote {}", out.join(f).display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `nlbm stability --nu V`: one point per form; exit 1 when one is
+/// unstable.
+fn point_command(
+    dim: usize,
+    section: Section,
+    fs: &[TangentialForm],
+    v: f64,
+    params: &BlochParams,
+) -> Result<ExitCode, Error> {
+    for &f in fs {
+        check(section, f, v)?;
+    }
+    let mut stable = true;
+    for &f in fs {
+        let p = stab::analyse(section, f, v, params)?;
+        let q: Vec<String> = p.q_over_pi.iter().map(|x| format!("{x:.3}")).collect();
+        println!(
+            "{}D {}, {} form, nu = {v}: min lambda_min(K(q)) / (E |q a|^2) = {:.6e} at \
+             q a = ({}) pi: {}",
+            dim,
+            section.name(),
+            f.name(),
+            p.min_ratio,
+            q.join(", "),
+            match p.verdict {
+                Verdict::Stable => "STABLE",
+                Verdict::Marginal => "UNSTABLE (marginal: a zero-energy mechanism)",
+                Verdict::Unstable => "UNSTABLE",
+            }
+        );
+        for w in &p.assessment.warnings {
+            println!("  warning: {w}");
+        }
+        stable &= p.verdict == Verdict::Stable;
+    }
+    Ok(if stable {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
 /// The calibration's range, as a usage error naming `--nu`.
-fn check(section: Section, f: TangentialForm, v: f64) -> Result<(), String> {
+fn check(section: Section, f: TangentialForm, v: f64) -> Result<(), UsageError> {
     let r = match section {
         Section::Solid => check_poisson_ratio::<3>(section, f, v, Policy::Warn),
         _ => check_poisson_ratio::<2>(section, f, v, Policy::Warn),
     };
-    r.map(|_| ()).map_err(|e| format!("--nu {v}: {e}"))
+    r.map(|_| ())
+        .map_err(|source| UsageError::Nu { nu: v, source })
 }

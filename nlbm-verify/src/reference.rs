@@ -2,6 +2,7 @@
 //! a `.meta.toml` beside it. Tests and the harness read the committed CSVs;
 //! no FEM code is needed to run them.
 
+use crate::error::Error;
 use crate::io::Table;
 use std::path::PathBuf;
 
@@ -31,7 +32,7 @@ pub struct PointField {
 /// # Errors
 /// A message naming the file when it is missing, lacks a column or has a
 /// non-numeric or missing value.
-pub fn point_field(rel: &str) -> Result<PointField, String> {
+pub fn point_field(rel: &str) -> Result<PointField, Error> {
     let path = root().join(rel);
     let t = Table::read(&path)?;
     let col = |n: &str| t.column(n);
@@ -43,11 +44,10 @@ pub fn point_field(rel: &str) -> Result<PointField, String> {
         let p = [x[i], y[i], z[i]];
         let v = [ux[i], uy[i], uz[i]];
         if p.iter().chain(v.iter()).any(|c| !c.is_finite()) {
-            return Err(format!(
-                "{}: missing or non-finite value in row {}",
-                path.display(),
-                i + 2
-            ));
+            return Err(Error::MissingValue {
+                path: path.display().to_string(),
+                row: i + 2,
+            });
         }
         points.push(p);
         u.push(v);

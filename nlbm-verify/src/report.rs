@@ -3,9 +3,10 @@
 //! finished run (`nlbm render DIR`).
 
 use crate::compare::{Check, Judgement};
+use crate::error::Error;
 use crate::io::write_atomic;
 use crate::plot::draw;
-use crate::results::Results;
+use crate::results::{CaseResult, Results};
 use std::fmt::Write;
 use std::path::Path;
 
@@ -40,10 +41,23 @@ pub const ANALYSIS_FILE: &str = "analysis.md";
 ///
 /// # Errors
 /// A missing or malformed results file, table or figure.
-pub fn render(dir: &Path) -> Result<(), String> {
+pub fn render(dir: &Path) -> Result<(), Error> {
     let path = dir.join("results.json");
-    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let r: Results = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+    let r: Results = serde_json::from_str(&text).map_err(|source| Error::Json {
+        path: path.display().to_string(),
+        source,
+    })?;
+    let mut md = head(&r);
+    for c in &r.cases {
+        case_section(&mut md, c, dir)?;
+    }
+    write_atomic(&dir.join("report.md"), md.as_bytes())
+}
+
+/// The report's title, stamp, how to reproduce and read it, and its failed
+/// checks.
+fn head(r: &Results) -> String {
     let mut md = String::new();
     let verdict = if r.passed {
         "all gates pass"
@@ -75,101 +89,117 @@ pub fn render(dir: &Path) -> Result<(), String> {
     if !failures.is_empty() {
         let _ = writeln!(md, "Failed checks: {}.\n", failures.join("; "));
     }
-    for c in &r.cases {
-        let _ = writeln!(md, "## {} (`{}`)\n", c.title, c.name);
+    md
+}
+
+/// One case: its stamp, choices, checks, runs, figures (drawn into
+/// `dir`), notes, hand-written analysis and VTK files.
+fn case_section(md: &mut String, c: &CaseResult, dir: &Path) -> Result<(), Error> {
+    let _ = writeln!(md, "## {} (`{}`)\n", c.title, c.name);
+    let _ = writeln!(
+        md,
+        "{} · case wall time {:.1} s · commit `{}`{}\n",
+        c.paper,
+        c.wall_seconds,
+        c.commit,
+        if c.machine.is_empty() {
+            String::new()
+        } else {
+            format!(" · {}", c.machine)
+        }
+    );
+    if !c.choices.is_empty() {
+        let _ = writeln!(md, "### Choices where the paper is silent\n");
+        let _ = writeln!(md, "| what | value | why |\n|---|---|---|");
+        for ch in &c.choices {
+            let _ = writeln!(md, "| {} | {} | {} |", ch.name, ch.value, ch.why);
+        }
+        md.push('\n');
+    }
+    checks_table(md, c);
+    runs_table(md, c);
+    for f in &c.figures {
+        draw(f, dir).map_err(|e| Error::Figure {
+            file: f.file().to_string(),
+            message: e.to_string(),
+        })?;
+        let _ = writeln!(md, "![{}]({})\n\n*{}*\n", f.title(), f.file(), f.title());
+    }
+    if !c.notes.is_empty() {
+        let _ = writeln!(md, "### Notes\n");
+        for n in &c.notes {
+            let _ = writeln!(md, "- {n}");
+        }
+        md.push('\n');
+    }
+    // a hand-written analysis committed beside the case's tables (what
+    // a controlled probe outside the harness measured, with its
+    // commands): kept across re-runs and re-renders, which rewrite
+    // everything else here
+    let analysis = dir.join(&c.name).join(ANALYSIS_FILE);
+    if analysis.is_file() {
+        let text = std::fs::read_to_string(&analysis).map_err(|e| Error::io(&analysis, e))?;
+        let _ = writeln!(md, "{}\n", text.trim_end());
+    }
+    if !c.vtk.is_empty() {
         let _ = writeln!(
             md,
-            "{} · case wall time {:.1} s · commit `{}`{}\n",
-            c.paper,
-            c.wall_seconds,
-            c.commit,
-            if c.machine.is_empty() {
-                String::new()
-            } else {
-                format!(" · {}", c.machine)
-            }
+            "VTK: {}\n",
+            c.vtk
+                .iter()
+                .map(|v| format!("`{v}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
         );
-        if !c.choices.is_empty() {
-            let _ = writeln!(md, "### Choices where the paper is silent\n");
-            let _ = writeln!(md, "| what | value | why |\n|---|---|---|");
-            for ch in &c.choices {
-                let _ = writeln!(md, "| {} | {} | {} |", ch.name, ch.value, ch.why);
-            }
-            md.push('\n');
-        }
-        let _ = writeln!(md, "### Checks\n");
-        let _ = writeln!(md, "| quantity | measured | reference | tolerance | verdict | reference source | why this tolerance |\n|---|---|---|---|---|---|---|");
-        for k in &c.checks {
-            let verdict = match (&k.failure, k.passed) {
-                (Some(f), _) => format!("FAIL: {f}"),
-                (None, true) => "pass".into(),
-                (None, false) => "**FAIL**".into(),
-            };
-            let _ = writeln!(
-                md,
-                "| {} [{}] | {} | {} | {} | {} | {} | {} |",
-                k.quantity,
-                k.unit,
-                num(k.measured),
-                num(k.reference),
-                tolerance(k),
-                verdict,
-                k.source,
-                k.reason
-            );
-        }
-        md.push('\n');
-        let _ = writeln!(md, "### Runs\n");
-        let _ = writeln!(md, "| run | particles | bonds | spacing [m] | steps | residual | wall [s] | status |\n|---|---|---|---|---|---|---|---|");
-        for run in &c.runs {
-            let _ = writeln!(
-                md,
-                "| {} | {} | {} | {} | {} | {} | {:.2} | {} |",
-                run.label,
-                run.particles,
-                run.bonds,
-                num(Some(run.spacing_m)),
-                run.iterations,
-                num(run.residual),
-                run.wall_seconds,
-                run.status
-            );
-        }
-        md.push('\n');
-        for f in &c.figures {
-            draw(f, dir).map_err(|e| format!("figure {}: {e}", f.file()))?;
-            let _ = writeln!(md, "![{}]({})\n\n*{}*\n", f.title(), f.file(), f.title());
-        }
-        if !c.notes.is_empty() {
-            let _ = writeln!(md, "### Notes\n");
-            for n in &c.notes {
-                let _ = writeln!(md, "- {n}");
-            }
-            md.push('\n');
-        }
-        // a hand-written analysis committed beside the case's tables (what
-        // a controlled probe outside the harness measured, with its
-        // commands): kept across re-runs and re-renders, which rewrite
-        // everything else here
-        let analysis = dir.join(&c.name).join(ANALYSIS_FILE);
-        if analysis.is_file() {
-            let text = std::fs::read_to_string(&analysis)
-                .map_err(|e| format!("{}: {e}", analysis.display()))?;
-            let _ = writeln!(md, "{}\n", text.trim_end());
-        }
-        if !c.vtk.is_empty() {
-            let _ = writeln!(
-                md,
-                "VTK: {}\n",
-                c.vtk
-                    .iter()
-                    .map(|v| format!("`{v}`"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            );
-        }
     }
-    write_atomic(&dir.join("report.md"), md.as_bytes())
+    Ok(())
+}
+
+/// The case's checks: measured against reference, tolerance, verdict.
+fn checks_table(md: &mut String, c: &CaseResult) {
+    let _ = writeln!(md, "### Checks\n");
+    let _ = writeln!(md, "| quantity | measured | reference | tolerance | verdict | reference source | why this tolerance |\n|---|---|---|---|---|---|---|");
+    for k in &c.checks {
+        let verdict = match (&k.failure, k.passed) {
+            (Some(f), _) => format!("FAIL: {f}"),
+            (None, true) => "pass".into(),
+            (None, false) => "**FAIL**".into(),
+        };
+        let _ = writeln!(
+            md,
+            "| {} [{}] | {} | {} | {} | {} | {} | {} |",
+            k.quantity,
+            k.unit,
+            num(k.measured),
+            num(k.reference),
+            tolerance(k),
+            verdict,
+            k.source,
+            k.reason
+        );
+    }
+    md.push('\n');
+}
+
+/// The case's solver runs with their wall time.
+fn runs_table(md: &mut String, c: &CaseResult) {
+    let _ = writeln!(md, "### Runs\n");
+    let _ = writeln!(md, "| run | particles | bonds | spacing [m] | steps | residual | wall [s] | status |\n|---|---|---|---|---|---|---|---|");
+    for run in &c.runs {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {:.2} | {} |",
+            run.label,
+            run.particles,
+            run.bonds,
+            num(Some(run.spacing_m)),
+            run.iterations,
+            num(run.residual),
+            run.wall_seconds,
+            run.status
+        );
+    }
+    md.push('\n');
 }
 
 #[cfg(test)]

@@ -3,6 +3,7 @@
 
 use crate::cases;
 use crate::compare::Check;
+use crate::error::Error;
 use crate::io::{write_atomic, Table};
 use crate::plot::Figure;
 use crate::results::{commit, machine, CaseResult, Results, RunRecord, SCHEMA_VERSION};
@@ -202,7 +203,7 @@ impl<'a> Context<'a> {
     ///
     /// # Errors
     /// I/O errors.
-    pub fn table(&mut self, t: &Table) -> Result<(), String> {
+    pub fn table(&mut self, t: &Table) -> Result<(), Error> {
         let rel = format!("{}/{}.csv", self.case, t.name);
         // a row of the wrong length would shift every later column under
         // the wrong header: refuse the table rather than write it
@@ -212,12 +213,13 @@ impl<'a> Context<'a> {
             .enumerate()
             .find(|(_, r)| r.len() != t.columns.len())
         {
-            return Err(format!(
-                "{rel}: row {k} holds {} values for {} columns ({}); not written",
-                r.len(),
-                t.columns.len(),
-                t.columns.join(",")
-            ));
+            return Err(Error::RowLength {
+                table: rel,
+                row: k,
+                values: r.len(),
+                columns: t.columns.len(),
+                names: t.columns.join(","),
+            });
         }
         write_atomic(&self.out.join(&rel), t.to_csv().as_bytes())?;
         self.result.tables.push(rel);
@@ -240,7 +242,7 @@ impl<'a> Context<'a> {
         state: &State<D>,
         elastic: &Elastic,
         section: Section,
-    ) -> Result<(), String>
+    ) -> Result<(), Error>
     where
         Dim<D>: Space<D>,
     {
@@ -261,7 +263,7 @@ impl<'a> Context<'a> {
         stem: &str,
         model: &Model<D>,
         report: &loading::LoadingReport<D>,
-    ) -> Result<(), String>
+    ) -> Result<(), Error>
     where
         Dim<D>: Space<D>,
     {
@@ -273,18 +275,19 @@ impl<'a> Context<'a> {
                     .history
                     .iter()
                     .find(|h| h.increment == s.increment)
-                    .ok_or_else(|| {
-                        format!(
-                            "series {stem}: no history row for the snapshot at increment {}",
+                    .ok_or_else(|| Error::Series {
+                        stem: stem.to_string(),
+                        problem: format!(
+                            "no history row for the snapshot at increment {}",
                             s.increment
-                        )
+                        ),
                     })?;
                 Ok(Frame {
                     applied: h.displacement,
                     snapshot: s,
                 })
             })
-            .collect::<Result<Vec<_>, String>>()?;
+            .collect::<Result<Vec<_>, Error>>()?;
         let dir = self.out.join(&self.case);
         write_series(&dir, stem, model, &frames)?;
         self.result.vtk.push(format!("{}/{stem}.pvd", self.case));
@@ -340,15 +343,15 @@ pub struct VerifyOptions {
 /// # Errors
 /// An unknown case name, or an I/O error writing the results. A case whose
 /// run fails is not an error here: its checks fail and say why.
-pub fn verify(opts: &VerifyOptions, progress: &Progress) -> Result<Results, String> {
+pub fn verify(opts: &VerifyOptions, progress: &Progress) -> Result<Results, Error> {
     let all = cases::all();
     for c in &opts.cases {
         if !all.iter().any(|k| k.name() == c) {
             let names: Vec<&str> = all.iter().map(|k| k.name()).collect();
-            return Err(format!(
-                "unknown case `{c}`: expected one of {}",
-                names.join(", ")
-            ));
+            return Err(Error::UnknownCase {
+                name: c.clone(),
+                known: names.join(", "),
+            });
         }
     }
     let t0 = Instant::now();
@@ -372,49 +375,77 @@ pub fn verify(opts: &VerifyOptions, progress: &Progress) -> Result<Results, Stri
                 "-",
                 "-",
                 "an I/O or reference error stops the case",
-                e,
+                e.to_string(),
             ));
         }
         ctx.result.wall_seconds = t.elapsed().as_secs_f64();
         results.push(ctx.result);
     }
     if opts.update {
-        let path = opts.out.join("results.json");
-        if let Ok(text) = std::fs::read_to_string(&path) {
-            let old: Results =
-                serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-            if old.fidelity != opts.fidelity.name() {
-                return Err(format!(
-                    "--update: {} holds a {} run, not {}",
-                    path.display(),
-                    old.fidelity,
-                    opts.fidelity.name()
-                ));
+        results = kept_with(&opts.out, opts.fidelity, results, &all)?;
+    }
+    let wall = if opts.update {
+        results.iter().map(|c| c.wall_seconds).sum()
+    } else {
+        t0.elapsed().as_secs_f64()
+    };
+    let r = stamped(results, opts.fidelity, wall);
+    let path = opts.out.join("results.json");
+    let json = serde_json::to_string_pretty(&r).map_err(|source| Error::Json {
+        path: path.display().to_string(),
+        source,
+    })?;
+    write_atomic(&path, json.as_bytes())?;
+    Ok(r)
+}
+
+/// `--update`: the cases run now, with the other cases of `out`'s
+/// `results.json` (same fidelity) kept, in the registry's order.
+fn kept_with(
+    out: &Path,
+    fidelity: Fidelity,
+    results: Vec<CaseResult>,
+    all: &[Box<dyn cases::VerifyCase>],
+) -> Result<Vec<CaseResult>, Error> {
+    let path = out.join("results.json");
+    let Ok(text) = std::fs::read_to_string(&path) else {
+        return Ok(results);
+    };
+    let old: Results = serde_json::from_str(&text).map_err(|source| Error::Json {
+        path: path.display().to_string(),
+        source,
+    })?;
+    if old.fidelity != fidelity.name() {
+        return Err(Error::UpdateFidelity {
+            path: path.display().to_string(),
+            found: old.fidelity,
+            wanted: fidelity.name().to_string(),
+        });
+    }
+    let mut merged = Vec::new();
+    for case in all {
+        if let Some(c) = results.iter().find(|c| c.name == case.name()) {
+            merged.push(c.clone());
+        } else if let Some(c) = old.cases.iter().find(|c| c.name == case.name()) {
+            let mut c = c.clone();
+            // a case kept from a file written before machines were
+            // recorded per case ran on that file's machine
+            if c.machine.is_empty() {
+                c.machine.clone_from(&old.machine);
             }
-            // keep report order: the registry's
-            let mut merged = Vec::new();
-            for case in &all {
-                if let Some(c) = results.iter().find(|c| c.name == case.name()) {
-                    merged.push(c.clone());
-                } else if let Some(c) = old.cases.iter().find(|c| c.name == case.name()) {
-                    let mut c = c.clone();
-                    // a case kept from a file written before machines were
-                    // recorded per case ran on that file's machine
-                    if c.machine.is_empty() {
-                        c.machine.clone_from(&old.machine);
-                    }
-                    merged.push(c);
-                }
-            }
-            results = merged;
+            merged.push(c);
         }
     }
-    let passed = results.iter().all(|c| c.checks.iter().all(|k| k.passed));
-    // a report updated case by case: its time is the sum of its cases', its
-    // commit and machine every commit and machine that ran one of them
+    Ok(merged)
+}
+
+/// The results of `cases`, stamped: a report updated case by case names
+/// every commit and machine that ran one of its cases.
+fn stamped(cases: Vec<CaseResult>, fidelity: Fidelity, wall_seconds: f64) -> Results {
+    let passed = cases.iter().all(|c| c.checks.iter().all(|k| k.passed));
     let mut commits: Vec<String> = Vec::new();
     let mut machines: Vec<String> = Vec::new();
-    for c in &results {
+    for c in &cases {
         if !commits.contains(&c.commit) {
             commits.push(c.commit.clone());
         }
@@ -422,30 +453,22 @@ pub fn verify(opts: &VerifyOptions, progress: &Progress) -> Result<Results, Stri
             machines.push(c.machine.clone());
         }
     }
-    let wall = if opts.update {
-        results.iter().map(|c| c.wall_seconds).sum()
-    } else {
-        t0.elapsed().as_secs_f64()
-    };
-    let r = Results {
+    Results {
         schema_version: SCHEMA_VERSION,
         commit: if commits.is_empty() {
             commit()
         } else {
             commits.join(", ")
         },
-        fidelity: opts.fidelity.name().into(),
+        fidelity: fidelity.name().into(),
         threads: rayon::current_num_threads(),
         machine: if machines.is_empty() {
             machine()
         } else {
             machines.join("; ")
         },
-        cases: results,
+        cases,
         passed,
-        wall_seconds: wall,
-    };
-    let json = serde_json::to_string_pretty(&r).map_err(|e| e.to_string())?;
-    write_atomic(&opts.out.join("results.json"), json.as_bytes())?;
-    Ok(r)
+        wall_seconds,
+    }
 }

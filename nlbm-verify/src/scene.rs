@@ -15,7 +15,8 @@
 //! The scene is read and built before the output folder is created, so
 //! bad input leaves nothing behind.
 
-use crate::checkpoint;
+use crate::checkpoint::{self, CheckpointError};
+use crate::error::Error;
 use crate::io::write_atomic;
 use crate::vtk::{write_series, write_vtu, Frame};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -54,17 +55,68 @@ pub enum Outcome {
 }
 
 /// Why a run could not start or could not write.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, thiserror::Error)]
 pub enum RunError {
     /// Bad scene (exit 2, nothing written).
     #[error(transparent)]
     Scene(#[from] SceneError),
-    /// Bad command-line usage (exit 2, nothing written).
-    #[error("{0}")]
-    Usage(String),
+    /// `--resume` of a static scene (exit 2, nothing written).
+    #[error("{scene}: a static scene has no checkpoint to resume (only loading runs write one)")]
+    NothingToResume {
+        /// The scene file.
+        scene: String,
+    },
+    /// A checkpoint file that cannot be read (exit 2, nothing written).
+    #[error("{path}: {source}")]
+    ReadCheckpoint {
+        /// The checkpoint file.
+        path: String,
+        /// What the system said.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A checkpoint that does not decode (exit 2, nothing written).
+    #[error("{path}: {source}")]
+    Checkpoint {
+        /// The checkpoint file.
+        path: String,
+        /// Why.
+        #[source]
+        source: CheckpointError,
+    },
+    /// A series whose kept frames would not fit in memory (exit 2,
+    /// nothing written).
+    #[error(
+        "{file}:{line}: key `output.series_every`: value {every} keeps up to {frames} frames of \
+         {particles} particles, about {need_gib:.2} GiB of memory (with the checkpoint copy); \
+         the limit is {limit_gib:.2} GiB: write a frame every more increments"
+    )]
+    SeriesMemory {
+        /// The scene file.
+        file: String,
+        /// Line of the key.
+        line: usize,
+        /// `series_every` [increments].
+        every: usize,
+        /// Frames kept at most [-].
+        frames: u128,
+        /// Particles of the scene [-].
+        particles: usize,
+        /// Memory the frames need [GiB].
+        need_gib: f64,
+        /// The memory limit [GiB].
+        limit_gib: f64,
+    },
     /// Writing failed (exit 1).
     #[error("writing the results failed: {0}")]
-    Write(String),
+    Write(#[from] Error),
+}
+
+impl RunError {
+    /// Whether it is the input's fault (exit 2: nothing was written).
+    pub fn is_usage(&self) -> bool {
+        !matches!(self, Self::Write(_))
+    }
 }
 
 /// Options of a run.
@@ -223,25 +275,7 @@ where
 {
     let t0 = Instant::now();
     check_series_memory(scene, &b, opts)?;
-    let resume = if opts.resume {
-        let path = opts.out.join("checkpoint.bin");
-        if b.loading.is_none() {
-            return Err(RunError::Usage(format!(
-                "{}: a static scene has no checkpoint to resume (only loading runs write one)",
-                scene.file
-            )));
-        }
-        let bytes = std::fs::read(&path)
-            .map_err(|e| RunError::Usage(format!("{}: {e}", path.display())))?;
-        Some(
-            checkpoint::decode::<D>(&bytes)
-                .map_err(|e| RunError::Usage(format!("{}: {e}", path.display())))?,
-        )
-    } else {
-        write_atomic(&opts.out.join("scene.toml"), scene.source.as_bytes())
-            .map_err(RunError::Write)?;
-        None
-    };
+    let resume = start_or_resume::<D>(scene, &b, opts)?;
     let mut meter = Meter::new(opts.quiet, b.loading.as_ref().map(|l| l.increments as u64));
     for w in &b.warnings {
         meter.line(&format!("warning: {w}"));
@@ -258,60 +292,10 @@ where
             ""
         }
     ));
-    let ran = solve(&mut b, opts, &mut meter, &scene.output, resume);
+    let mut ran = solve(&mut b, opts, &mut meter, &scene.output, resume);
     meter.finish();
     let wall = t0.elapsed().as_secs_f64();
-    b.state.update_fields(&b.model);
-    // every number particles.csv and particles.vtu would hold: a diverged
-    // state can have finite displacements whose stress overflows
-    let finite = (0..b.model.len()).all(|i| {
-        b.state.u[i].iter().all(|x| x.is_finite())
-            && b.state.strain[i].iter().flatten().all(|x| x.is_finite())
-            && hooke_stress(&b.elastic, b.section, &b.state.strain[i])
-                .iter()
-                .flatten()
-                .all(|x| x.is_finite())
-    });
-    let mut ran = ran;
-    if !finite && ran.error.is_none() {
-        ran.error = Some("the final state holds a non-finite number".into());
-    }
-    let summary = summary(scene, &b, &ran, wall);
-    let out = &opts.out;
-    let mut files = vec!["summary.json", "history.csv"];
-    write_atomic(&out.join("history.csv"), ran.history.as_bytes()).map_err(RunError::Write)?;
-    if finite {
-        write_atomic(
-            &out.join("particles.csv"),
-            particles_csv(&b, &scene.output.fields).as_bytes(),
-        )
-        .map_err(RunError::Write)?;
-        files.push("particles.csv");
-        if scene.output.vtk {
-            write_vtu(
-                &out.join("particles.vtu"),
-                &b.model,
-                &b.state,
-                &b.elastic,
-                b.section,
-            )
-            .map_err(RunError::Write)?;
-            files.push("particles.vtu");
-        }
-    }
-    if let (Some(r), true) = (&ran.solved.loading, scene.output.series_every > 0) {
-        // the displacement applied before the first increment [m]: that of
-        // an elastic start ([loading] preload_fraction), else 0
-        let start = b.preload.map_or(0.0, |p| p.displacement);
-        let last_is_good = ran.error.is_none() && !ran.mid_increment;
-        write_run_series(&b, r, start, last_is_good, out)?;
-        files.push("series.pvd");
-    }
-    let mut summary = summary;
-    summary["files"] = json!(files);
-    let text =
-        serde_json::to_string_pretty(&summary).map_err(|e| RunError::Write(e.to_string()))?;
-    write_atomic(&out.join("summary.json"), text.as_bytes()).map_err(RunError::Write)?;
+    write_results(scene, &mut b, &mut ran, wall, &opts.out)?;
     Ok(if ran.solved.interrupted {
         Outcome::Interrupted
     } else if let Some(e) = ran.error {
@@ -328,6 +312,100 @@ where
     } else {
         Outcome::Done
     })
+}
+
+/// A fresh run writes its scene's copy and starts from the built state; a
+/// resumed one reads the folder's checkpoint (nothing written yet).
+fn start_or_resume<const D: usize>(
+    scene: &Scene,
+    b: &Specimen<D>,
+    opts: &RunOptions,
+) -> Result<Option<Checkpoint<D>>, RunError>
+where
+    Dim<D>: Space<D>,
+{
+    if !opts.resume {
+        write_atomic(&opts.out.join("scene.toml"), scene.source.as_bytes())?;
+        return Ok(None);
+    }
+    if b.loading.is_none() {
+        return Err(RunError::NothingToResume {
+            scene: scene.file.clone(),
+        });
+    }
+    let path = opts.out.join("checkpoint.bin");
+    let file = path.display().to_string();
+    let bytes = std::fs::read(&path).map_err(|source| RunError::ReadCheckpoint {
+        path: file.clone(),
+        source,
+    })?;
+    Ok(Some(checkpoint::decode::<D>(&bytes).map_err(|source| {
+        RunError::Checkpoint { path: file, source }
+    })?))
+}
+
+/// Writes `history.csv`, `particles.csv` and `particles.vtu` (when the
+/// final state is finite), the series and `summary.json` to `out`; a
+/// non-finite final state is the run's error.
+fn write_results<const D: usize>(
+    scene: &Scene,
+    b: &mut Specimen<D>,
+    ran: &mut Ran<D>,
+    wall: f64,
+    out: &Path,
+) -> Result<(), RunError>
+where
+    Dim<D>: Space<D>,
+{
+    b.state.update_fields(&b.model);
+    // every number particles.csv and particles.vtu would hold: a diverged
+    // state can have finite displacements whose stress overflows
+    let finite = (0..b.model.len()).all(|i| {
+        b.state.u[i].iter().all(|x| x.is_finite())
+            && b.state.strain[i].iter().flatten().all(|x| x.is_finite())
+            && hooke_stress(&b.elastic, b.section, &b.state.strain[i])
+                .iter()
+                .flatten()
+                .all(|x| x.is_finite())
+    });
+    if !finite && ran.error.is_none() {
+        ran.error = Some("the final state holds a non-finite number".into());
+    }
+    let mut summary = summary(scene, b, ran, wall);
+    let mut files = vec!["summary.json", "history.csv"];
+    write_atomic(&out.join("history.csv"), ran.history.as_bytes())?;
+    if finite {
+        write_atomic(
+            &out.join("particles.csv"),
+            particles_csv(b, &scene.output.fields).as_bytes(),
+        )?;
+        files.push("particles.csv");
+        if scene.output.vtk {
+            write_vtu(
+                &out.join("particles.vtu"),
+                &b.model,
+                &b.state,
+                &b.elastic,
+                b.section,
+            )?;
+            files.push("particles.vtu");
+        }
+    }
+    if let (Some(r), true) = (&ran.solved.loading, scene.output.series_every > 0) {
+        // the displacement applied before the first increment [m]: that of
+        // an elastic start ([loading] preload_fraction), else 0
+        let start = b.preload.map_or(0.0, |p| p.displacement);
+        let last_is_good = ran.error.is_none() && !ran.mid_increment;
+        write_run_series(b, r, start, last_is_good, out)?;
+        files.push("series.pvd");
+    }
+    summary["files"] = json!(files);
+    let text = serde_json::to_string_pretty(&summary).map_err(|source| Error::Json {
+        path: out.join("summary.json").display().to_string(),
+        source,
+    })?;
+    write_atomic(&out.join("summary.json"), text.as_bytes())?;
+    Ok(())
 }
 
 /// The scene's solver, with the frames of `[output] series_every` kept by
@@ -515,16 +593,15 @@ where
     let limit = opts.memory_limit.unwrap_or_else(memory_limit);
     if need > limit {
         let gib = |x: u128| x as f64 / (1u128 << 30) as f64;
-        return Err(RunError::Usage(format!(
-            "{}:{}: key `output.series_every`: value {n} keeps up to {frames} frames of {} \
-             particles, about {:.2} GiB of memory (with the checkpoint copy); the limit is \
-             {:.2} GiB: write a frame every more increments",
-            scene.file,
-            scene.line("output.series_every"),
-            b.model.len(),
-            gib(need),
-            gib(limit)
-        )));
+        return Err(RunError::SeriesMemory {
+            file: scene.file.clone(),
+            line: scene.line("output.series_every"),
+            every: n,
+            frames,
+            particles: b.model.len(),
+            need_gib: gib(need),
+            limit_gib: gib(limit),
+        });
     }
     Ok(())
 }
@@ -564,7 +641,7 @@ where
             snapshot: s,
         })
         .collect();
-    write_series(out, "series", &b.model, &frames).map_err(RunError::Write)?;
+    write_series(out, "series", &b.model, &frames)?;
     Ok(())
 }
 

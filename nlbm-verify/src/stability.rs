@@ -3,6 +3,7 @@
 //! for a dimension, plane mode, tangential form and Poisson's ratio, with
 //! the input checked by [`nlbm_core::stability::check_poisson_ratio`].
 
+use crate::error::Error;
 use crate::io::{write_atomic, Table};
 use crate::plot::{draw, Figure, Series, Style};
 use nlbm_core::material::Section;
@@ -13,6 +14,49 @@ use nlbm_core::stability::{
 use std::f64::consts::PI;
 use std::path::Path;
 
+/// A command line `nlbm stability` cannot run (exit 2).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum UsageError {
+    /// A plane mode with a 3D lattice.
+    #[error(
+        "--plane {0} is not allowed with --dim 3: a plane mode (stress|strain) applies to --dim \
+         2 only"
+    )]
+    PlaneIn3d(String),
+    /// An unknown plane mode.
+    #[error("--plane {0} is not allowed: expected stress or strain")]
+    Plane(String),
+    /// A 2D lattice without its plane mode.
+    #[error("--dim 2 needs --plane stress or --plane strain")]
+    NoPlane,
+    /// A dimension other than 2 or 3.
+    #[error("--dim {0} is not allowed: expected 2 or 3")]
+    Dim(usize),
+    /// An unknown tangential form.
+    #[error("--form {0} is not allowed: expected paper, variational or pairwise")]
+    Form(String),
+    /// A sweep that is not `FROM:TO:STEP` with `STEP > 0`, `TO > FROM`.
+    #[error("--sweep {spec} is not allowed: {why}")]
+    Sweep {
+        /// The sweep as given.
+        spec: String,
+        /// What is wrong.
+        why: String,
+    },
+    /// Options that do not go together, or one missing.
+    #[error("{0}")]
+    Options(&'static str),
+    /// A Poisson's ratio outside the calibration's range.
+    #[error("--nu {nu}: {source}")]
+    Nu {
+        /// The value given.
+        nu: f64,
+        /// Why it is refused.
+        #[source]
+        source: StabilityError,
+    },
+}
+
 /// Thickness of the 2D sections analysed [m]: `K` does not depend on it
 /// (module docs of `nlbm_core::stability`).
 const THICKNESS: f64 = 1e-3;
@@ -22,24 +66,19 @@ const THICKNESS: f64 = 1e-3;
 ///
 /// # Errors
 /// A message naming the flag, the value and what is allowed.
-pub fn section(dim: usize, plane: Option<&str>) -> Result<Section, String> {
+pub fn section(dim: usize, plane: Option<&str>) -> Result<Section, UsageError> {
     match (dim, plane) {
         (3, None) => Ok(Section::Solid),
-        (3, Some(p)) => Err(format!(
-            "--plane {p} is not allowed with --dim 3: a plane mode (stress|strain) applies to \
-             --dim 2 only"
-        )),
+        (3, Some(p)) => Err(UsageError::PlaneIn3d(p.to_string())),
         (2, Some("stress")) => Ok(Section::PlaneStress {
             thickness: THICKNESS,
         }),
         (2, Some("strain")) => Ok(Section::PlaneStrain {
             thickness: THICKNESS,
         }),
-        (2, Some(p)) => Err(format!(
-            "--plane {p} is not allowed: expected stress or strain"
-        )),
-        (2, None) => Err("--dim 2 needs --plane stress or --plane strain".into()),
-        (d, _) => Err(format!("--dim {d} is not allowed: expected 2 or 3")),
+        (2, Some(p)) => Err(UsageError::Plane(p.to_string())),
+        (2, None) => Err(UsageError::NoPlane),
+        (d, _) => Err(UsageError::Dim(d)),
     }
 }
 
@@ -47,13 +86,11 @@ pub fn section(dim: usize, plane: Option<&str>) -> Result<Section, String> {
 ///
 /// # Errors
 /// A message listing the valid names.
-pub fn form(s: &str) -> Result<TangentialForm, String> {
+pub fn form(s: &str) -> Result<TangentialForm, UsageError> {
     TangentialForm::ALL
         .into_iter()
         .find(|f| f.name() == s)
-        .ok_or_else(|| {
-            format!("--form {s} is not allowed: expected paper, variational or pairwise")
-        })
+        .ok_or_else(|| UsageError::Form(s.to_string()))
 }
 
 /// Parses `FROM:TO:STEP` into the values `FROM, FROM + STEP, ...` up to
@@ -61,9 +98,12 @@ pub fn form(s: &str) -> Result<TangentialForm, String> {
 ///
 /// # Errors
 /// A message naming `--sweep` and what is wrong.
-pub fn sweep_values(spec: &str) -> Result<Vec<f64>, String> {
+pub fn sweep_values(spec: &str) -> Result<Vec<f64>, UsageError> {
     let parts: Vec<&str> = spec.split(':').collect();
-    let bad = |why: &str| format!("--sweep {spec} is not allowed: {why}");
+    let bad = |why: &str| UsageError::Sweep {
+        spec: spec.to_string(),
+        why: why.to_string(),
+    };
     if parts.len() != 3 {
         return Err(bad("expected FROM:TO:STEP, e.g. -0.4:0.45:0.05"));
     }
@@ -234,11 +274,11 @@ pub fn write_sweep(
     nus: &[f64],
     out: &Path,
     params: &BlochParams,
-) -> Result<(Vec<String>, Vec<Point>), String> {
+) -> Result<(Vec<String>, Vec<Point>), Error> {
     let mut files = Vec::new();
     let mut all = Vec::new();
     for &f in forms {
-        let (t, points) = sweep_table(section, f, nus, params).map_err(|e| e.to_string())?;
+        let (t, points) = sweep_table(section, f, nus, params)?;
         let csv = format!("{}.csv", t.name);
         write_atomic(&out.join(&csv), t.to_csv().as_bytes())?;
         let fig = ratio_figure(

@@ -5,6 +5,7 @@
 //! `.vtu` per kept increment, with `displacement` and `damage`). 2D lattices
 //! are written in the z = 0 plane.
 
+use crate::error::Error;
 use crate::io::write_atomic;
 use nlbm_core::material::{hooke_stress, Elastic, Section};
 use nlbm_core::prelude::*;
@@ -25,7 +26,7 @@ fn write_points<const D: usize>(
     path: &Path,
     model: &Model<D>,
     point: Vec<Attribute>,
-) -> Result<(), String>
+) -> Result<(), Error>
 where
     Dim<D>: Space<D>,
 {
@@ -54,8 +55,10 @@ where
         }),
     };
     let mut buf = Vec::new();
-    vtk.write_xml(&mut buf)
-        .map_err(|e| format!("{}: {e:?}", path.display()))?;
+    vtk.write_xml(&mut buf).map_err(|e| Error::Vtk {
+        path: path.display().to_string(),
+        message: format!("{e:?}"),
+    })?;
     write_atomic(path, &buf)
 }
 
@@ -69,7 +72,7 @@ pub fn write_vtu<const D: usize>(
     state: &State<D>,
     elastic: &Elastic,
     section: Section,
-) -> Result<(), String>
+) -> Result<(), Error>
 where
     Dim<D>: Space<D>,
 {
@@ -126,7 +129,7 @@ pub fn write_series<const D: usize>(
     stem: &str,
     model: &Model<D>,
     frames: &[Frame<'_, D>],
-) -> Result<std::path::PathBuf, String>
+) -> Result<std::path::PathBuf, Error>
 where
     Dim<D>: Space<D>,
 {
@@ -135,21 +138,27 @@ where
     for f in frames {
         let s = f.snapshot;
         if s.displacement.len() != n || s.damage.len() != n {
-            return Err(format!(
-                "series {stem}: frame at increment {} holds {} displacements and {} damage values for {n} particles",
-                s.increment,
-                s.displacement.len(),
-                s.damage.len()
-            ));
+            return Err(Error::Series {
+                stem: stem.to_string(),
+                problem: format!(
+                    "frame at increment {} holds {} displacements and {} damage values for {n} particles",
+                    s.increment,
+                    s.displacement.len(),
+                    s.damage.len()
+                ),
+            });
         }
         let finite = f.applied.is_finite()
             && s.damage.iter().all(|d| d.is_finite())
             && s.displacement.iter().flatten().all(|u| u.is_finite());
         if !finite {
-            return Err(format!(
-                "series {stem}: frame at increment {} holds a non-finite value; not written",
-                s.increment
-            ));
+            return Err(Error::Series {
+                stem: stem.to_string(),
+                problem: format!(
+                    "frame at increment {} holds a non-finite value; not written",
+                    s.increment
+                ),
+            });
         }
         let rel = format!("{stem}/{stem}_{:07}.vtu", s.increment);
         let disp: Vec<f64> = s.displacement.iter().flat_map(|u| pad(u)).collect();

@@ -3,23 +3,55 @@
 //! the damage field, peak load, energy balance, and how the failure angle
 //! follows the loading rate, the resolution and the (unknown) notch offset.
 
-use super::{history_table, VerifyCase};
-use crate::compare::{Check, Tolerance};
+use super::{history_table, loading_of, VerifyCase};
+use crate::compare::{Bound, Check, Gate, Tolerance};
+use crate::error::Error;
 use crate::io::Table;
 use crate::plot::{Figure, Panel, Series, Style};
 use crate::run::Context;
 use nlbm_cases::jenq_shah::{self as js, BeamPath, BeamScene};
+use nlbm_cases::scene::{name_of, SCHEMES};
 use nlbm_cases::{Fidelity, Specimen};
 use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::LoadingReport;
 
-/// The Jenq-Shah beam case.
-pub struct JenqShahBeamCase;
+// ---- Gates -----------------------------------------------------------------
+//
+// quantity ({}: the lattice, e.g. 53x5x12) | unit | reference (source) |
+// tolerance | reason.
 
-/// Safety bound on the increments of one run [-]: 1 mm of load-line travel
-/// at the paper's 1e-5 mm/step; the runs measured stop (reaction below 5 %
-/// of the peak) after 0.1-0.2 mm.
-const MAX_INCREMENTS: usize = js::MAX_INCREMENTS;
+/// The crack runs from the notch tip to the load zone.
+const LIGAMENT: Gate = Gate {
+    quantity: "{}: fraction of the ligament (notch tip to load zone) cracked continuously",
+    unit: "-",
+    source: "Section 3.3: the crack runs from the notch tip to the middle of the beam until it fails",
+    bound: Bound::Near {
+        of: Some(1.0),
+        tol: Tolerance::abs(0.0),
+    },
+    reason: "every particle layer from the tip to the load zone must hold damaged particles: the run stops only when the load has fallen to 5 % of its peak",
+};
+/// Allowed deviation of the failure angle from the paper's 28 degrees
+/// [deg]: the issue's gate.
+const ANGLE_TOLERANCE: f64 = 5.0;
+/// The failure angle at the paper's rate, gated from the standard
+/// fidelity (the quick lattice has too few layers to resolve an angle;
+/// see the rate study for the quasi-static limit).
+const FAILURE_ANGLE: Gate = Gate {
+    quantity: "{}: failure angle beta at the paper's rate",
+    unit: "deg",
+    source: "Section 3.3: beta = 28 deg (Fig. 14)",
+    bound: Bound::Near {
+        of: Some(js::PAPER_FAILURE_ANGLE),
+        tol: Tolerance::abs(ANGLE_TOLERANCE),
+    },
+    reason: "the issue's gate: 28 +/- 5 deg, measured as stated in the choices (chord from the notch tip to the crack's highest point below the load zone, from the vertical)",
+};
+/// Why a run whose relaxation fails fails the case.
+const MUST_NOT_FAIL: &str = "the relaxation must not fail";
+
+// ---- Settings of the runs ---------------------------------------------------
+
 /// The slow step-per-increment rate of the speed-accuracy table [m/step]:
 /// a quarter of the paper's, to show how far the paper's rate is from the
 /// quasi-static limit.
@@ -27,13 +59,7 @@ const SLOW_RATE: f64 = 2.5e-9;
 /// Keep fields every this many increments [-] (the damage maps are picked
 /// from them after the run, so the run is not repeated).
 const SNAPSHOT_EVERY: usize = 500;
-/// Allowed deviation of the failure angle from the paper's 28 degrees
-/// [deg]: the issue's gate.
-const ANGLE_TOLERANCE: f64 = 5.0;
-/// Record a history row every this many increments [-]: the stored energy
-/// of a row costs a pass over the lattice, and 10 increments (1e-4 mm at
-/// the paper's rate) resolve the load-displacement curve finely enough.
-const RECORD_EVERY: usize = js::RECORD_EVERY;
+
 /// Cells over the depth of the coarse lattice of the rate and offset
 /// studies [-]: the quick lattice at quick fidelity (its main run is
 /// reused, which keeps the CI time down), 16 at standard (12 cells leave
@@ -47,15 +73,430 @@ fn coarse_cells_z(fidelity: Fidelity) -> usize {
     }
 }
 
-fn params(scheme: Scheme, snapshots: Vec<usize>) -> LoadingParams {
-    LoadingParams {
-        scheme,
-        increments: MAX_INCREMENTS,
-        adr: AdrParams::default(),
-        drop_fraction: js::DROP_FRACTION,
-        record_every: RECORD_EVERY,
-        snapshots,
+/// The Jenq-Shah beam case.
+pub struct JenqShahBeamCase;
+
+impl VerifyCase for JenqShahBeamCase {
+    fn name(&self) -> &'static str {
+        "jenq-shah-beam"
     }
+
+    fn title(&self) -> &'static str {
+        "Jenq-Shah beam: 3D mixed-mode crack from an offset notch"
+    }
+
+    fn paper(&self) -> &'static str {
+        "Section 3.3, Figs. 13 and 14"
+    }
+
+    fn run(&self, ctx: &mut Context) -> Result<(), Error> {
+        ctx.choices(js::choices());
+        let scene = BeamScene::at(ctx.fidelity);
+        let [nx, ny, nz] = scene.cells();
+        let dims = format!("{nx}x{ny}x{nz}");
+        // the paper's run, with fields kept every SNAPSHOT_EVERY increments
+        let snaps: Vec<usize> = (1..=js::MAX_INCREMENTS / SNAPSHOT_EVERY)
+            .map(|k| k * SNAPSHOT_EVERY)
+            .collect();
+        let (beam, r, m) = run_scene(ctx, &scene, Scheme::StepPerIncrement, snaps)?;
+        if let Stop::SolverFailed(e) = &r.stop {
+            ctx.check(Check::failed(
+                &format!("{dims}: beam loaded to failure"),
+                "-",
+                "-",
+                MUST_NOT_FAIL,
+                e.to_string(),
+            ));
+            return Ok(());
+        }
+        check_path(ctx, &dims, &m);
+        main_notes(ctx, &dims, &scene, &m, &r);
+        path_and_stages(ctx, &dims, &scene, &beam, &r, &m)?;
+        drop((beam, r));
+        let done = speed_study(ctx, &dims, &scene, m)?;
+        offset_study(ctx, &done)
+    }
+}
+
+/// Loads one scene to failure with `scheme` and measures it.
+fn run_scene(
+    ctx: &mut Context,
+    scene: &BeamScene,
+    scheme: Scheme,
+    snapshots: Vec<usize>,
+) -> Result<(Specimen<3>, LoadingReport<3>, Measured), Error> {
+    let mut beam = scene.build()?;
+    let [nx, ny, nz] = scene.cells();
+    let label = format!(
+        "{nx}x{ny}x{nz} {}, offset {:.1} mm",
+        scheme_label(scheme, scene.rate),
+        1e3 * scene.built_offset()
+    );
+    let p = loading_of(&beam, scheme, snapshots)?;
+    let r = ctx.load(&label, &mut beam, &p)?;
+    let m = measure(scene, &beam, &r, ctx.last_run_seconds());
+    Ok((beam, r, m))
+}
+
+/// The crack path gates: through the ligament, and the failure angle from
+/// the standard fidelity.
+fn check_path(ctx: &mut Context, dims: &str, m: &Measured) {
+    ctx.check(LIGAMENT.check(dims, m.path.ligament_fraction()));
+    if ctx.fidelity != Fidelity::Quick {
+        ctx.check(FAILURE_ANGLE.check(dims, m.path.failure_angle()));
+    }
+}
+
+/// The path and the peak load with the energy balance, as notes.
+fn main_notes(
+    ctx: &mut Context,
+    dims: &str,
+    scene: &BeamScene,
+    m: &Measured,
+    r: &LoadingReport<3>,
+) {
+    let beta = m.path.failure_angle();
+    ctx.note(format!(
+        "{dims} at {}: failure angle beta = {beta:.1} deg (chord from the notch tip to the \
+         highest continuous path point, z = {:.1} mm; it ends {:.1} mm from the load line), \
+         least-squares path angle {:.1} deg, initiation angle {:.1} deg (first {} layers); \
+         {} of {} layers cracked continuously; {} damaged particles in the load zone; \
+         stopped after {} increments",
+        scheme_label(Scheme::StepPerIncrement, scene.rate),
+        m.path
+            .points
+            .get(m.path.continuous_layers.saturating_sub(1))
+            .map_or(f64::NAN, |p| 1e3 * p[0]),
+        1e3 * m.path.miss_distance(),
+        m.path.fitted_angle(None),
+        m.path.fitted_angle(Some(js::INITIATION_LAYERS)),
+        js::INITIATION_LAYERS,
+        m.path.continuous_layers,
+        m.path.ligament_layers,
+        m.path.load_zone_damaged,
+        m.increments,
+    ));
+    ctx.note(format!(
+        "{dims}: peak load {:.3} kN at a load-line displacement of {:.4} mm; energy balance \
+         dissipated / (Gc x crack area) = {:.3} (dissipated {:.4e} J, crack area = path \
+         length {:.1} mm x thickness {:.1} mm); a clean crack breaking at w0 reads about 1/2 \
+         in this bookkeeping (failure.rs), the excess is bonds broken above w0 and off the \
+         path",
+        1e-3 * m.peak_load,
+        1e3 * m.peak_displacement,
+        m.energy_ratio,
+        r.dissipated_energy,
+        1e3 * m.path.length(),
+        1e3 * scene.cells()[1] as f64 * scene.spacing(),
+    ));
+}
+
+/// Fig. 14: the crack path, the load-displacement history, the damage maps
+/// of the mid-thickness slice at the load stages and the final state.
+fn path_and_stages(
+    ctx: &mut Context,
+    dims: &str,
+    scene: &BeamScene,
+    beam: &Specimen<3>,
+    r: &LoadingReport<3>,
+    m: &Measured,
+) -> Result<(), Error> {
+    let mut path_t = Table::new("crack_path", &["z_mm", "x_mm", "x_minus_notch_mm"]);
+    for p in &m.path.points {
+        path_t.push(vec![1e3 * p[0], 1e3 * p[1], 1e3 * (p[1] - scene.notch_x())]);
+    }
+    ctx.table(&path_t)?;
+    ctx.table(&beam_history("load_paper_rate", r))?;
+    let st = stages(r);
+    let centre = 0.5 * (scene.notch_x() + scene.load_x());
+    ctx.table(&damage_maps(beam, r, &st, centre))?;
+    fig14(ctx, dims, scene, r, &st, centre);
+    ctx.vtu(
+        &format!("beam_final_{dims}"),
+        &beam.model,
+        &beam.state,
+        &beam.elastic,
+        Section::Solid,
+    )
+}
+
+/// The damage of the mid-thickness slice at the stages `st` and at the
+/// end, in the window `|x - centre| <= H` around the notch and the load
+/// line (the whole 4.3:1 beam draws the crack as a hairline).
+fn damage_maps(beam: &Specimen<3>, r: &LoadingReport<3>, st: &[usize], centre: f64) -> Table {
+    let lat = &beam.model.lattice;
+    let mid_y = lat.counts()[1] / 2;
+    let mut maps = Table::new("damage_maps", &["x_mm", "z_mm"]);
+    for s in st {
+        maps.columns.push(format!("damage_inc{s}"));
+    }
+    maps.columns.push("damage_final".into());
+    for i in 0..beam.model.len() {
+        let g = lat.grid(i);
+        let x = lat.position(i);
+        if g[1] != mid_y || (x[0] - centre).abs() > js::DEPTH {
+            continue;
+        }
+        let mut row = vec![1e3 * x[0], 1e3 * x[2]];
+        for s in st {
+            let snap = r.snapshots.iter().find(|k| k.increment == *s);
+            row.push(snap.map_or(f64::NAN, |k| k.damage[i]));
+        }
+        row.push(beam.state.damage(&beam.model, i));
+        maps.push(row);
+    }
+    maps
+}
+
+fn fig14(
+    ctx: &mut Context,
+    dims: &str,
+    scene: &BeamScene,
+    r: &LoadingReport<3>,
+    st: &[usize],
+    centre: f64,
+) {
+    let c = ctx.case().to_string();
+    let disp_at = |inc: usize| {
+        r.history
+            .iter()
+            .find(|h| h.increment == inc)
+            .map_or(f64::NAN, |h| 1e3 * h.displacement)
+    };
+    let mut panels: Vec<Panel> = st
+        .iter()
+        .map(|s| Panel {
+            value: format!("damage_inc{s}"),
+            title: format!("step {s} ({:.4} mm)", disp_at(*s)),
+        })
+        .collect();
+    panels.push(Panel {
+        value: "damage_final".into(),
+        title: format!(
+            "final, step {} ({:.4} mm)",
+            r.increments,
+            disp_at(r.increments)
+        ),
+    });
+    ctx.figure(Figure::Maps {
+        file: format!("{c}/fig14_damage_stages.png"),
+        title: format!(
+            "Fig. 14: damage on the mid-thickness slice, {dims}, {} (window |x - {:.0} mm| <= H)",
+            scheme_label(Scheme::StepPerIncrement, scene.rate),
+            1e3 * centre
+        ),
+        table: format!("{c}/damage_maps.csv"),
+        x: "x_mm".into(),
+        y: "z_mm".into(),
+        x_label: "x [mm]".into(),
+        y_label: "z [mm]".into(),
+        unit: "damage D [-]".into(),
+        panels,
+    });
+}
+
+/// A measured run of the rate study: cells over the depth, scheme, rate
+/// [m/step].
+type Done = (usize, Scheme, f64, Measured);
+
+/// The speed-accuracy study: the paper's rate at two resolutions, twice
+/// and a quarter of it on the coarse lattice (from the standard fidelity
+/// up). The quasi-static scheme is left out: it relaxes the whole beam in
+/// bending after every increment and every breakage, an estimated hour or
+/// more even on the coarse lattice; the quarter rate shows how far the
+/// paper's rate is from that limit. Returns every measured run, the main
+/// one `main` first.
+fn speed_study(
+    ctx: &mut Context,
+    dims: &str,
+    scene: &BeamScene,
+    main: Measured,
+) -> Result<Vec<Done>, Error> {
+    let c = ctx.case().to_string();
+    let coarse = coarse_cells_z(ctx.fidelity);
+    let mut runs: Vec<(usize, Scheme, f64)> = Vec::new();
+    if ctx.fidelity != Fidelity::Quick {
+        runs.push((coarse, Scheme::StepPerIncrement, js::RATE));
+        runs.push((coarse, Scheme::StepPerIncrement, 2.0 * js::RATE));
+        runs.push((coarse, Scheme::StepPerIncrement, SLOW_RATE));
+    }
+    let mut done = vec![(scene.cells_z, Scheme::StepPerIncrement, scene.rate, main)];
+    let mut series = vec![Series {
+        table: format!("{c}/load_paper_rate.csv"),
+        x: "displacement_mm".into(),
+        y: "load_kN".into(),
+        label: format!(
+            "{dims}, {}",
+            scheme_label(Scheme::StepPerIncrement, scene.rate)
+        ),
+        style: Style::Line,
+    }];
+    for (cz, scheme, rate) in runs {
+        let s = BeamScene {
+            cells_z: cz,
+            rate,
+            offset: js::NOTCH_OFFSET,
+        };
+        let (_, rr, mm) = run_scene(ctx, &s, scheme, Vec::new())?;
+        let [sx, sy, _] = s.cells();
+        let name = format!(
+            "load_{cz}_{}{}",
+            if scheme == Scheme::QuasiStatic {
+                "qs_"
+            } else {
+                ""
+            },
+            short(rate * 1e3)
+        )
+        .replace(['.', '-'], "p");
+        ctx.table(&beam_history(&name, &rr))?;
+        series.push(Series {
+            table: format!("{c}/{name}.csv"),
+            x: "displacement_mm".into(),
+            y: "load_kN".into(),
+            label: format!("{sx}x{sy}x{cz}, {}", scheme_label(scheme, rate)),
+            style: Style::Line,
+        });
+        done.push((cz, scheme, rate, mm));
+    }
+    speed_table(ctx, &done)?;
+    ctx.figure(Figure::Lines {
+        file: format!("{c}/load_displacement.png"),
+        title: "Jenq-Shah beam: load against the load-line displacement".into(),
+        x_label: "load-line displacement [mm]".into(),
+        y_label: "load P [kN]".into(),
+        log_x: false,
+        log_y: false,
+        series,
+    });
+    Ok(done)
+}
+
+/// The speed-accuracy table of the measured runs, with its note.
+fn speed_table(ctx: &mut Context, done: &[Done]) -> Result<(), Error> {
+    let mut speed = Table::new(
+        "speed_accuracy",
+        &[
+            "cells_z",
+            "spacing_mm",
+            "quasi_static",
+            "rate_mm",
+            "increments",
+            "adr_steps",
+            "wall_s",
+            "peak_load_kN",
+            "peak_displacement_mm",
+            "failure_angle_deg",
+            "fitted_angle_deg",
+            "initiation_angle_deg",
+            "ligament_fraction",
+            "load_zone_damaged",
+            "energy_ratio",
+        ],
+    );
+    let mut lines = Vec::new();
+    for (cz, scheme, rate, mm) in done {
+        speed.push(vec![
+            *cz as f64,
+            1e3 * js::DEPTH / *cz as f64,
+            if *scheme == Scheme::QuasiStatic {
+                1.0
+            } else {
+                0.0
+            },
+            1e3 * rate,
+            mm.increments as f64,
+            mm.steps as f64,
+            mm.seconds,
+            1e-3 * mm.peak_load,
+            1e3 * mm.peak_displacement,
+            mm.path.failure_angle(),
+            mm.path.fitted_angle(None),
+            mm.path.fitted_angle(Some(js::INITIATION_LAYERS)),
+            mm.path.ligament_fraction(),
+            mm.path.load_zone_damaged as f64,
+            mm.energy_ratio,
+        ]);
+        lines.push(format!(
+            "{cz} cells over the depth, {}: beta {:.1} deg, peak {:.3} kN at {:.4} mm, {:.0} s",
+            scheme_label(*scheme, *rate),
+            mm.path.failure_angle(),
+            1e-3 * mm.peak_load,
+            1e3 * mm.peak_displacement,
+            mm.seconds
+        ));
+    }
+    ctx.table(&speed)?;
+    ctx.note(format!("speed_accuracy.csv by run: {}", lines.join("; ")));
+    Ok(())
+}
+
+/// Sensitivity to the open notch offset, on the coarse lattice at the
+/// paper's rate (the chosen offset's run of `done` reused).
+fn offset_study(ctx: &mut Context, done: &[Done]) -> Result<(), Error> {
+    let coarse = coarse_cells_z(ctx.fidelity);
+    let mut off_t = Table::new(
+        "offset_sensitivity",
+        &[
+            "cells_z",
+            "offset_mm",
+            "gamma",
+            "chord_to_load_point_deg",
+            "failure_angle_deg",
+            "fitted_angle_deg",
+            "initiation_angle_deg",
+            "peak_load_kN",
+            "ligament_fraction",
+        ],
+    );
+    let mut lines = Vec::new();
+    for off in js::OFFSET_SENSITIVITY {
+        let s = BeamScene {
+            cells_z: coarse,
+            rate: js::RATE,
+            offset: off,
+        };
+        let reuse = done.iter().find(|(cz, sch, rate, _)| {
+            *cz == coarse
+                && *sch == Scheme::StepPerIncrement
+                && *rate == js::RATE
+                && off == js::NOTCH_OFFSET
+        });
+        let mm = match reuse {
+            Some((_, _, _, mm)) => Measured {
+                path: mm.path.clone(),
+                ..*mm
+            },
+            None => run_scene(ctx, &s, Scheme::StepPerIncrement, Vec::new())?.2,
+        };
+        let built = s.built_offset();
+        // where a straight crack from the tip to the load point would run
+        let chord = built.atan2(js::DEPTH - js::NOTCH_DEPTH).to_degrees();
+        off_t.push(vec![
+            coarse as f64,
+            1e3 * built,
+            built / (0.5 * js::SPAN),
+            chord,
+            mm.path.failure_angle(),
+            mm.path.fitted_angle(None),
+            mm.path.fitted_angle(Some(js::INITIATION_LAYERS)),
+            1e-3 * mm.peak_load,
+            mm.path.ligament_fraction(),
+        ]);
+        lines.push(format!(
+            "offset {:.1} mm: beta {:.1} deg (tip-to-load-point chord {chord:.1} deg), peak {:.3} kN",
+            1e3 * built,
+            mm.path.failure_angle(),
+            1e-3 * mm.peak_load
+        ));
+    }
+    ctx.table(&off_t)?;
+    ctx.note(format!(
+        "notch-offset sensitivity ({coarse} cells over the depth, paper's rate; the \
+         offset is built on the nearest cell boundary): {}",
+        lines.join("; ")
+    ));
+    Ok(())
 }
 
 /// What one run measured.
@@ -122,33 +563,15 @@ fn short(v: f64) -> String {
     format!("{r:e}")
 }
 
+/// `1e-5 mm/step` for the paper's scheme, `quasi-static 1e-5
+/// mm/increment` for another (its scene name).
 fn scheme_label(scheme: Scheme, rate: f64) -> String {
-    match scheme {
-        Scheme::QuasiStatic => format!("quasi-static {} mm/increment", short(rate * 1e3)),
-        Scheme::StepPerIncrement => format!("{} mm/step", short(rate * 1e3)),
+    if scheme == Scheme::StepPerIncrement {
+        format!("{} mm/step", short(rate * 1e3))
+    } else {
+        let name = name_of(&SCHEMES, &scheme).replace('_', "-");
+        format!("{name} {} mm/increment", short(rate * 1e3))
     }
-}
-
-/// Loads one scene to failure and measures it.
-fn run_scene(
-    ctx: &mut Context,
-    scene: &BeamScene,
-    scheme: Scheme,
-    snapshots: Vec<usize>,
-    what: &str,
-) -> Result<(Specimen<3>, LoadingReport<3>, Measured), String> {
-    let mut beam = scene.build().map_err(|e| e.to_string())?;
-    let [nx, ny, nz] = scene.cells();
-    let label = format!(
-        "{nx}x{ny}x{nz} {}, offset {:.1} mm{what}",
-        scheme_label(scheme, scene.rate),
-        1e3 * scene.built_offset()
-    );
-    let r = ctx
-        .load(&label, &mut beam, &params(scheme, snapshots))
-        .map_err(|e| e.to_string())?;
-    let m = measure(scene, &beam, &r, ctx.last_run_seconds());
-    Ok((beam, r, m))
 }
 
 /// The snapshots of the damage maps: first break, half the run's breakages,
@@ -173,363 +596,4 @@ fn stages(r: &LoadingReport<3>) -> Vec<usize> {
     s.sort_unstable();
     s.dedup();
     s
-}
-
-impl VerifyCase for JenqShahBeamCase {
-    fn name(&self) -> &'static str {
-        "jenq-shah-beam"
-    }
-
-    fn title(&self) -> &'static str {
-        "Jenq-Shah beam: 3D mixed-mode crack from an offset notch"
-    }
-
-    fn paper(&self) -> &'static str {
-        "Section 3.3, Figs. 13 and 14"
-    }
-
-    fn run(&self, ctx: &mut Context) -> Result<(), String> {
-        ctx.choices(js::choices());
-        let c = ctx.case().to_string();
-        let scene = BeamScene::at(ctx.fidelity);
-        let [nx, ny, nz] = scene.cells();
-        let dims = format!("{nx}x{ny}x{nz}");
-        let coarse = coarse_cells_z(ctx.fidelity);
-
-        // the paper's run, with fields kept every SNAPSHOT_EVERY increments
-        let snaps: Vec<usize> = (1..=MAX_INCREMENTS / SNAPSHOT_EVERY)
-            .map(|k| k * SNAPSHOT_EVERY)
-            .collect();
-        let (beam, r, m) = run_scene(ctx, &scene, Scheme::StepPerIncrement, snaps, "")?;
-        if let Stop::SolverFailed(e) = &r.stop {
-            ctx.check(Check::failed(
-                &format!("{dims}: beam loaded to failure"),
-                "-",
-                "-",
-                "the relaxation must not fail",
-                e.to_string(),
-            ));
-            return Ok(());
-        }
-
-        // crack path gates
-        ctx.check(Check::near(
-            &format!("{dims}: fraction of the ligament (notch tip to load zone) cracked continuously"),
-            "-",
-            m.path.ligament_fraction(),
-            1.0,
-            "Section 3.3: the crack runs from the notch tip to the middle of the beam until it fails",
-            Tolerance::abs(0.0),
-            "every particle layer from the tip to the load zone must hold damaged particles: the run stops only when the load has fallen to 5 % of its peak",
-        ));
-
-        // the failure angle: gated at standard and paper fidelity on the
-        // paper's rate (see the rate study below for the quasi-static limit)
-        let beta = m.path.failure_angle();
-        if ctx.fidelity != Fidelity::Quick {
-            ctx.check(Check::near(
-                &format!("{dims}: failure angle beta at the paper's rate"),
-                "deg",
-                beta,
-                js::PAPER_FAILURE_ANGLE,
-                "Section 3.3: beta = 28 deg (Fig. 14)",
-                Tolerance::abs(ANGLE_TOLERANCE),
-                "the issue's gate: 28 +/- 5 deg, measured as stated in the choices (chord from the notch tip to the crack's highest point below the load zone, from the vertical)",
-            ));
-        }
-        ctx.note(format!(
-            "{dims} at {}: failure angle beta = {beta:.1} deg (chord from the notch tip to the \
-             highest continuous path point, z = {:.1} mm; it ends {:.1} mm from the load line), \
-             least-squares path angle {:.1} deg, initiation angle {:.1} deg (first {} layers); \
-             {} of {} layers cracked continuously; {} damaged particles in the load zone; \
-             stopped after {} increments",
-            scheme_label(Scheme::StepPerIncrement, scene.rate),
-            m.path
-                .points
-                .get(m.path.continuous_layers.saturating_sub(1))
-                .map_or(f64::NAN, |p| 1e3 * p[0]),
-            1e3 * m.path.miss_distance(),
-            m.path.fitted_angle(None),
-            m.path.fitted_angle(Some(js::INITIATION_LAYERS)),
-            js::INITIATION_LAYERS,
-            m.path.continuous_layers,
-            m.path.ligament_layers,
-            m.path.load_zone_damaged,
-            m.increments,
-        ));
-        ctx.note(format!(
-            "{dims}: peak load {:.3} kN at a load-line displacement of {:.4} mm; energy balance \
-             dissipated / (Gc x crack area) = {:.3} (dissipated {:.4e} J, crack area = path \
-             length {:.1} mm x thickness {:.1} mm); a clean crack breaking at w0 reads about 1/2 \
-             in this bookkeeping (failure.rs), the excess is bonds broken above w0 and off the \
-             path",
-            1e-3 * m.peak_load,
-            1e3 * m.peak_displacement,
-            m.energy_ratio,
-            r.dissipated_energy,
-            1e3 * m.path.length(),
-            1e3 * ny as f64 * scene.spacing(),
-        ));
-
-        // path, load-displacement history, damage maps (mid-thickness slice)
-        let mut path_t = Table::new("crack_path", &["z_mm", "x_mm", "x_minus_notch_mm"]);
-        for p in &m.path.points {
-            path_t.push(vec![1e3 * p[0], 1e3 * p[1], 1e3 * (p[1] - scene.notch_x())]);
-        }
-        ctx.table(&path_t)?;
-        ctx.table(&beam_history("load_paper_rate", &r))?;
-        let st = stages(&r);
-        let lat = &beam.model.lattice;
-        let mid_y = lat.counts()[1] / 2;
-        let centre = 0.5 * (scene.notch_x() + scene.load_x());
-        let mut maps = Table::new("damage_maps", &["x_mm", "z_mm"]);
-        for s in &st {
-            maps.columns.push(format!("damage_inc{s}"));
-        }
-        maps.columns.push("damage_final".into());
-        // the slice y = mid-thickness layer, window |x - centre| <= H
-        // around the notch and the load line: the whole 4.3:1 beam draws the
-        // crack as a hairline
-        for i in 0..beam.model.len() {
-            let g = lat.grid(i);
-            let x = lat.position(i);
-            if g[1] != mid_y || (x[0] - centre).abs() > js::DEPTH {
-                continue;
-            }
-            let mut row = vec![1e3 * x[0], 1e3 * x[2]];
-            for s in &st {
-                let snap = r.snapshots.iter().find(|k| k.increment == *s);
-                row.push(snap.map_or(f64::NAN, |k| k.damage[i]));
-            }
-            row.push(beam.state.damage(&beam.model, i));
-            maps.push(row);
-        }
-        ctx.table(&maps)?;
-        let disp_at = |inc: usize| {
-            r.history
-                .iter()
-                .find(|h| h.increment == inc)
-                .map_or(f64::NAN, |h| 1e3 * h.displacement)
-        };
-        let mut panels: Vec<Panel> = st
-            .iter()
-            .map(|s| Panel {
-                value: format!("damage_inc{s}"),
-                title: format!("step {s} ({:.4} mm)", disp_at(*s)),
-            })
-            .collect();
-        panels.push(Panel {
-            value: "damage_final".into(),
-            title: format!(
-                "final, step {} ({:.4} mm)",
-                r.increments,
-                disp_at(r.increments)
-            ),
-        });
-        ctx.figure(Figure::Maps {
-            file: format!("{c}/fig14_damage_stages.png"),
-            title: format!(
-                "Fig. 14: damage on the mid-thickness slice, {dims}, {} (window |x - {:.0} mm| <= H)",
-                scheme_label(Scheme::StepPerIncrement, scene.rate),
-                1e3 * centre
-            ),
-            table: format!("{c}/damage_maps.csv"),
-            x: "x_mm".into(),
-            y: "z_mm".into(),
-            x_label: "x [mm]".into(),
-            y_label: "z [mm]".into(),
-            unit: "damage D [-]".into(),
-            panels,
-        });
-        ctx.vtu(
-            &format!("beam_final_{dims}"),
-            &beam.model,
-            &beam.state,
-            &beam.elastic,
-            Section::Solid,
-        )?;
-        let main = (nz, Scheme::StepPerIncrement, scene.rate, m);
-        drop(r);
-        drop(beam);
-
-        // speed-accuracy: the paper's rate at two resolutions, twice and a
-        // quarter of it on the coarse lattice (from the standard fidelity
-        // up). The quasi-static scheme is left out: it relaxes the whole
-        // beam in bending after every increment and every breakage, an
-        // estimated hour or more even on the coarse lattice; the quarter
-        // rate shows how far the paper's rate is from that limit.
-        let mut runs: Vec<(usize, Scheme, f64)> = Vec::new();
-        if ctx.fidelity != Fidelity::Quick {
-            runs.push((coarse, Scheme::StepPerIncrement, js::RATE));
-            runs.push((coarse, Scheme::StepPerIncrement, 2.0 * js::RATE));
-            runs.push((coarse, Scheme::StepPerIncrement, SLOW_RATE));
-        }
-        let mut done = vec![main];
-        let mut series = vec![Series {
-            table: format!("{c}/load_paper_rate.csv"),
-            x: "displacement_mm".into(),
-            y: "load_kN".into(),
-            label: format!(
-                "{dims}, {}",
-                scheme_label(Scheme::StepPerIncrement, scene.rate)
-            ),
-            style: Style::Line,
-        }];
-        for (cz, scheme, rate) in runs {
-            let s = BeamScene {
-                cells_z: cz,
-                rate,
-                offset: js::NOTCH_OFFSET,
-            };
-            let (_, rr, mm) = run_scene(ctx, &s, scheme, Vec::new(), "")?;
-            let [sx, sy, _] = s.cells();
-            let name = format!(
-                "load_{cz}_{}{}",
-                if scheme == Scheme::QuasiStatic {
-                    "qs_"
-                } else {
-                    ""
-                },
-                short(rate * 1e3)
-            )
-            .replace(['.', '-'], "p");
-            ctx.table(&beam_history(&name, &rr))?;
-            series.push(Series {
-                table: format!("{c}/{name}.csv"),
-                x: "displacement_mm".into(),
-                y: "load_kN".into(),
-                label: format!("{sx}x{sy}x{cz}, {}", scheme_label(scheme, rate)),
-                style: Style::Line,
-            });
-            done.push((cz, scheme, rate, mm));
-        }
-        let mut speed = Table::new(
-            "speed_accuracy",
-            &[
-                "cells_z",
-                "spacing_mm",
-                "quasi_static",
-                "rate_mm",
-                "increments",
-                "adr_steps",
-                "wall_s",
-                "peak_load_kN",
-                "peak_displacement_mm",
-                "failure_angle_deg",
-                "fitted_angle_deg",
-                "initiation_angle_deg",
-                "ligament_fraction",
-                "load_zone_damaged",
-                "energy_ratio",
-            ],
-        );
-        let mut lines = Vec::new();
-        for (cz, scheme, rate, mm) in &done {
-            speed.push(vec![
-                *cz as f64,
-                1e3 * js::DEPTH / *cz as f64,
-                if *scheme == Scheme::QuasiStatic {
-                    1.0
-                } else {
-                    0.0
-                },
-                1e3 * rate,
-                mm.increments as f64,
-                mm.steps as f64,
-                mm.seconds,
-                1e-3 * mm.peak_load,
-                1e3 * mm.peak_displacement,
-                mm.path.failure_angle(),
-                mm.path.fitted_angle(None),
-                mm.path.fitted_angle(Some(js::INITIATION_LAYERS)),
-                mm.path.ligament_fraction(),
-                mm.path.load_zone_damaged as f64,
-                mm.energy_ratio,
-            ]);
-            lines.push(format!(
-                "{cz} cells over the depth, {}: beta {:.1} deg, peak {:.3} kN at {:.4} mm, {:.0} s",
-                scheme_label(*scheme, *rate),
-                mm.path.failure_angle(),
-                1e-3 * mm.peak_load,
-                1e3 * mm.peak_displacement,
-                mm.seconds
-            ));
-        }
-        ctx.table(&speed)?;
-        ctx.note(format!("speed_accuracy.csv by run: {}", lines.join("; ")));
-        ctx.figure(Figure::Lines {
-            file: format!("{c}/load_displacement.png"),
-            title: "Jenq-Shah beam: load against the load-line displacement".into(),
-            x_label: "load-line displacement [mm]".into(),
-            y_label: "load P [kN]".into(),
-            log_x: false,
-            log_y: false,
-            series,
-        });
-
-        // sensitivity to the open notch offset, on the coarse lattice at
-        // the paper's rate (the chosen offset's run reused)
-        let mut off_t = Table::new(
-            "offset_sensitivity",
-            &[
-                "cells_z",
-                "offset_mm",
-                "gamma",
-                "chord_to_load_point_deg",
-                "failure_angle_deg",
-                "fitted_angle_deg",
-                "initiation_angle_deg",
-                "peak_load_kN",
-                "ligament_fraction",
-            ],
-        );
-        let mut lines = Vec::new();
-        for off in js::OFFSET_SENSITIVITY {
-            let s = BeamScene {
-                cells_z: coarse,
-                rate: js::RATE,
-                offset: off,
-            };
-            let reuse = done.iter().find(|(cz, sch, rate, _)| {
-                *cz == coarse
-                    && *sch == Scheme::StepPerIncrement
-                    && *rate == js::RATE
-                    && off == js::NOTCH_OFFSET
-            });
-            let mm = match reuse {
-                Some((_, _, _, mm)) => Measured {
-                    path: mm.path.clone(),
-                    ..*mm
-                },
-                None => run_scene(ctx, &s, Scheme::StepPerIncrement, Vec::new(), "")?.2,
-            };
-            let built = s.built_offset();
-            // where a straight crack from the tip to the load point would run
-            let chord = built.atan2(js::DEPTH - js::NOTCH_DEPTH).to_degrees();
-            off_t.push(vec![
-                coarse as f64,
-                1e3 * built,
-                built / (0.5 * js::SPAN),
-                chord,
-                mm.path.failure_angle(),
-                mm.path.fitted_angle(None),
-                mm.path.fitted_angle(Some(js::INITIATION_LAYERS)),
-                1e-3 * mm.peak_load,
-                mm.path.ligament_fraction(),
-            ]);
-            lines.push(format!(
-                "offset {:.1} mm: beta {:.1} deg (tip-to-load-point chord {chord:.1} deg), peak {:.3} kN",
-                1e3 * built,
-                mm.path.failure_angle(),
-                1e-3 * mm.peak_load
-            ));
-        }
-        ctx.table(&off_t)?;
-        ctx.note(format!(
-            "notch-offset sensitivity ({coarse} cells over the depth, paper's rate; the \
-             offset is built on the nearest cell boundary): {}",
-            lines.join("; ")
-        ));
-        Ok(())
-    }
 }

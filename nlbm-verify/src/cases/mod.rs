@@ -1,4 +1,9 @@
 //! The verification of each paper case: what it runs, measures and checks.
+//!
+//! Each case file reads as a test specification: its gates first (a
+//! [`crate::compare::Gate`] per row: quantity, unit, reference source,
+//! tolerance and the reason for it), then short functions for the runs,
+//! the measurements, the checks and the figures.
 
 mod aa_plate;
 mod block;
@@ -6,9 +11,12 @@ mod jenq_shah;
 mod sen;
 mod stability;
 
+use crate::error::Error;
 use crate::io::Table;
 use crate::run::Context;
-use nlbm_core::solver::loading::{HistoryRow, LoadingReport};
+use nlbm_cases::solver::SolverError;
+use nlbm_cases::Specimen;
+use nlbm_core::solver::loading::{HistoryRow, LoadingParams, LoadingReport, Scheme};
 
 /// A case the harness can run at any fidelity.
 pub trait VerifyCase {
@@ -23,7 +31,7 @@ pub trait VerifyCase {
     /// # Errors
     /// An I/O or reference-data error that stops the case; solver failures
     /// are recorded as failed checks instead.
-    fn run(&self, ctx: &mut Context) -> Result<(), String>;
+    fn run(&self, ctx: &mut Context) -> Result<(), Error>;
 }
 
 /// Every case, in report order.
@@ -36,6 +44,23 @@ pub fn all() -> Vec<Box<dyn VerifyCase>> {
         Box::new(aa_plate::AaPlateCase),
         Box::new(stability::StabilityExtremes),
     ]
+}
+
+/// The loading run of `specimen`'s scene (its increments, relaxation,
+/// stop fraction, records) with `scheme` and the fields kept after the
+/// increments `snapshots`: a case loads its specimens as their scene says.
+///
+/// # Errors
+/// [`SolverError::NotLoading`] for a specimen without a loading schedule.
+pub(crate) fn loading_of<const D: usize>(
+    specimen: &Specimen<D>,
+    scheme: Scheme,
+    snapshots: Vec<usize>,
+) -> Result<LoadingParams, Error> {
+    let mut p = specimen.loading.clone().ok_or(SolverError::NotLoading)?;
+    p.scheme = scheme;
+    p.snapshots = snapshots;
+    Ok(p)
 }
 
 /// The load-displacement history of a fracture run as a table: increment,

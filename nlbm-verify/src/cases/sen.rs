@@ -2,26 +2,62 @@
 //! path from the damage field, peak load against LEFM, energy balance, and
 //! the cost of resolution and loading rate.
 
-use super::{history_table, VerifyCase};
-use crate::compare::{Check, Tolerance};
+use super::{history_table, loading_of, VerifyCase};
+use crate::compare::{Bound, Check, Gate, Tolerance};
+use crate::error::Error;
 use crate::io::Table;
 use crate::plot::{Figure, Panel, Series, Style};
 use crate::run::Context;
+use nlbm_cases::scene::{name_of, SCHEMES};
 use nlbm_cases::sen::{self, CrackPath, SenScene};
 use nlbm_cases::{Fidelity, Specimen};
 use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::{LoadingReport, Snapshot};
 
-/// The SEN plate case.
-pub struct SenPlateCase;
+// ---- Gates -----------------------------------------------------------------
+//
+// quantity ({}: the lattice, e.g. 24x72) | unit | reference (source) |
+// tolerance | reason.
 
-/// Safety bound on the increments of one run [-]: at 0.0002 mm/step the
-/// slowest run of the table needs about 10^4.
-const MAX_INCREMENTS: usize = sen::MAX_INCREMENTS;
-/// Relaxation tolerance of the quasi-static reference run [-]: the scaled
-/// residual of `loading` (force over the peak reaction); 1e-5 keeps the
-/// reaction to about 1e-5 of its peak.
-const QS_TOLERANCE: f64 = sen::TOLERANCE;
+/// The crack runs from the notch tip through the whole ligament.
+const LIGAMENT: Gate = Gate {
+    quantity: "{}: fraction of the ligament cracked continuously from the notch tip",
+    unit: "-",
+    source: "Section 3.2: the crack runs from the notch tip until the plate fails",
+    bound: Bound::Near {
+        of: Some(1.0),
+        tol: Tolerance::abs(0.0),
+    },
+    reason: "every particle column of the ligament must hold damaged particles: the run stops only at separation or at 5 % of the peak reaction",
+};
+/// Allowed deviation of the crack path from the notch line [spacings]: the
+/// issue's gate ("within two lattice spacings of the notch line").
+const MAX_DEVIATION: f64 = 2.0;
+/// The crack stays on the notch line (mode I).
+const ON_NOTCH_LINE: Gate = Gate {
+    quantity: "{}: largest crack-path deviation from the notch line",
+    unit: "spacings",
+    source: "Section 3.2 and LEFM: mode I, the crack stays on the notch plane",
+    bound: Bound::Below(MAX_DEVIATION),
+    reason: "the issue's gate: within two lattice spacings of the notch line",
+};
+/// The grips hold: no damaged particle in the [`sen::GRIP_ROWS`] rows at
+/// either loaded edge (strictly fewer than one).
+const GRIPS_HOLD: Gate = Gate {
+    quantity: "{}: damaged particles in the 3 rows at the grips",
+    unit: "particles",
+    source: "Section 3.2: the plate fails by the crack from the notch",
+    bound: Bound::Below(1.0),
+    reason:
+        "the loaded rows must not tear off: damage there means the loading outruns the relaxation",
+};
+// the quantity names the grip rows
+const _: () = assert!(sen::GRIP_ROWS == 3);
+/// Why a paper-rate run whose relaxation fails fails the case.
+const MUST_NOT_FAIL: &str = "the relaxation must not fail";
+
+// ---- Settings of the runs ---------------------------------------------------
+
 /// Displacement per increment of the quasi-static reference [m]: 1/50 of
 /// the per-edge displacement at the first break of the 24-cell plate
 /// (0.26 mm, measured), so the peak is resolved to about 2 %.
@@ -34,27 +70,522 @@ const SLOW_RATE: f64 = 2e-7;
 /// a short notch, 0.25, which lies on a cell boundary on the coarse
 /// lattices of every fidelity (16, 24, 50 cells: 4, 6, 12.5 -> 12 cells).
 const NOTCH_SENSITIVITY: [f64; 2] = [0.25, 0.5];
-/// Allowed deviation of the crack path from the notch line [spacings]: the
-/// issue's gate ("within two lattice spacings of the notch line").
-const MAX_DEVIATION: f64 = 2.0;
-
 /// Evenly spaced frames of the ParaView series (`.pvd`), besides the load
 /// stages [-].
 const REPLAY_FRAMES: usize = 24;
 
-fn params(scheme: Scheme, snapshots: Vec<usize>) -> LoadingParams {
-    LoadingParams {
-        scheme,
-        increments: MAX_INCREMENTS,
-        adr: AdrParams {
-            tolerance: QS_TOLERANCE,
-            max_steps: 200_000,
-            ..AdrParams::default()
-        },
-        drop_fraction: sen::DROP_FRACTION,
-        record_every: 1,
-        snapshots,
+/// The SEN plate case.
+pub struct SenPlateCase;
+
+impl VerifyCase for SenPlateCase {
+    fn name(&self) -> &'static str {
+        "sen-plate"
     }
+
+    fn title(&self) -> &'static str {
+        "Single-edge-notched plate: 2D crack growth"
+    }
+
+    fn paper(&self) -> &'static str {
+        "Section 3.2, Figs. 11 and 12"
+    }
+
+    fn run(&self, ctx: &mut Context) -> Result<(), Error> {
+        ctx.choices(sen::choices());
+        let scene = SenScene::at(ctx.fidelity);
+        let Some(main) = paper_rate_run(ctx, &scene)? else {
+            return Ok(());
+        };
+        let dims = format!("{}x{}", scene.cells_x, scene.cells_y());
+        let m = measure(
+            &main.plate,
+            scene.notch_length(),
+            &main.report,
+            &main.plate.state,
+        );
+        check_path(ctx, &dims, &m);
+        main_notes(ctx, &dims, &scene, &m, &main.report);
+        damage_stages(ctx, &dims, &scene, &main)?;
+        let coarse = speed_study(ctx, &scene, &main)?;
+        notch_study(ctx, coarse)
+    }
+}
+
+/// The paper's run at the case's fidelity.
+struct Main {
+    plate: Specimen<2>,
+    report: LoadingReport<2>,
+    /// Increments of the damage maps.
+    stages: Vec<usize>,
+    /// Wall time of one run [s].
+    seconds: f64,
+}
+
+/// The paper's run, twice: the first finds the load stages, the second
+/// (bit-identical: the driver is deterministic) keeps them. `None` (with
+/// a failed check) when the relaxation failed.
+fn paper_rate_run(ctx: &mut Context, scene: &SenScene) -> Result<Option<Main>, Error> {
+    let label = format!("paper rate {}x{}", scene.cells_x, scene.cells_y());
+    let mut plate = scene.build()?;
+    let p = loading_of(&plate, Scheme::StepPerIncrement, Vec::new())?;
+    let first = ctx.load(&format!("{label} (finding the stages)"), &mut plate, &p)?;
+    let seconds = ctx.last_run_seconds();
+    let stages = stages(&first);
+    let mut plate = scene.build()?;
+    let frames = replay_frames(first.increments, &stages);
+    let p = loading_of(&plate, Scheme::StepPerIncrement, frames)?;
+    let report = ctx.load(&label, &mut plate, &p)?;
+    if (&report.stop, &report.history, &report.breakages)
+        != (&first.stop, &first.history, &first.breakages)
+    {
+        return Err(Error::NotDeterministic { case: "SEN" });
+    }
+    if let Stop::SolverFailed(e) = &report.stop {
+        ctx.check(Check::failed(
+            "SEN plate loaded to failure",
+            "-",
+            "-",
+            MUST_NOT_FAIL,
+            e.to_string(),
+        ));
+        return Ok(None);
+    }
+    Ok(Some(Main {
+        plate,
+        report,
+        stages,
+        seconds,
+    }))
+}
+
+/// The gates: the crack crosses the ligament along the notch line, the
+/// grips hold.
+fn check_path(ctx: &mut Context, dims: &str, m: &Measured) {
+    ctx.check(LIGAMENT.check(dims, m.path.ligament_fraction()));
+    ctx.check(ON_NOTCH_LINE.check(dims, m.path.max_deviation));
+    ctx.check(GRIPS_HOLD.check(dims, m.path.grip_damaged as f64));
+}
+
+/// The path, the peak load against LEFM and the energy balance, as notes.
+fn main_notes(ctx: &mut Context, dims: &str, scene: &SenScene, m: &Measured, r: &LoadingReport<2>) {
+    let sigma_lefm = sen::lefm_failure_stress(sen::NOTCH_LENGTH);
+    let init = m.path.angle(Some(sen::INITIATION_COLUMNS));
+    let overall = m.path.angle(None);
+    let ratio = m.nominal / sigma_lefm;
+    ctx.note(format!(
+        "{dims} at {} mm/step: crack path max deviation {:.2} spacings, damage band beyond \
+         the two crack rows {:.2} spacings (grip rows excluded; {} damaged particles in the \
+         grip rows), initiation angle {init:.2} deg (first {} columns), \
+         overall path angle {overall:.2} deg; {} after {} increments",
+        rate_label(scene.rate),
+        m.path.max_deviation,
+        m.path.damage_band,
+        m.path.grip_damaged,
+        sen::INITIATION_COLUMNS,
+        if m.separated {
+            "separated"
+        } else {
+            "reaction fell below the stop fraction"
+        },
+        m.increments
+    ));
+    ctx.note(format!(
+        "{dims}: peak specimen force {:.3} kN (half the summed grip reaction) at {:.4} mm \
+         per edge, nominal stress {:.2} MPa; LEFM (K_Ic = sqrt(Gc E) = {:.2} MPa sqrt(m), \
+         F(0.5) = {:.3}) sigma_c = {:.2} MPa; NLBM/LEFM = {ratio:.3}. The LEFM formula is for \
+         remote uniform tension, the grips here impose a uniform displacement (fixed grip): \
+         a difference of order 10 % is expected from that alone, and the paper's rate is far \
+         from quasi-static (speed-accuracy table).",
+        1e-3 * m.peak_force,
+        1e3 * m.peak_displacement,
+        1e-6 * m.nominal,
+        1e-6 * sen::toughness(),
+        sen::geometry_factor(0.5),
+        1e-6 * sigma_lefm,
+    ));
+    ctx.note(format!(
+        "{dims}: energy balance dissipated / (Gc x crack length x h) = {:.3} \
+         (dissipated {:.4} J, crack {:.1} mm); a clean crack breaking at w0 reads about 1/2 in \
+         this bookkeeping (failure.rs), the excess is bonds broken above w0 and off the crack line",
+        m.energy_ratio,
+        r.dissipated_energy,
+        1e3 * m.path.length()
+    ));
+}
+
+/// Fig. 12: the load-displacement history, the damage maps at the load
+/// stages, the ParaView replay and the final state.
+fn damage_stages(
+    ctx: &mut Context,
+    dims: &str,
+    scene: &SenScene,
+    main: &Main,
+) -> Result<(), Error> {
+    let c = ctx.case().to_string();
+    let (plate, r) = (&main.plate, &main.report);
+    ctx.table(&sen_history("load_paper_rate", r))?;
+    let staged: Vec<&Snapshot<2>> = r
+        .snapshots
+        .iter()
+        .filter(|s| main.stages.contains(&s.increment))
+        .collect();
+    let mut maps = Table::new("damage_maps", &["x_mm", "y_mm"]);
+    for s in &staged {
+        maps.columns.push(format!("damage_inc{}", s.increment));
+    }
+    // the window |y - H/2| <= W/2 around the crack: the full 1:3 plate
+    // draws the crack as a hairline
+    for i in 0..plate.model.len() {
+        let x = plate.model.lattice.position(i);
+        if (x[1] - 0.5 * sen::HEIGHT).abs() > 0.5 * sen::WIDTH {
+            continue;
+        }
+        let mut row = vec![1e3 * x[0], 1e3 * x[1]];
+        row.extend(staged.iter().map(|s| s.damage[i]));
+        maps.push(row);
+    }
+    ctx.table(&maps)?;
+    let disp_at = |inc: usize| {
+        r.history
+            .iter()
+            .find(|h| h.increment == inc)
+            .map_or(f64::NAN, |h| h.displacement * 1e3)
+    };
+    ctx.figure(Figure::Maps {
+        file: format!("{c}/fig12_damage_stages.png"),
+        title: format!(
+            "Fig. 12: damage at the load stages, {dims}, {} mm/step (window |y - H/2| <= W/2)",
+            rate_label(scene.rate)
+        ),
+        table: format!("{c}/damage_maps.csv"),
+        x: "x_mm".into(),
+        y: "y_mm".into(),
+        x_label: "x [mm]".into(),
+        y_label: "y [mm]".into(),
+        unit: "damage D [-]".into(),
+        panels: staged
+            .iter()
+            .map(|s| Panel {
+                value: format!("damage_inc{}", s.increment),
+                title: format!("step {} ({:.3} mm/edge)", s.increment, disp_at(s.increment)),
+            })
+            .collect(),
+    });
+    ctx.vtu_series(&format!("sen_series_{dims}"), &plate.model, r)?;
+    ctx.vtu(
+        &format!("sen_final_{dims}"),
+        &plate.model,
+        &plate.state,
+        &plate.elastic,
+        plate.section,
+    )
+}
+
+/// One run of the speed-accuracy table: lattice, scheme, rate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Variant {
+    cells_x: usize,
+    scheme: Scheme,
+    rate: f64,
+}
+
+impl Variant {
+    fn quasi_static(&self) -> bool {
+        self.scheme == Scheme::QuasiStatic
+    }
+
+    /// Its label in the run list, e.g. `24x72 step-per-increment 0.0020 mm/step`
+    /// (the scheme's scene name).
+    fn label(&self) -> String {
+        let per = if self.scheme == Scheme::StepPerIncrement {
+            "step"
+        } else {
+            "increment"
+        };
+        format!(
+            "{}x{} {} {} mm/{per}",
+            self.cells_x,
+            3 * self.cells_x,
+            name_of(&SCHEMES, &self.scheme).replace('_', "-"),
+            rate_label(self.rate),
+        )
+    }
+
+    /// Its curve's label in the load-displacement figure.
+    fn curve(&self) -> String {
+        format!(
+            "{}x{}, {}",
+            self.cells_x,
+            3 * self.cells_x,
+            if self.quasi_static() {
+                "quasi-static".to_string()
+            } else {
+                format!("{} mm/step", rate_label(self.rate))
+            }
+        )
+    }
+}
+
+/// The runs of the speed-accuracy table at a fidelity: two resolutions x
+/// two paper-like rates, a slow rate at the coarse one, and a
+/// quasi-static reference from the standard fidelity up.
+fn variants(fidelity: Fidelity) -> Vec<Variant> {
+    let resolutions = match fidelity {
+        Fidelity::Quick => [16, 24],
+        Fidelity::Standard => [24, 50],
+        Fidelity::Paper => [50, 100],
+    };
+    let v = |cells_x, scheme, rate| Variant {
+        cells_x,
+        scheme,
+        rate,
+    };
+    let mut runs = Vec::new();
+    for &n in &resolutions {
+        for rate in [sen::RATE, 2.0 * sen::RATE] {
+            runs.push(v(n, Scheme::StepPerIncrement, rate));
+        }
+    }
+    runs.push(v(resolutions[0], Scheme::StepPerIncrement, SLOW_RATE));
+    if fidelity != Fidelity::Quick {
+        runs.push(v(resolutions[0], Scheme::QuasiStatic, QS_RATE));
+    }
+    runs
+}
+
+/// The speed-accuracy table (the main run reused for its own variant),
+/// its front, and the load-displacement figure of every run; returns the
+/// coarse resolution.
+fn speed_study(ctx: &mut Context, scene: &SenScene, main: &Main) -> Result<usize, Error> {
+    let c = ctx.case().to_string();
+    let runs = variants(ctx.fidelity);
+    let mut speed = Table::new(
+        "speed_accuracy",
+        &[
+            "cells_x",
+            "spacing_mm",
+            "quasi_static",
+            "rate_mm_per_step",
+            "increments",
+            "adr_steps",
+            "wall_s",
+            "first_break_force_kN",
+            "peak_force_kN",
+            "peak_displacement_mm",
+            "nlbm_over_lefm",
+            "max_deviation_spacings",
+            "grip_damaged",
+            "initiation_angle_deg",
+            "energy_ratio",
+            "lefm_gap",
+        ],
+    );
+    let mut series = vec![Series {
+        table: format!("{c}/load_paper_rate.csv"),
+        x: "displacement_mm".into(),
+        y: "force_kN".into(),
+        label: format!(
+            "{}x{}, {} mm/step",
+            scene.cells_x,
+            scene.cells_y(),
+            rate_label(scene.rate)
+        ),
+        style: Style::Line,
+    }];
+    for v in &runs {
+        let is_main = v.cells_x == scene.cells_x && v.rate == scene.rate && !v.quasi_static();
+        let (m, secs, steps) = if is_main {
+            let m = measure(
+                &main.plate,
+                scene.notch_length(),
+                &main.report,
+                &main.plate.state,
+            );
+            (m, main.seconds, main.report.steps)
+        } else {
+            let (m, secs, steps) = speed_run(ctx, v, &mut series)?;
+            (m, secs, steps)
+        };
+        speed.push(speed_row(v, &m, secs, steps));
+    }
+    speed_notes(ctx, &speed);
+    ctx.table(&speed)?;
+    pareto(ctx, &speed)?;
+    ctx.figure(Figure::Lines {
+        file: format!("{c}/load_displacement.png"),
+        title: "SEN plate: specimen force against the displacement of each grip".into(),
+        x_label: "grip displacement per edge [mm]".into(),
+        y_label: "specimen force [kN]".into(),
+        log_x: false,
+        log_y: false,
+        series,
+    });
+    ctx.note(
+        "speed_accuracy.csv: the same plate at two resolutions and two rates per step; one \
+         ADR step per increment, so at the paper's rate the loaded edges run ahead of the \
+         relaxation (a signal crosses about one cell per step and the plate is 3 W / 2R cells \
+         tall): the grip reaction jumps in the first steps to a level that grows with the rate \
+         (the grip rows push into particles that have not yet followed), so the peak \
+         reaction is not the quasi-static failure load, and it rises with resolution and \
+         rate. The slow rate and, from the standard fidelity, the quasi-static run show the \
+         limit; the NLBM/LEFM ratio means something only for those."
+            .into(),
+    );
+    Ok(runs[0].cells_x)
+}
+
+/// One run of the table (not the main run): loaded, its history written
+/// and added to the figure's `series`; its measurement, wall time [s]
+/// and ADR steps.
+fn speed_run(
+    ctx: &mut Context,
+    v: &Variant,
+    series: &mut Vec<Series>,
+) -> Result<(Measured, f64, usize), Error> {
+    let s = SenScene {
+        cells_x: v.cells_x,
+        rate: v.rate,
+        notch: sen::NOTCH_LENGTH,
+    };
+    let mut p = s.build()?;
+    let params = loading_of(&p, v.scheme, Vec::new())?;
+    let rr = ctx.load(&v.label(), &mut p, &params)?;
+    let m = measure(&p, s.notch_length(), &rr, &p.state);
+    let secs = ctx.last_run_seconds();
+    let name = format!(
+        "load_{}_{}{}",
+        v.cells_x,
+        if v.quasi_static() { "qs_" } else { "" },
+        rate_label(v.rate).replace('.', "p")
+    );
+    ctx.table(&sen_history(&name, &rr))?;
+    let c = ctx.case().to_string();
+    series.push(Series {
+        table: format!("{c}/{name}.csv"),
+        x: "displacement_mm".into(),
+        y: "force_kN".into(),
+        label: v.curve(),
+        style: Style::Line,
+    });
+    Ok((m, secs, rr.steps))
+}
+
+/// The speed-accuracy row of one run.
+fn speed_row(v: &Variant, m: &Measured, secs: f64, steps: usize) -> Vec<f64> {
+    let sigma_lefm = sen::lefm_failure_stress(sen::NOTCH_LENGTH);
+    let spacing = sen::WIDTH / v.cells_x as f64;
+    vec![
+        v.cells_x as f64,
+        1e3 * spacing,
+        if v.quasi_static() { 1.0 } else { 0.0 },
+        1e3 * v.rate,
+        m.increments as f64,
+        steps as f64,
+        secs,
+        1e-3 * m.first_break_force,
+        1e-3 * m.peak_force,
+        1e3 * m.peak_displacement,
+        m.nominal / sigma_lefm,
+        m.path.max_deviation,
+        m.path.grip_damaged as f64,
+        m.path.angle(Some(sen::INITIATION_COLUMNS)),
+        m.energy_ratio,
+        (m.nominal / sigma_lefm - 1.0).abs(),
+    ]
+}
+
+/// The NLBM/LEFM ratio of every run, as a note.
+fn speed_notes(ctx: &mut Context, speed: &Table) {
+    let summary: Vec<String> = speed
+        .rows
+        .iter()
+        .map(|row| {
+            format!(
+                "{}x{} {}: {:.2}",
+                row[0],
+                3.0 * row[0],
+                if row[2] > 0.0 {
+                    "quasi-static".to_string()
+                } else {
+                    format!("{:.4} mm/step", row[3])
+                },
+                row[10]
+            )
+        })
+        .collect();
+    ctx.note(format!(
+        "NLBM/LEFM peak nominal stress by run: {}",
+        summary.join("; ")
+    ));
+}
+
+/// Sensitivity to the open notch length: a/W = 0.25 and 0.5 at the slow
+/// rate on the `coarse` lattice, each against its own LEFM value.
+fn notch_study(ctx: &mut Context, coarse: usize) -> Result<(), Error> {
+    let mut notch_t = Table::new(
+        "notch_sensitivity",
+        &[
+            "cells_x",
+            "a_over_w",
+            "rate_mm_per_step",
+            "peak_force_kN",
+            "nominal_MPa",
+            "lefm_MPa",
+            "nlbm_over_lefm",
+            "max_deviation_spacings",
+            "energy_ratio",
+        ],
+    );
+    let mut lines = Vec::new();
+    for a_w in NOTCH_SENSITIVITY {
+        let s = SenScene {
+            cells_x: coarse,
+            rate: SLOW_RATE,
+            notch: a_w * sen::WIDTH,
+        };
+        let a = s.notch_length();
+        let mut p = s.build()?;
+        let label = format!(
+            "{}x{} notch a/W = {:.3} at {} mm/step",
+            s.cells_x,
+            s.cells_y(),
+            a / sen::WIDTH,
+            rate_label(SLOW_RATE)
+        );
+        let params = loading_of(&p, Scheme::StepPerIncrement, Vec::new())?;
+        let rr = ctx.load(&label, &mut p, &params)?;
+        let mm = measure(&p, a, &rr, &p.state);
+        let lefm = sen::lefm_failure_stress(a);
+        notch_t.push(vec![
+            s.cells_x as f64,
+            a / sen::WIDTH,
+            1e3 * SLOW_RATE,
+            1e-3 * mm.peak_force,
+            1e-6 * mm.nominal,
+            1e-6 * lefm,
+            mm.nominal / lefm,
+            mm.path.max_deviation,
+            mm.energy_ratio,
+        ]);
+        lines.push(format!(
+            "a/W = {:.3}: {:.1} MPa vs LEFM {:.1} MPa, ratio {:.2}",
+            a / sen::WIDTH,
+            1e-6 * mm.nominal,
+            1e-6 * lefm,
+            mm.nominal / lefm
+        ));
+    }
+    ctx.table(&notch_t)?;
+    ctx.note(format!(
+        "notch-length sensitivity ({}x{}, {} mm/step): {}. A ratio that stays put across \
+         a/W means the lattice follows the LEFM dependence on the notch up to a constant \
+         factor.",
+        coarse,
+        3 * coarse,
+        rate_label(SLOW_RATE),
+        lines.join("; ")
+    ));
+    Ok(())
 }
 
 /// What one run measured.
@@ -150,7 +681,7 @@ fn stages(r: &LoadingReport<2>) -> Vec<usize> {
 ///
 /// # Errors
 /// I/O errors of the tables.
-fn pareto(ctx: &mut Context, speed: &Table) -> Result<(), String> {
+fn pareto(ctx: &mut Context, speed: &Table) -> Result<(), Error> {
     let c = ctx.case().to_string();
     let col = |name: &str| speed.columns.iter().position(|x| x == name);
     let (Some(cells), Some(qs), Some(rate), Some(wall), Some(gap)) = (
@@ -160,7 +691,11 @@ fn pareto(ctx: &mut Context, speed: &Table) -> Result<(), String> {
         col("wall_s"),
         col("lefm_gap"),
     ) else {
-        return Err("speed_accuracy lacks a column of the front".into());
+        return Err(Error::NoColumn {
+            table: speed.name.clone(),
+            column: "a column of the front".into(),
+            columns: speed.columns.clone(),
+        });
     };
     let mut rows: Vec<&Vec<f64>> = speed.rows.iter().filter(|r| r[gap].is_finite()).collect();
     rows.sort_by(|a, b| a[wall].total_cmp(&b[wall]));
@@ -245,431 +780,4 @@ fn replay_frames(increments: usize, stages: &[usize]) -> Vec<usize> {
 
 fn rate_label(rate: f64) -> String {
     format!("{:.4}", rate * 1e3)
-}
-
-impl VerifyCase for SenPlateCase {
-    fn name(&self) -> &'static str {
-        "sen-plate"
-    }
-
-    fn title(&self) -> &'static str {
-        "Single-edge-notched plate: 2D crack growth"
-    }
-
-    fn paper(&self) -> &'static str {
-        "Section 3.2, Figs. 11 and 12"
-    }
-
-    fn run(&self, ctx: &mut Context) -> Result<(), String> {
-        ctx.choices(sen::choices());
-        let c = ctx.case().to_string();
-        let scene = SenScene::at(ctx.fidelity);
-        let (nx, ny) = (scene.cells_x, scene.cells_y());
-        let sigma_lefm = sen::lefm_failure_stress(sen::NOTCH_LENGTH);
-
-        // the paper's run, twice: the first finds the load stages, the
-        // second (bit-identical: the driver is deterministic) keeps them
-        let mut plate = scene.build().map_err(|e| e.to_string())?;
-        let label = format!("paper rate {nx}x{ny}");
-        let first = ctx
-            .load(
-                &format!("{label} (finding the stages)"),
-                &mut plate,
-                &params(Scheme::StepPerIncrement, Vec::new()),
-            )
-            .map_err(|e| e.to_string())?;
-        let main_seconds = ctx.last_run_seconds();
-        let stages = stages(&first);
-        let mut plate = scene.build().map_err(|e| e.to_string())?;
-        let r = ctx
-            .load(
-                &label,
-                &mut plate,
-                &params(
-                    Scheme::StepPerIncrement,
-                    replay_frames(first.increments, &stages),
-                ),
-            )
-            .map_err(|e| e.to_string())?;
-        if (&r.stop, &r.history, &r.breakages) != (&first.stop, &first.history, &first.breakages) {
-            return Err("the repeated SEN run differs from the first: not deterministic".into());
-        }
-        if let Stop::SolverFailed(e) = &r.stop {
-            ctx.check(Check::failed(
-                "SEN plate loaded to failure",
-                "-",
-                "-",
-                "the relaxation must not fail",
-                e.to_string(),
-            ));
-            return Ok(());
-        }
-        let m = measure(&plate, scene.notch_length(), &r, &plate.state);
-
-        // gates: the crack crosses the ligament along the notch line
-        ctx.check(Check::near(
-            &format!("{nx}x{ny}: fraction of the ligament cracked continuously from the notch tip"),
-            "-",
-            m.path.ligament_fraction(),
-            1.0,
-            "Section 3.2: the crack runs from the notch tip until the plate fails",
-            Tolerance::abs(0.0),
-            "every particle column of the ligament must hold damaged particles: the run stops only at separation or at 5 % of the peak reaction",
-        ));
-        ctx.check(Check::below(
-            &format!("{nx}x{ny}: largest crack-path deviation from the notch line"),
-            "spacings",
-            m.path.max_deviation,
-            MAX_DEVIATION,
-            "Section 3.2 and LEFM: mode I, the crack stays on the notch plane",
-            "the issue's gate: within two lattice spacings of the notch line",
-        ));
-        ctx.check(Check::below(
-            &format!("{nx}x{ny}: damaged particles in the {} rows at the grips", sen::GRIP_ROWS),
-            "particles",
-            m.path.grip_damaged as f64,
-            1.0,
-            "Section 3.2: the plate fails by the crack from the notch",
-            "the loaded rows must not tear off: damage there means the loading outruns the relaxation",
-        ));
-        let init = m.path.angle(Some(sen::INITIATION_COLUMNS));
-        let overall = m.path.angle(None);
-        let ratio = m.nominal / sigma_lefm;
-        ctx.note(format!(
-            "{nx}x{ny} at {} mm/step: crack path max deviation {:.2} spacings, damage band beyond \
-             the two crack rows {:.2} spacings (grip rows excluded; {} damaged particles in the \
-             grip rows), initiation angle {init:.2} deg (first {} columns), \
-             overall path angle {overall:.2} deg; {} after {} increments",
-            rate_label(scene.rate),
-            m.path.max_deviation,
-            m.path.damage_band,
-            m.path.grip_damaged,
-            sen::INITIATION_COLUMNS,
-            if m.separated {
-                "separated"
-            } else {
-                "reaction fell below the stop fraction"
-            },
-            m.increments
-        ));
-        ctx.note(format!(
-            "{nx}x{ny}: peak specimen force {:.3} kN (half the summed grip reaction) at {:.4} mm \
-             per edge, nominal stress {:.2} MPa; LEFM (K_Ic = sqrt(Gc E) = {:.2} MPa sqrt(m), \
-             F(0.5) = {:.3}) sigma_c = {:.2} MPa; NLBM/LEFM = {ratio:.3}. The LEFM formula is for \
-             remote uniform tension, the grips here impose a uniform displacement (fixed grip): \
-             a difference of order 10 % is expected from that alone, and the paper's rate is far \
-             from quasi-static (speed-accuracy table).",
-            1e-3 * m.peak_force,
-            1e3 * m.peak_displacement,
-            1e-6 * m.nominal,
-            1e-6 * sen::toughness(),
-            sen::geometry_factor(0.5),
-            1e-6 * sigma_lefm,
-        ));
-        ctx.note(format!(
-            "{nx}x{ny}: energy balance dissipated / (Gc x crack length x h) = {:.3} \
-             (dissipated {:.4} J, crack {:.1} mm); a clean crack breaking at w0 reads about 1/2 in \
-             this bookkeeping (failure.rs), the excess is bonds broken above w0 and off the crack line",
-            m.energy_ratio,
-            r.dissipated_energy,
-            1e3 * m.path.length()
-        ));
-
-        // load-displacement history and damage maps
-        ctx.table(&sen_history("load_paper_rate", &r))?;
-        let staged: Vec<&Snapshot<2>> = r
-            .snapshots
-            .iter()
-            .filter(|s| stages.contains(&s.increment))
-            .collect();
-        let mut maps = Table::new("damage_maps", &["x_mm", "y_mm"]);
-        for s in &staged {
-            maps.columns.push(format!("damage_inc{}", s.increment));
-        }
-        // the window |y - H/2| <= W/2 around the crack: the full 1:3 plate
-        // draws the crack as a hairline
-        for i in 0..plate.model.len() {
-            let x = plate.model.lattice.position(i);
-            if (x[1] - 0.5 * sen::HEIGHT).abs() > 0.5 * sen::WIDTH {
-                continue;
-            }
-            let mut row = vec![1e3 * x[0], 1e3 * x[1]];
-            row.extend(staged.iter().map(|s| s.damage[i]));
-            maps.push(row);
-        }
-        ctx.table(&maps)?;
-        let disp_at = |inc: usize| {
-            r.history
-                .iter()
-                .find(|h| h.increment == inc)
-                .map_or(f64::NAN, |h| h.displacement * 1e3)
-        };
-        ctx.figure(Figure::Maps {
-            file: format!("{c}/fig12_damage_stages.png"),
-            title: format!(
-                "Fig. 12: damage at the load stages, {nx}x{ny}, {} mm/step (window |y - H/2| <= W/2)",
-                rate_label(scene.rate)
-            ),
-            table: format!("{c}/damage_maps.csv"),
-            x: "x_mm".into(),
-            y: "y_mm".into(),
-            x_label: "x [mm]".into(),
-            y_label: "y [mm]".into(),
-            unit: "damage D [-]".into(),
-            panels: staged
-                .iter()
-                .map(|s| Panel {
-                    value: format!("damage_inc{}", s.increment),
-                    title: format!("step {} ({:.3} mm/edge)", s.increment, disp_at(s.increment)),
-                })
-                .collect(),
-        });
-        ctx.vtu_series(&format!("sen_series_{nx}x{ny}"), &plate.model, &r)?;
-        ctx.vtu(
-            &format!("sen_final_{nx}x{ny}"),
-            &plate.model,
-            &plate.state,
-            &plate.elastic,
-            plate.section,
-        )?;
-
-        // speed-accuracy: two resolutions x two paper-like rates, a slow
-        // rate at the coarse one, and a quasi-static reference from the
-        // standard fidelity up
-        let resolutions = match ctx.fidelity {
-            Fidelity::Quick => [16, 24],
-            Fidelity::Standard => [24, 50],
-            Fidelity::Paper => [50, 100],
-        };
-        let mut runs: Vec<(usize, Scheme, f64)> = Vec::new();
-        for &n in &resolutions {
-            for rate in [sen::RATE, 2.0 * sen::RATE] {
-                runs.push((n, Scheme::StepPerIncrement, rate));
-            }
-        }
-        runs.push((resolutions[0], Scheme::StepPerIncrement, SLOW_RATE));
-        if ctx.fidelity != Fidelity::Quick {
-            runs.push((resolutions[0], Scheme::QuasiStatic, QS_RATE));
-        }
-        let mut speed = Table::new(
-            "speed_accuracy",
-            &[
-                "cells_x",
-                "spacing_mm",
-                "quasi_static",
-                "rate_mm_per_step",
-                "increments",
-                "adr_steps",
-                "wall_s",
-                "first_break_force_kN",
-                "peak_force_kN",
-                "peak_displacement_mm",
-                "nlbm_over_lefm",
-                "max_deviation_spacings",
-                "grip_damaged",
-                "initiation_angle_deg",
-                "energy_ratio",
-                "lefm_gap",
-            ],
-        );
-        let mut series = vec![Series {
-            table: format!("{c}/load_paper_rate.csv"),
-            x: "displacement_mm".into(),
-            y: "force_kN".into(),
-            label: format!("{nx}x{ny}, {} mm/step", rate_label(scene.rate)),
-            style: Style::Line,
-        }];
-        for (n, scheme, rate) in runs {
-            let s = SenScene {
-                cells_x: n,
-                rate,
-                notch: sen::NOTCH_LENGTH,
-            };
-            let qs = scheme == Scheme::QuasiStatic;
-            let (rr, mm, secs, steps) = if n == nx && rate == scene.rate && !qs {
-                (
-                    r.clone(),
-                    measure(&plate, scene.notch_length(), &r, &plate.state),
-                    main_seconds,
-                    r.steps,
-                )
-            } else {
-                let mut p = s.build().map_err(|e| e.to_string())?;
-                let rr = ctx
-                    .load(
-                        &format!(
-                            "{n}x{} {} {} mm/{}",
-                            3 * n,
-                            if qs {
-                                "quasi-static"
-                            } else {
-                                "step-per-increment"
-                            },
-                            rate_label(rate),
-                            if qs { "increment" } else { "step" }
-                        ),
-                        &mut p,
-                        &params(scheme, Vec::new()),
-                    )
-                    .map_err(|e| e.to_string())?;
-                let mm = measure(&p, s.notch_length(), &rr, &p.state);
-                let steps = rr.steps;
-                (rr, mm, ctx.last_run_seconds(), steps)
-            };
-            let name = format!(
-                "load_{n}_{}{}",
-                if qs { "qs_" } else { "" },
-                rate_label(rate).replace('.', "p")
-            );
-            if !(n == nx && rate == scene.rate && !qs) {
-                ctx.table(&sen_history(&name, &rr))?;
-                series.push(Series {
-                    table: format!("{c}/{name}.csv"),
-                    x: "displacement_mm".into(),
-                    y: "force_kN".into(),
-                    label: format!(
-                        "{n}x{}, {}",
-                        3 * n,
-                        if qs {
-                            "quasi-static".to_string()
-                        } else {
-                            format!("{} mm/step", rate_label(rate))
-                        }
-                    ),
-                    style: Style::Line,
-                });
-            }
-            speed.push(vec![
-                n as f64,
-                1e3 * s.spacing(),
-                if qs { 1.0 } else { 0.0 },
-                1e3 * rate,
-                mm.increments as f64,
-                steps as f64,
-                secs,
-                1e-3 * mm.first_break_force,
-                1e-3 * mm.peak_force,
-                1e3 * mm.peak_displacement,
-                mm.nominal / sigma_lefm,
-                mm.path.max_deviation,
-                mm.path.grip_damaged as f64,
-                mm.path.angle(Some(sen::INITIATION_COLUMNS)),
-                mm.energy_ratio,
-                (mm.nominal / sigma_lefm - 1.0).abs(),
-            ]);
-        }
-        let summary: Vec<String> = speed
-            .rows
-            .iter()
-            .map(|row| {
-                format!(
-                    "{}x{} {}: {:.2}",
-                    row[0],
-                    3.0 * row[0],
-                    if row[2] > 0.0 {
-                        "quasi-static".to_string()
-                    } else {
-                        format!("{:.4} mm/step", row[3])
-                    },
-                    row[10]
-                )
-            })
-            .collect();
-        ctx.note(format!(
-            "NLBM/LEFM peak nominal stress by run: {}",
-            summary.join("; ")
-        ));
-        ctx.table(&speed)?;
-        pareto(ctx, &speed)?;
-        ctx.figure(Figure::Lines {
-            file: format!("{c}/load_displacement.png"),
-            title: "SEN plate: specimen force against the displacement of each grip".into(),
-            x_label: "grip displacement per edge [mm]".into(),
-            y_label: "specimen force [kN]".into(),
-            log_x: false,
-            log_y: false,
-            series,
-        });
-        ctx.note(
-            "speed_accuracy.csv: the same plate at two resolutions and two rates per step; one \
-             ADR step per increment, so at the paper's rate the loaded edges run ahead of the \
-             relaxation (a signal crosses about one cell per step and the plate is 3 W / 2R cells \
-             tall): the grip reaction jumps in the first steps to a level that grows with the rate \
-             (the grip rows push into particles that have not yet followed), so the peak \
-             reaction is not the quasi-static failure load, and it rises with resolution and \
-             rate. The slow rate and, from the standard fidelity, the quasi-static run show the \
-             limit; the NLBM/LEFM ratio means something only for those."
-                .into(),
-        );
-
-        // sensitivity to the open notch length: a/W = 0.25 and 0.5 at the
-        // slow rate on the coarse lattice, each against its own LEFM value
-        let mut notch_t = Table::new(
-            "notch_sensitivity",
-            &[
-                "cells_x",
-                "a_over_w",
-                "rate_mm_per_step",
-                "peak_force_kN",
-                "nominal_MPa",
-                "lefm_MPa",
-                "nlbm_over_lefm",
-                "max_deviation_spacings",
-                "energy_ratio",
-            ],
-        );
-        let mut lines = Vec::new();
-        for a_w in NOTCH_SENSITIVITY {
-            let s = SenScene {
-                cells_x: resolutions[0],
-                rate: SLOW_RATE,
-                notch: a_w * sen::WIDTH,
-            };
-            let mut p = s.build().map_err(|e| e.to_string())?;
-            let rr = ctx
-                .load(
-                    &format!(
-                        "{}x{} notch a/W = {:.3} at {} mm/step",
-                        s.cells_x,
-                        s.cells_y(),
-                        s.notch_length() / sen::WIDTH,
-                        rate_label(SLOW_RATE)
-                    ),
-                    &mut p,
-                    &params(Scheme::StepPerIncrement, Vec::new()),
-                )
-                .map_err(|e| e.to_string())?;
-            let mm = measure(&p, s.notch_length(), &rr, &p.state);
-            let lefm = sen::lefm_failure_stress(s.notch_length());
-            notch_t.push(vec![
-                s.cells_x as f64,
-                s.notch_length() / sen::WIDTH,
-                1e3 * SLOW_RATE,
-                1e-3 * mm.peak_force,
-                1e-6 * mm.nominal,
-                1e-6 * lefm,
-                mm.nominal / lefm,
-                mm.path.max_deviation,
-                mm.energy_ratio,
-            ]);
-            lines.push(format!(
-                "a/W = {:.3}: {:.1} MPa vs LEFM {:.1} MPa, ratio {:.2}",
-                s.notch_length() / sen::WIDTH,
-                1e-6 * mm.nominal,
-                1e-6 * lefm,
-                mm.nominal / lefm
-            ));
-        }
-        ctx.table(&notch_t)?;
-        ctx.note(format!(
-            "notch-length sensitivity ({}x{}, {} mm/step): {}. A ratio that stays put across \
-             a/W means the lattice follows the LEFM dependence on the notch up to a constant \
-             factor.",
-            resolutions[0],
-            3 * resolutions[0],
-            rate_label(SLOW_RATE),
-            lines.join("; ")
-        ));
-        Ok(())
-    }
 }

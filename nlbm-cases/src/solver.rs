@@ -236,13 +236,8 @@ impl Solver {
             Self::Loading(p) => {
                 scene.solver = p.adr.clone();
                 scene.statics = None;
-                scene.loading = Some(LoadingDef {
-                    scheme: p.scheme,
-                    increments: p.increments,
-                    drop_fraction: p.drop_fraction,
-                    record_every: p.record_every,
-                    preload_fraction: scene.loading.as_ref().and_then(|l| l.preload_fraction),
-                });
+                let preload = scene.loading.as_ref().and_then(|l| l.preload_fraction);
+                scene.loading = Some(LoadingDef::of(p, preload));
             }
         }
     }

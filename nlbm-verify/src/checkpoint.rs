@@ -5,7 +5,10 @@
 
 use nlbm_core::failure::BrokenBond;
 use nlbm_core::solver::adr::AdrState;
-use nlbm_core::solver::loading::{Breakage, Checkpoint, HistoryRow, LoadingReport, Snapshot, Stop};
+use nlbm_core::solver::events::EventRow;
+use nlbm_core::solver::loading::{
+    Breakage, Checkpoint, EventCheckpoint, HistoryRow, LoadingReport, Snapshot, Stop,
+};
 
 /// Why a checkpoint file cannot be read.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -28,7 +31,10 @@ pub enum CheckpointError {
         reads: String,
     },
     /// Not a checkpoint at all.
-    #[error("not an nlbm checkpoint (signature NLBMCK02)")]
+    #[error(
+        "not an nlbm checkpoint (signature {})",
+        String::from_utf8_lossy(MAGIC)
+    )]
     Signature,
     /// A checkpoint of another dimension.
     #[error("a {found}D checkpoint for a {wanted}D scene")]
@@ -40,8 +46,9 @@ pub enum CheckpointError {
     },
 }
 
-/// File signature and format version (02: with the snapshots).
-const MAGIC: &[u8; 8] = b"NLBMCK02";
+/// File signature and format version (02: with the snapshots; 03: with
+/// the event-driven scheme's rows and state).
+const MAGIC: &[u8; 8] = b"NLBMCK03";
 
 struct W(Vec<u8>);
 
@@ -118,6 +125,18 @@ pub fn encode<const D: usize>(c: &Checkpoint<D>) -> Vec<u8> {
         w.f(h.stored_energy);
         w.f(h.dissipated_energy);
         w.f(h.residual);
+        match &h.event {
+            None => w.u(0),
+            Some(e) => {
+                w.u(1);
+                w.f(e.reaction_before);
+                w.u(e.broken_now);
+                w.u(usize::from(e.avalanche));
+                w.f(e.critical_displacement);
+                w.f(e.critical_reaction);
+                w.u(e.iterations);
+            }
+        }
     }
     w.u(r.breakages.len());
     for b in &r.breakages {
@@ -160,6 +179,15 @@ pub fn encode<const D: usize>(c: &Checkpoint<D>) -> Vec<u8> {
     }
     // 0: at the end of the increment; b + 1: during it, b breakages before
     w.u(c.in_progress.map_or(0, |b| b + 1));
+    match &c.events {
+        None => w.u(0),
+        Some(e) => {
+            w.u(1);
+            w.f(e.displacement);
+            w.fs(e.unit.iter().flatten().copied(), e.unit.len());
+            w.f(e.residual);
+        }
+    }
     w.0
 }
 
@@ -200,6 +228,14 @@ pub fn decode<const D: usize>(bytes: &[u8]) -> Result<Checkpoint<D>, CheckpointE
         broken.push((r.u()?, r.u()?));
     }
     let in_progress = r.u()?.checked_sub(1);
+    let events = match r.u()? {
+        0 => None,
+        _ => Some(EventCheckpoint {
+            displacement: r.f()?,
+            unit: r.vecs::<D>()?,
+            residual: r.f()?,
+        }),
+    };
     Ok(Checkpoint {
         increment,
         peak_norm,
@@ -211,6 +247,7 @@ pub fn decode<const D: usize>(bytes: &[u8]) -> Result<Checkpoint<D>, CheckpointE
         force,
         broken,
         in_progress,
+        events,
     })
 }
 
@@ -221,7 +258,7 @@ impl Rd<'_> {
         let steps = self.u()?;
         let peak_reaction = self.f()?;
         let dissipated_energy = self.f()?;
-        let nh = self.len(8)?;
+        let nh = self.len(9)?;
         let mut history = Vec::with_capacity(nh);
         for _ in 0..nh {
             history.push(HistoryRow {
@@ -233,6 +270,17 @@ impl Rd<'_> {
                 stored_energy: self.f()?,
                 dissipated_energy: self.f()?,
                 residual: self.f()?,
+                event: match self.u()? {
+                    0 => None,
+                    _ => Some(EventRow {
+                        reaction_before: self.f()?,
+                        broken_now: self.u()?,
+                        avalanche: self.u()? != 0,
+                        critical_displacement: self.f()?,
+                        critical_reaction: self.f()?,
+                        iterations: self.u()?,
+                    }),
+                },
             });
         }
         let nb = self.len(6)?;
@@ -271,6 +319,7 @@ impl Rd<'_> {
             history,
             snapshots,
             breakages,
+            timing: Default::default(),
         })
     }
 

@@ -256,14 +256,7 @@ impl Scene {
             },
             _ => None,
         };
-        let loading = self.loading.as_ref().map(|ld| LoadingParams {
-            scheme: ld.scheme,
-            increments: ld.increments,
-            adr: self.solver.clone(),
-            drop_fraction: ld.drop_fraction,
-            record_every: ld.record_every,
-            snapshots: Vec::new(),
-        });
+        let loading = self.loading.as_ref().map(|ld| ld.params(&self.solver));
         Ok(Specimen {
             model,
             bc,

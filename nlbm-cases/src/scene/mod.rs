@@ -100,7 +100,7 @@ pub use write::typed;
 use nlbm_core::failure::Compression;
 use nlbm_core::material::{BondModel, Elastic, Section};
 use nlbm_core::solver::adr::AdrParams;
-use nlbm_core::solver::loading::Scheme;
+use nlbm_core::solver::loading::{LoadingParams, Scheme};
 use nlbm_core::solver::statics::{Method, Preconditioner, StaticParams};
 use nlbm_core::stability::TangentialForm;
 use std::collections::BTreeMap;
@@ -325,6 +325,37 @@ pub struct LoadingDef {
     /// Start from the elastic state at this fraction of the first-break
     /// load [-] ([`crate::preload`]); `None`: start at rest.
     pub preload_fraction: Option<f64>,
+}
+
+impl LoadingDef {
+    /// The loading run this table describes, relaxed with `adr` (the
+    /// scene's `[solver]`): the one place a `[loading]` table becomes the
+    /// core's [`LoadingParams`] ([`LoadingDef::of`] is the way back).
+    pub fn params(&self, adr: &AdrParams) -> LoadingParams {
+        LoadingParams {
+            scheme: self.scheme,
+            increments: self.increments,
+            adr: adr.clone(),
+            drop_fraction: self.drop_fraction,
+            record_every: self.record_every,
+            snapshots: Vec::new(),
+            ..LoadingParams::default()
+        }
+    }
+
+    /// The `[loading]` table of the loading run `p`, starting at rest or
+    /// from the elastic state at `preload_fraction` of the first-break
+    /// load (the fields a scene cannot hold, such as the snapshots, are
+    /// left out).
+    pub fn of(p: &LoadingParams, preload_fraction: Option<f64>) -> Self {
+        Self {
+            scheme: p.scheme,
+            increments: p.increments,
+            drop_fraction: p.drop_fraction,
+            record_every: p.record_every,
+            preload_fraction,
+        }
+    }
 }
 
 /// A field of `particles.csv`.

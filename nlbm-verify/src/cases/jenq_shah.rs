@@ -563,14 +563,17 @@ fn short(v: f64) -> String {
     format!("{r:e}")
 }
 
-/// `1e-5 mm/step` for the paper's scheme, `quasi-static 1e-5
-/// mm/increment` for another (its scene name).
+/// `1e-5 mm/step` for the paper's scheme, `event-driven (rate-free)` for
+/// the event solver, `quasi-static 1e-5 mm/increment` for another (its
+/// scene name).
 fn scheme_label(scheme: Scheme, rate: f64) -> String {
-    if scheme == Scheme::StepPerIncrement {
-        format!("{} mm/step", short(rate * 1e3))
-    } else {
-        let name = name_of(&SCHEMES, &scheme).replace('_', "-");
-        format!("{name} {} mm/increment", short(rate * 1e3))
+    match scheme {
+        Scheme::StepPerIncrement => format!("{} mm/step", short(rate * 1e3)),
+        Scheme::Events => "event-driven (rate-free)".into(),
+        other => {
+            let name = name_of(&SCHEMES, &other).replace('_', "-");
+            format!("{name} {} mm/increment", short(rate * 1e3))
+        }
     }
 }
 

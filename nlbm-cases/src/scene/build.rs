@@ -3,17 +3,18 @@
 //! from.
 
 use super::read::fmt_num;
+use super::write::select_text;
 use super::*;
 use crate::preload::{elastic_start, Preload};
 use nlbm_core::bc::{BoundaryError, Face};
 use nlbm_core::crack::CrackError;
 use nlbm_core::error::InvalidParameter;
 use nlbm_core::lattice::LatticeError;
-use nlbm_core::material::MaterialError;
+use nlbm_core::material::{BondStiffness, MaterialError};
 use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::LoadingParams;
 use nlbm_core::solver::statics::StaticParams;
-use nlbm_core::stability::{calibrate_checked, Policy, StabilityError, TangentialForm};
+use nlbm_core::stability::{calibrate_checked, Assessment, Policy, StabilityError, TangentialForm};
 
 /// Load of the unit solve of an elastic start, in increments [-] (any
 /// positive value: the problem is linear).
@@ -41,9 +42,10 @@ pub fn memory_estimate(dim: usize, cells: u128) -> u128 {
     cells.saturating_mul(per)
 }
 
-/// A scene built for a lattice of dimension `D`.
+/// A scene built for a lattice of dimension `D`: the specimen as it runs
+/// (what the case builders return too).
 #[derive(Debug, Clone)]
-pub struct Built<const D: usize> {
+pub struct Specimen<const D: usize> {
     /// The model.
     pub model: Model<D>,
     /// Supports and loads.
@@ -72,13 +74,41 @@ pub struct Built<const D: usize> {
     pub preload: Option<Preload>,
 }
 
+impl<const D: usize> Specimen<D>
+where
+    Dim<D>: Space<D>,
+{
+    /// An elastic specimen made in code from a model and its supports and
+    /// loads (no scene: a lattice of a study, not of a scene file),
+    /// undeformed, relaxed with the default [`AdrParams`]; `elastic` and
+    /// `section` are the material and section `model` was calibrated for
+    /// (the stresses of its output).
+    pub fn elastic(model: Model<D>, bc: Boundary<D>, elastic: Elastic, section: Section) -> Self {
+        let state = State::new(&model);
+        Self {
+            model,
+            bc,
+            state,
+            failure: None,
+            elastic,
+            section,
+            warnings: Vec::new(),
+            crack_bonds: 0,
+            adr: AdrParams::default(),
+            statics: None,
+            loading: None,
+            preload: None,
+        }
+    }
+}
+
 /// A built scene of either dimension.
 #[derive(Debug, Clone)]
 pub enum BuiltScene {
     /// 2D.
-    Two(Built<2>),
+    Two(Specimen<2>),
     /// 3D.
-    Three(Built<3>),
+    Three(Specimen<3>),
 }
 
 fn arr<const D: usize>(v: &[f64]) -> [f64; D] {
@@ -125,6 +155,27 @@ impl Scene {
         self.build_with(memory_limit, false)
     }
 
+    /// As [`Scene::build_at_rest`] for a scene of dimension `D`, without a
+    /// memory limit: the undeformed specimen a case builder returns.
+    ///
+    /// # Errors
+    /// As [`Scene::build`]; a scene of another dimension on `lattice.dim`.
+    pub fn specimen<const D: usize>(&self) -> Result<Specimen<D>, SceneError>
+    where
+        Dim<D>: Space<D>,
+    {
+        if self.lattice.dim != D {
+            return Err(self.error(
+                "lattice.dim",
+                Problem::OutOfRange {
+                    value: self.lattice.dim.to_string(),
+                    allowed: format!("{D} (a {D}D specimen)"),
+                },
+            ));
+        }
+        self.build_d::<D>(false)
+    }
+
     fn build_with(&self, memory_limit: u128, start: bool) -> Result<BuiltScene, SceneError> {
         let cells: u128 = self.lattice.counts.iter().map(|&n| n as u128).product();
         let estimate = memory_estimate(self.lattice.dim, cells);
@@ -159,7 +210,72 @@ impl Scene {
         )
     }
 
-    fn build_d<const D: usize>(&self, start: bool) -> Result<Built<D>, SceneError>
+    fn build_d<const D: usize>(&self, start: bool) -> Result<Specimen<D>, SceneError>
+    where
+        Dim<D>: Space<D>,
+    {
+        let l = &self.lattice;
+        let spec = self.lattice_spec::<D>()?;
+        let lattice = Lattice::new(&spec).map_err(|e| match e {
+            LatticeError::Empty => self.error(
+                "remove",
+                Problem::OutsideBody {
+                    detail: "the removed shapes leave no particle, allowed: shapes that leave \
+                             material"
+                        .into(),
+                },
+            ),
+            LatticeError::Invalid(p) => self.invalid(&p),
+            other => self.model_error("lattice", other),
+        })?;
+        let (k, assessment) = self.calibration::<D>()?;
+        let model = Model::new(lattice, k);
+        let lat = &model.lattice;
+        let mut bc = Boundary::new(lat);
+        for (i, b) in self.boundary.iter().enumerate() {
+            self.apply_boundary(i, b, lat, &mut bc)?;
+        }
+        let mut state = State::new(&model);
+        self.mark_unbreakable(lat, &mut state)?;
+        let crack_bonds = self.pre_crack(lat, &mut state, &spec)?;
+        let failure = self.failure_criterion::<D>()?;
+        let preload = match (start, &self.loading, &failure) {
+            (true, Some(ld), Some(f)) => match ld.preload_fraction {
+                Some(fraction) => Some(
+                    elastic_start(
+                        &model,
+                        &mut bc,
+                        &mut state,
+                        f,
+                        fraction,
+                        PRELOAD_UNIT_INCREMENTS,
+                    )
+                    .map_err(|e| self.model_error("loading.preload_fraction", e))?,
+                ),
+                None => None,
+            },
+            _ => None,
+        };
+        let loading = self.loading.as_ref().map(|ld| ld.params(&self.solver));
+        Ok(Specimen {
+            model,
+            bc,
+            state,
+            failure,
+            elastic: self.material.elastic,
+            section: l.section,
+            warnings: assessment.warnings,
+            crack_bonds,
+            adr: self.solver.clone(),
+            statics: self.statics.clone(),
+            loading,
+            preload,
+        })
+    }
+
+    /// The lattice box less the removed shapes (each must hold a particle
+    /// centre).
+    fn lattice_spec<const D: usize>(&self) -> Result<LatticeSpec<D>, SceneError>
     where
         Dim<D>: Space<D>,
     {
@@ -210,19 +326,17 @@ impl Scene {
             }
             spec = spec.remove(shape);
         }
-        let lattice = Lattice::new(&spec).map_err(|e| match e {
-            LatticeError::Empty => self.error(
-                "remove",
-                Problem::OutsideBody {
-                    detail: "the removed shapes leave no particle, allowed: shapes that leave \
-                             material"
-                        .into(),
-                },
-            ),
-            LatticeError::Invalid(p) => self.invalid(&p),
-            other => self.model_error("lattice", other),
-        })?;
-        let (k, assessment) = calibrate_checked::<D>(
+        Ok(spec)
+    }
+
+    /// The bond stiffnesses, checked against calibration and stability.
+    fn calibration<const D: usize>(&self) -> Result<(BondStiffness, Assessment), SceneError>
+    where
+        Dim<D>: Space<D>,
+    {
+        let l = &self.lattice;
+        let a = l.spacing;
+        calibrate_checked::<D>(
             &self.material.elastic,
             l.section,
             a,
@@ -242,77 +356,97 @@ impl Scene {
                 },
             ),
             other => self.model_error("material", other),
-        })?;
-        let model = Model::new(lattice, k);
-        let lat = &model.lattice;
-        let mut bc = Boundary::new(lat);
-        for (i, b) in self.boundary.iter().enumerate() {
-            let sel = selection(&b.select);
-            let here = format!("boundary[{i}]");
-            let map = |e: BoundaryError, what: &str| match e {
-                BoundaryError::EmptySelection { .. } => self.error(
-                    &format!("{here}.select"),
-                    Problem::EmptySelection {
-                        selection: describe(&b.select),
-                    },
-                ),
-                BoundaryError::Conflict {
-                    particle,
-                    position,
-                    component,
-                } => self.error(
-                    &if what == "prescribe" {
-                        // the key of the component that collided
-                        let rate = b.prescribe.iter().any(|p| p.0 == component && p.2 != 0.0);
-                        format!("{here}.{}", if rate { "rate" } else { "displacement" })
-                    } else {
-                        format!("{here}.{what}")
-                    },
-                    Problem::Conflict {
-                        detail: format!(
-                            "component `{}` of particle {particle} at {:?} m already has a \
-                             condition from an earlier [[boundary]]",
-                            ["x", "y", "z"][component.min(2)],
-                            position
-                        ),
-                    },
-                ),
-                BoundaryError::Invalid(p) => self.error(
-                    &format!("{here}.{what}"),
-                    Problem::OutOfRange {
-                        value: fmt_num(p.value),
-                        allowed: p.allowed,
-                    },
-                ),
-                other => self.model_error(&here, other),
-            };
-            if !b.fix.is_empty() {
-                bc.fix(lat, &sel, &b.fix).map_err(|e| map(e, "fix"))?;
-            }
-            if !b.prescribe.is_empty() {
-                // particle by particle, components in axis order
-                let mut comps = b.prescribe.clone();
-                comps.sort_by_key(|p| p.0);
-                bc.prescribe_each(lat, &sel, &comps)
-                    .map_err(|e| map(e, "prescribe"))?;
-            }
-            if let (Some(t), SelectDef::Face { axis, max }) = (&b.traction, &b.select) {
-                bc.traction(
-                    lat,
-                    Face {
-                        axis: *axis,
-                        max: *max,
-                    },
-                    arr(t),
-                )
-                .map_err(|e| map(e, "traction"))?;
-            }
-            if let Some(f) = &b.body_force {
-                bc.body_force(lat, &sel, arr(f))
-                    .map_err(|e| map(e, "body_force"))?;
-            }
+        })
+    }
+
+    /// `[[boundary]]` entry `i`, applied to `bc`; what the model refuses is
+    /// reported on the entry's key.
+    fn apply_boundary<const D: usize>(
+        &self,
+        i: usize,
+        b: &BoundaryDef,
+        lat: &Lattice<D>,
+        bc: &mut Boundary<D>,
+    ) -> Result<(), SceneError>
+    where
+        Dim<D>: Space<D>,
+    {
+        let sel = selection(&b.select);
+        let here = format!("boundary[{i}]");
+        let map = |e: BoundaryError, what: &str| match e {
+            BoundaryError::EmptySelection { .. } => self.error(
+                &format!("{here}.select"),
+                Problem::EmptySelection {
+                    selection: describe(&b.select),
+                },
+            ),
+            BoundaryError::Conflict {
+                particle,
+                position,
+                component,
+            } => self.error(
+                &if what == "prescribe" {
+                    // the key of the component that collided
+                    let rate = b.prescribe.iter().any(|p| p.0 == component && p.2 != 0.0);
+                    format!("{here}.{}", if rate { "rate" } else { "displacement" })
+                } else {
+                    format!("{here}.{what}")
+                },
+                Problem::Conflict {
+                    detail: format!(
+                        "component `{}` of particle {particle} at {:?} m already has a \
+                         condition from an earlier [[boundary]]",
+                        ["x", "y", "z"][component.min(2)],
+                        position
+                    ),
+                },
+            ),
+            BoundaryError::Invalid(p) => self.error(
+                &format!("{here}.{what}"),
+                Problem::OutOfRange {
+                    value: fmt_num(p.value),
+                    allowed: p.allowed,
+                },
+            ),
+            other => self.model_error(&here, other),
+        };
+        if !b.fix.is_empty() {
+            bc.fix(lat, &sel, &b.fix).map_err(|e| map(e, "fix"))?;
         }
-        let mut state = State::new(&model);
+        if !b.prescribe.is_empty() {
+            // particle by particle, components in axis order
+            let mut comps = b.prescribe.clone();
+            comps.sort_by_key(|p| p.0);
+            bc.prescribe_each(lat, &sel, &comps)
+                .map_err(|e| map(e, "prescribe"))?;
+        }
+        if let (Some(t), SelectDef::Face { axis, max }) = (&b.traction, &b.select) {
+            bc.traction(
+                lat,
+                Face {
+                    axis: *axis,
+                    max: *max,
+                },
+                arr(t),
+            )
+            .map_err(|e| map(e, "traction"))?;
+        }
+        if let Some(f) = &b.body_force {
+            bc.body_force(lat, &sel, arr(f))
+                .map_err(|e| map(e, "body_force"))?;
+        }
+        Ok(())
+    }
+
+    /// Bonds with an end in an `[[unbreakable]]` selection never break.
+    fn mark_unbreakable<const D: usize>(
+        &self,
+        lat: &Lattice<D>,
+        state: &mut State<D>,
+    ) -> Result<(), SceneError>
+    where
+        Dim<D>: Space<D>,
+    {
         for (i, z) in self.unbreakable.iter().enumerate() {
             let picked = Boundary::select(lat, &selection(z)).map_err(|e| match e {
                 BoundaryError::EmptySelection { .. } => self.error(
@@ -336,6 +470,19 @@ impl Scene {
                 }
             }
         }
+        Ok(())
+    }
+
+    /// Breaks the bonds the `[[crack]]`s cross; the number broken.
+    fn pre_crack<const D: usize>(
+        &self,
+        lat: &Lattice<D>,
+        state: &mut State<D>,
+        spec: &LatticeSpec<D>,
+    ) -> Result<usize, SceneError>
+    where
+        Dim<D>: Space<D>,
+    {
         let mut crack_bonds = 0;
         for (i, c) in self.cracks.iter().enumerate() {
             let crack = match c {
@@ -371,13 +518,23 @@ impl Scene {
                         detail: format!(
                             "the crack cuts no intact bond, allowed: a crack that crosses bonds \
                              of the body [{}] m",
-                            body(&spec)
+                            body(spec)
                         ),
                     },
                 ));
             }
             crack_bonds += cut;
         }
+        Ok(crack_bonds)
+    }
+
+    /// The failure criterion of `[material]`, if any.
+    fn failure_criterion<const D: usize>(&self) -> Result<Option<Failure>, SceneError>
+    where
+        Dim<D>: Space<D>,
+    {
+        let l = &self.lattice;
+        let a = l.spacing;
         let failure = match self.material.failure {
             None => None,
             Some(FailureDef::FractureEnergy(gc)) => Some(
@@ -394,46 +551,7 @@ impl Scene {
             f.compression = self.material.compression;
             f
         });
-        let preload = match (start, &self.loading, &failure) {
-            (true, Some(ld), Some(f)) => match ld.preload_fraction {
-                Some(fraction) => Some(
-                    elastic_start(
-                        &model,
-                        &mut bc,
-                        &mut state,
-                        f,
-                        fraction,
-                        PRELOAD_UNIT_INCREMENTS,
-                    )
-                    .map_err(|e| self.model_error("loading.preload_fraction", e))?,
-                ),
-                None => None,
-            },
-            _ => None,
-        };
-        let loading = self.loading.as_ref().map(|ld| LoadingParams {
-            scheme: ld.scheme,
-            increments: ld.increments,
-            adr: self.solver.clone(),
-            drop_fraction: ld.drop_fraction,
-            record_every: ld.record_every,
-            snapshots: Vec::new(),
-            ..LoadingParams::default()
-        });
-        Ok(Built {
-            model,
-            bc,
-            state,
-            failure,
-            elastic: self.material.elastic,
-            section: l.section,
-            warnings: assessment.warnings,
-            crack_bonds,
-            adr: self.solver.clone(),
-            statics: self.statics.clone(),
-            loading,
-            preload,
-        })
+        Ok(failure)
     }
 }
 
@@ -543,25 +661,5 @@ fn selection<const D: usize>(s: &SelectDef) -> Selection<D> {
 }
 
 fn describe(s: &SelectDef) -> String {
-    let v = |x: &[f64]| {
-        format!(
-            "[{}]",
-            x.iter().map(|c| fmt_num(*c)).collect::<Vec<_>>().join(", ")
-        )
-    };
-    match s {
-        SelectDef::All => "{ all = true }".into(),
-        SelectDef::Face { axis, max } => format!(
-            "{{ face = \"{}_{}\" }}",
-            ["x", "y", "z"][*axis],
-            if *max { "max" } else { "min" }
-        ),
-        SelectDef::Box { min, max } => format!("{{ min = {}, max = {} }}", v(min), v(max)),
-        SelectDef::Nearest(p) => format!("{{ nearest = {} }}", v(p)),
-        SelectDef::Ball { center, radius } => format!(
-            "{{ center = {}, radius = {} }}",
-            v(center),
-            fmt_num(*radius)
-        ),
-    }
+    select_text(s, fmt_num)
 }

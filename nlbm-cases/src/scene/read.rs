@@ -173,6 +173,17 @@ impl<'s> Reader<'s> {
         }
     }
 
+    /// One of the names of `table` (a table of [`super`]: `SCHEMES`,
+    /// `KRYLOV`, ...), as the value it names.
+    fn named<T: Copy>(&self, v: &V, key: &str, table: &[(&'static str, T)]) -> R<T> {
+        let names: Vec<&str> = table.iter().map(|(n, _)| *n).collect();
+        let c = self.choice(v, key, &names)?;
+        Ok(table
+            .iter()
+            .find(|(n, _)| *n == c)
+            .map_or(table[0].1, |(_, t)| *t))
+    }
+
     fn boolean(&self, v: &V, key: &str) -> R<bool> {
         match v.get_ref() {
             DeValue::Boolean(b) => Ok(*b),
@@ -199,6 +210,23 @@ impl<'s> Reader<'s> {
             .enumerate()
             .map(|(i, x)| self.table(x, &format!("{key}[{i}]")))
             .collect()
+    }
+
+    /// Every table of the array of tables `key` of `root` (none when
+    /// absent), read by `read`.
+    fn each<T>(
+        &mut self,
+        root: &Tab,
+        key: &str,
+        mut read: impl FnMut(&mut Self, &Tab) -> R<T>,
+    ) -> R<Vec<T>> {
+        let mut out = Vec::new();
+        if let Some(v) = root.get(key) {
+            for t in self.tables(v, key)? {
+                out.push(read(self, &t)?);
+            }
+        }
+        Ok(out)
     }
 
     fn missing(&self, tab: &Tab, key: &str, expected: &str) -> SceneError {
@@ -242,6 +270,16 @@ fn join(path: &str, key: &str) -> String {
         key.to_string()
     } else {
         format!("{path}.{key}")
+    }
+}
+
+/// `"a", "b" or "c"`.
+fn quoted_or(choices: &[&str]) -> String {
+    let q: Vec<String> = choices.iter().map(|c| format!("\"{c}\"")).collect();
+    match q.split_last() {
+        Some((last, [])) => last.clone(),
+        Some((last, rest)) => format!("{} or {last}", rest.join(", ")),
+        None => String::new(),
     }
 }
 
@@ -307,59 +345,17 @@ pub(crate) fn parse(file: &str, text: &str) -> R<Scene> {
         let t = r.table(v, "material")?;
         read_material(&mut r, &t)?
     };
-    let mut remove = Vec::new();
-    if let Some(v) = root.get("remove") {
-        for t in r.tables(v, "remove")? {
-            remove.push(read_shape(&mut r, &t, d)?);
-        }
-    }
-    let mut cracks = Vec::new();
-    if let Some(v) = root.get("crack") {
-        for t in r.tables(v, "crack")? {
-            cracks.push(read_crack(&mut r, &t, d)?);
-        }
-    }
-    let mut boundary = Vec::new();
-    if let Some(v) = root.get("boundary") {
-        for t in r.tables(v, "boundary")? {
-            boundary.push(read_boundary(&mut r, &t, d)?);
-        }
-    }
-    let mut unbreakable = Vec::new();
-    if let Some(v) = root.get("unbreakable") {
-        for t in r.tables(v, "unbreakable")? {
-            unbreakable.push(read_unbreakable(&mut r, &t, d, material.failure.is_some())?);
-        }
-    }
+    let remove = r.each(&root, "remove", |r, t| read_shape(r, t, d))?;
+    let cracks = r.each(&root, "crack", |r, t| read_crack(r, t, d))?;
+    let boundary = r.each(&root, "boundary", |r, t| read_boundary(r, t, d))?;
+    let fractures = material.failure.is_some();
+    let unbreakable = r.each(&root, "unbreakable", |r, t| {
+        read_unbreakable(r, t, d, fractures)
+    })?;
     let loaded = boundary
         .iter()
         .any(|b| b.prescribe.iter().any(|p| p.2 != 0.0));
-    let loading = match (root.get("loading"), loaded) {
-        (Some(v), true) => {
-            let t = r.table(v, "loading")?;
-            Some(read_loading(&mut r, &t, material.failure.is_some())?)
-        }
-        (Some(v), false) => {
-            return Err(r.err(
-                r.line(v.span()),
-                "loading",
-                Problem::OutOfRange {
-                    value: "a [loading] table".into(),
-                    allowed: "[loading] only when a [[boundary]] has a nonzero `rate` \
-                              [m/increment] to drive; remove it for a static scene"
-                        .into(),
-                },
-            ))
-        }
-        (None, true) => {
-            return Err(r.missing(
-                &root,
-                "loading",
-                "a [loading] table (scheme, increments): a [[boundary]] has a `rate`",
-            ))
-        }
-        (None, false) => None,
-    };
+    let loading = read_schedule(&mut r, &root, loaded, fractures)?;
     let defaults = if loading.is_some() {
         LoadingParams::default().adr
     } else {
@@ -378,22 +374,12 @@ pub(crate) fn parse(file: &str, text: &str) -> R<Scene> {
             let t = r.table(v, "output")?;
             read_output(&mut r, &t, loading.is_some())?
         }
-        None => OutputDef {
-            fields: vec![
-                Field::Displacement,
-                Field::Damage,
-                Field::Strain,
-                Field::Stress,
-            ],
-            vtk: true,
-            checkpoint_every: 0,
-            checkpoint_minutes: None,
-            series_every: 0,
-        },
+        None => OutputDef::default(),
     };
     Ok(Scene {
         file: file.to_string(),
         source: text.to_string(),
+        comments: BTreeMap::new(),
         lattice,
         material,
         remove,
@@ -406,6 +392,37 @@ pub(crate) fn parse(file: &str, text: &str) -> R<Scene> {
         output,
         lines: r.lines,
     })
+}
+
+/// `[loading]`: present exactly when a boundary is `loaded` (has a rate).
+fn read_schedule(
+    r: &mut Reader,
+    root: &Tab,
+    loaded: bool,
+    fractures: bool,
+) -> R<Option<LoadingDef>> {
+    match (root.get("loading"), loaded) {
+        (Some(v), true) => {
+            let t = r.table(v, "loading")?;
+            Ok(Some(read_loading(r, &t, fractures)?))
+        }
+        (Some(v), false) => Err(r.err(
+            r.line(v.span()),
+            "loading",
+            Problem::OutOfRange {
+                value: "a [loading] table".into(),
+                allowed: "[loading] only when a [[boundary]] has a nonzero `rate` \
+                          [m/increment] to drive; remove it for a static scene"
+                    .into(),
+            },
+        )),
+        (None, true) => Err(r.missing(
+            root,
+            "loading",
+            "a [loading] table (scheme, increments): a [[boundary]] has a `rate`",
+        )),
+        (None, false) => Ok(None),
+    }
 }
 
 fn read_lattice(r: &mut Reader, t: &Tab) -> R<LatticeDef> {
@@ -697,6 +714,31 @@ fn read_components(r: &Reader, v: &V, key: &str, d: usize, unit: &str) -> R<Vec<
     Ok(out)
 }
 
+/// `fix`: component names, each at most once.
+fn read_fix(r: &Reader, v: &V, key: &str, d: usize) -> R<Vec<usize>> {
+    let what = format!("an array of component names, from {}", quoted(&AXES[..d]));
+    let DeValue::Array(a) = v.get_ref() else {
+        return Err(r.wrong(v, key, &what));
+    };
+    let mut fix = Vec::new();
+    for (i, x) in a.iter().enumerate() {
+        let key = format!("{key}[{i}]");
+        let c = r.choice(x, &key, &AXES[..d])?;
+        let c = AXES.iter().position(|a| *a == c).unwrap_or(0);
+        if fix.contains(&c) {
+            return Err(r.err(
+                r.line(x.span()),
+                &key,
+                Problem::Conflict {
+                    detail: format!("component `{}` is listed twice", AXES[c]),
+                },
+            ));
+        }
+        fix.push(c);
+    }
+    Ok(fix)
+}
+
 fn read_boundary(r: &mut Reader, t: &Tab, d: usize) -> R<BoundaryDef> {
     r.keys(
         t,
@@ -713,28 +755,10 @@ fn read_boundary(r: &mut Reader, t: &Tab, d: usize) -> R<BoundaryDef> {
         .get("select")
         .ok_or_else(|| r.missing(t, "select", SELECTIONS))?;
     let select = read_select(r, sv, &t.key("select"), d)?;
-    let mut fix = Vec::new();
-    if let Some(v) = t.get("fix") {
-        let what = format!("an array of component names, from {}", quoted(&AXES[..d]));
-        let DeValue::Array(a) = v.get_ref() else {
-            return Err(r.wrong(v, &t.key("fix"), &what));
-        };
-        for (i, x) in a.iter().enumerate() {
-            let key = format!("{}[{i}]", t.key("fix"));
-            let c = r.choice(x, &key, &AXES[..d])?;
-            let c = AXES.iter().position(|a| *a == c).unwrap_or(0);
-            if fix.contains(&c) {
-                return Err(r.err(
-                    r.line(x.span()),
-                    &key,
-                    Problem::Conflict {
-                        detail: format!("component `{}` is listed twice", AXES[c]),
-                    },
-                ));
-            }
-            fix.push(c);
-        }
-    }
+    let fix = match t.get("fix") {
+        Some(v) => read_fix(r, v, &t.key("fix"), d)?,
+        None => Vec::new(),
+    };
     let disp = match t.get("displacement") {
         Some(v) => read_components(r, v, &t.key("displacement"), d, "m")?,
         None => Vec::new(),
@@ -1044,28 +1068,13 @@ fn read_static(r: &mut Reader, t: &Tab) -> R<StaticParams> {
         ..StaticParams::default()
     };
     if let Some(v) = t.get("krylov") {
-        p.method = match r.choice(v, &t.key("krylov"), &["bicgstab", "cg", "direct"])? {
-            "cg" => Method::Cg,
-            "direct" => Method::Direct,
-            _ => Method::BiCgStab,
-        };
+        p.method = r.named(v, &t.key("krylov"), &KRYLOV)?;
     }
     if let Some(v) = t.get("preconditioner") {
-        p.preconditioner = match r.choice(
-            v,
-            &t.key("preconditioner"),
-            &["multigrid", "jacobi", "none"],
-        )? {
-            "jacobi" => Preconditioner::Jacobi,
-            "none" => Preconditioner::Identity,
-            _ => Preconditioner::Multigrid,
-        };
+        p.preconditioner = r.named(v, &t.key("preconditioner"), &PRECONDITIONERS)?;
     }
     if let Some(v) = t.get("form") {
-        p.form = match r.choice(v, &t.key("form"), &["paper", "variational"])? {
-            "variational" => TangentialForm::Variational,
-            _ => TangentialForm::Paper,
-        };
+        p.form = r.named(v, &t.key("form"), &FORMS)?;
     }
     if let Some(v) = t.get("tolerance") {
         p.tolerance = r.num(v, &t.key("tolerance"), "-")?;
@@ -1104,17 +1113,11 @@ fn read_loading(r: &mut Reader, t: &Tab, fractures: bool) -> R<LoadingDef> {
             "preload_fraction",
         ],
     )?;
+    let names: Vec<&str> = SCHEMES.iter().map(|(n, _)| *n).collect();
     let sv = t
         .get("scheme")
-        .ok_or_else(|| r.missing(t, "scheme", "\"quasi_static\" or \"step_per_increment\""))?;
-    let scheme = match r.choice(
-        sv,
-        &t.key("scheme"),
-        &["quasi_static", "step_per_increment"],
-    )? {
-        "quasi_static" => Scheme::QuasiStatic,
-        _ => Scheme::StepPerIncrement,
-    };
+        .ok_or_else(|| r.missing(t, "scheme", &quoted_or(&names)))?;
+    let scheme = r.named(sv, &t.key("scheme"), &SCHEMES)?;
     let iv = t
         .get("increments")
         .ok_or_else(|| r.missing(t, "increments", "the number of load increments (>= 1)"))?;

@@ -43,15 +43,15 @@ import sys
 import time
 
 import numpy as np
-import scipy.sparse.linalg as spla
 
 import gmsh
-import skfem
-from skfem import Basis, BilinearForm, ElementTriP2, ElementVector, MeshTri1, asm, condense
-from skfem.helpers import ddot, sym_grad, trace, eye
+from skfem import Basis, ElementTriP2, ElementVector
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from generate import atomic_write, toml_text, versions  # noqa: E402  (shared helpers)
+from generate import atomic_write, toml_text  # noqa: E402  (shared helpers)
+from slit_fem import (components, displacement_correlation, embed_crack, gmsh_session,  # noqa: E402
+                      mesh_with_slit, meta_header, point_tags, solve_condensed, stiffness,
+                      tip_size_field)
 
 W = 0.150
 T = 0.005
@@ -85,48 +85,17 @@ def geometry(beta_deg):
 
 def build_mesh(beta_deg, h_far, h_tip):
     c, t, tip1, tip2 = geometry(beta_deg)
-    gmsh.initialize(["-noenv"])
-    try:
-        gmsh.option.setNumber("General.Terminal", 0)
-        gmsh.option.setNumber("General.NumThreads", 1)
-        occ = gmsh.model.occ
+    with gmsh_session() as occ:
         sq = occ.addRectangle(0, 0, 0, W, W)
         h1 = occ.addDisk(C, C, 0, D_H / 2, D_H / 2)
         h2 = occ.addDisk(W - C, W - C, 0, D_H / 2, D_H / 2)
         plate, _ = occ.cut([(2, sq)], [(2, h1), (2, h2)])
-        p1 = occ.addPoint(tip1[0], tip1[1], 0)
-        p2 = occ.addPoint(tip2[0], tip2[1], 0)
-        crack = occ.addLine(p1, p2)
-        out, _ = occ.fragment(plate, [(1, crack)])
-        occ.synchronize()
-        surfs = [tag for (d, tag) in gmsh.model.getEntities(2)]
-        assert len(surfs) == 1, surfs
-        gmsh.model.addPhysicalGroup(2, surfs, 1)
-        # crack curves: those whose both ends lie on the crack line inside the plate
-        crack_curves = []
-        for (d, tag) in gmsh.model.getEntities(1):
-            xmin, ymin, _, xmax, ymax, _ = gmsh.model.getBoundingBox(d, tag)
-            mid = np.array([(xmin + xmax) / 2, (ymin + ymax) / 2])
-            n = np.array([-t[1], t[0]])
-            if abs(np.dot(mid - c, n)) < 1e-9 and np.linalg.norm(mid - c) < A:
-                crack_curves.append(tag)
-        assert crack_curves, "crack curve not found"
-        gmsh.model.addPhysicalGroup(1, crack_curves, 2)
-        tip_pts = []
-        for (d, tag) in gmsh.model.getEntities(0):
-            x = np.array(gmsh.model.getValue(0, tag, [])[:2])
-            if min(np.linalg.norm(x - tip1), np.linalg.norm(x - tip2)) < 1e-9:
-                tip_pts.append(tag)
+        crack_group = embed_crack(plate, tip1, tip2)
+        tip_pts = point_tags([tip1, tip2])
         assert len(tip_pts) == 2, tip_pts
+        ft = tip_size_field(tip_pts, h_tip, h_far, 0.1 * A)
+        crack_curves = [int(tag) for tag in gmsh.model.getEntitiesForPhysicalGroup(1, crack_group)]
         fld = gmsh.model.mesh.field
-        fd = fld.add("Distance")
-        fld.setNumbers(fd, "PointsList", tip_pts)
-        ft = fld.add("Threshold")
-        fld.setNumber(ft, "InField", fd)
-        fld.setNumber(ft, "SizeMin", h_tip)
-        fld.setNumber(ft, "SizeMax", h_far)
-        fld.setNumber(ft, "DistMin", 0.1 * A)
-        fld.setNumber(ft, "DistMax", 0.1 * A + 20 * h_far)
         fh = fld.add("Distance")
         fld.setNumbers(fh, "CurvesList", [tag for (d, tag) in gmsh.model.getEntities(1)
                                           if tag not in crack_curves])
@@ -138,36 +107,7 @@ def build_mesh(beta_deg, h_far, h_tip):
         fld.setNumber(fth, "DistMax", 0.02)
         fm = fld.add("Min")
         fld.setNumbers(fm, "FieldsList", [ft, fth])
-        fld.setAsBackgroundMesh(fm)
-        gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
-        gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
-        gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
-        gmsh.option.setNumber("Mesh.Algorithm", 6)
-        gmsh.model.mesh.generate(2)
-        gmsh.plugin.setNumber("Crack", "Dimension", 1)
-        gmsh.plugin.setNumber("Crack", "PhysicalGroup", 2)
-        gmsh.plugin.run("Crack")
-        tags, coords, _ = gmsh.model.mesh.getNodes()
-        etypes, _, enodes = gmsh.model.mesh.getElements(2)
-        assert list(etypes) == [2], etypes
-        tri = np.asarray(enodes[0], dtype=np.int64).reshape(-1, 3)
-    finally:
-        gmsh.finalize()
-    tags = np.asarray(tags, dtype=np.int64)
-    pts = np.asarray(coords).reshape(-1, 3)[:, :2]
-    used = np.unique(tri)
-    lut = np.full(tags.max() + 1, -1, dtype=np.int64)
-    lut[tags] = np.arange(len(tags))
-    remap = np.full(tags.max() + 1, -1, dtype=np.int64)
-    remap[used] = np.arange(len(used))
-    p = pts[lut[used]]
-    t_ = remap[tri]
-    # counter-clockwise orientation
-    a, b, cc = p[t_[:, 0]], p[t_[:, 1]], p[t_[:, 2]]
-    area2 = (b[:, 0] - a[:, 0]) * (cc[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (cc[:, 0] - a[:, 0])
-    flip = area2 < 0
-    t_[flip, 1], t_[flip, 2] = t_[flip, 2].copy(), t_[flip, 1].copy()
-    return MeshTri1(p.T.copy(), t_.T.copy())
+        return mesh_with_slit(fm, crack_group)
 
 
 def solve(beta_deg, h_far, h_tip):
@@ -176,16 +116,7 @@ def solve(beta_deg, h_far, h_tip):
     c, tdir, tip1, tip2 = geometry(beta_deg)
     e = ElementVector(ElementTriP2())
     basis = Basis(mesh, e, intorder=4)
-    # plane stress with unit thickness
-    lam = E_MOD * NU / (1 - NU ** 2)
-    mu = E_MOD / (2 * (1 + NU))
-
-    @BilinearForm
-    def stiff(u, v, w):
-        eps_u = sym_grad(u)
-        return 2 * mu * ddot(eps_u, sym_grad(v)) + lam * trace(eps_u) * trace(sym_grad(v))
-
-    K = asm(stiff, basis)
+    K = stiffness(basis, E_MOD, NU)  # plane stress, unit thickness
     locs = basis.doflocs  # (2, ndofs) location of every dof
     nd = basis.N
     u = np.zeros(nd)
@@ -194,14 +125,11 @@ def solve(beta_deg, h_far, h_tip):
     d2 = np.hypot(locs[0] - (W - C), locs[1] - (W - C))
     on1 = d1 < D_H / 2 + 1e-9
     on2 = d2 < D_H / 2 + 1e-9
-    comp = np.arange(nd) % 2  # ElementVector interleaves components (x, y, x, y, ...)
-    # check the interleaving assumption against the nodal dofs
-    nodal = basis.nodal_dofs
-    assert np.all(comp[nodal[0]] == 0) and np.all(comp[nodal[1]] == 1)
+    comp = components(basis)
     u[on1] = -DELTA * eL[comp[on1]]
     u[on2] = DELTA * eL[comp[on2]]
     D = np.nonzero(on1 | on2)[0]
-    u = solve_condensed(K, u, D)
+    u = solve_condensed(K, np.zeros(nd), u, D)
     f = K @ u
     # pin load: force the upper-right pin exerts on the plate along e_L, times the thickness
     P2 = float(np.sum(f[on2] * eL[comp[on2]]))
@@ -211,53 +139,12 @@ def solve(beta_deg, h_far, h_tip):
            "n_elements": int(mesh.t.shape[1]), "P_N": P, "P_lowerleft_over_upperright": P1 / P2}
     for name, tip, sgn in (("tip1", tip1, 1.0), ("tip2", tip2, -1.0)):
         tt = sgn * tdir
-        kI, kII = displacement_correlation(basis, u, locs, tip, tt, comp)
+        kI, kII, _ = displacement_correlation(basis, u, tip, tt, A, E_MOD,
+                                              R_MIN_FIT * A, R_MAX_FIT * A)
         res[f"KI_{name}"] = kI / P
         res[f"KII_{name}"] = kII / P
     res["solve_s"] = time.time() - t0
     return res
-
-
-def solve_condensed(K, u, D):
-    Kc, fc, _, I = condense(K, np.zeros(K.shape[0]), x=u, D=D)
-    u = u.copy()
-    u[I] = spla.spsolve(Kc.tocsc(), fc)
-    return u
-
-
-def displacement_correlation(basis, u, locs, tip, tt, comp):
-    """K_I, K_II [Pa sqrt(m)] per unit thickness at one tip, tt the outward crack direction."""
-    n = np.array([-tt[1], tt[0]])
-    rel = locs - tip[:, None]
-    s = -(rel[0] * tt[0] + rel[1] * tt[1])  # distance behind the tip
-    dn = rel[0] * n[0] + rel[1] * n[1]
-    on = (np.abs(dn) < 1e-9) & (s > 1e-12) & (s < A)  # the half of the crack at this tip
-    # side of each crack-face dof: from the element that holds it
-    side = np.zeros(basis.N)
-    m = basis.mesh
-    centroid = m.p[:, m.t].mean(axis=1)  # (2, nelems)
-    csign = np.sign((centroid[0] - tip[0]) * n[0] + (centroid[1] - tip[1]) * n[1])
-    for k in range(basis.element_dofs.shape[0]):
-        dofs = basis.element_dofs[k]
-        side[dofs] = np.where(on[dofs], csign, side[dofs])
-    # pair the two faces: x-component dofs, same location
-    sel = np.nonzero(on & (comp == 0))[0]
-    up = sel[side[sel] > 0]
-    lo = sel[side[sel] < 0]
-    su, sl = s[up], s[lo]
-    ou, ol = np.argsort(su), np.argsort(sl)
-    up, lo, su, sl = up[ou], lo[ol], su[ou], sl[ol]
-    assert len(up) == len(lo) and np.allclose(su, sl, atol=1e-12), (len(up), len(lo))
-    du = np.stack([u[up] - u[lo], u[up + 1] - u[lo + 1]])  # (2, k) jump, x and y
-    jn = du[0] * n[0] + du[1] * n[1]
-    jt = du[0] * tt[0] + du[1] * tt[1]
-    r = su
-    fit = (r >= R_MIN_FIT * A) & (r <= R_MAX_FIT * A)
-    assert fit.sum() >= 4, fit.sum()
-    scale = E_MOD / 8.0 * np.sqrt(2 * np.pi / r[fit])
-    kI = np.polyfit(r[fit], scale * jn[fit], 1)[1]
-    kII = np.polyfit(r[fit], scale * jt[fit], 1)[1]
-    return kI, kII
 
 
 def mts(kI, kII):
@@ -293,20 +180,12 @@ def main():
     for beta, kI, kII, th, pc, _ in rows:
         lines.append(f"{beta:.1f},{kI:.8e},{kII:.8e},{th:.6f},{pc:.8e}")
     atomic_write(os.path.join(OUT, "sif.csv"), "\n".join(lines) + "\n")
-    v = versions()
-    doc = [(None, {
-        "title": "K_I, K_II per unit pin load, MTS kink angle and fracture load of the DLSP "
-                 "(Ayatollahi-Aliha plate) of nlbm's aa-plate case",
-        "case": "aa-plate", "data_file": "sif.csv", "n_rows": len(rows),
-        "generated_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-    }, False), ("code", {
-        "fem": "scikit-fem", "scikit_fem_version": v["scikit-fem"],
-        "mesher": "gmsh (Python API, OCC kernel), crack nodes duplicated by gmsh's Crack plugin",
-        "gmsh_version": v["gmsh"], "scipy_version": v["scipy"], "numpy_version": v["numpy"],
-        "python_version": v["python"], "script": "reference-data/fem/aa_plate_sif.py",
-        "regenerate_this": "reference-data/fem/.venv/bin/python reference-data/fem/aa_plate_sif.py",
-        "wall_time_s": round(time.time() - t_start, 1),
-    }, False), ("problem", {
+    doc = meta_header(
+        "K_I, K_II per unit pin load, MTS kink angle and fracture load of the DLSP "
+        "(Ayatollahi-Aliha plate) of nlbm's aa-plate case", "aa-plate", len(rows),
+        "reference-data/fem/aa_plate_sif.py",
+        "gmsh (Python API, OCC kernel), crack nodes duplicated by gmsh's Crack plugin", t_start)
+    doc += [("problem", {
         "geometry": f"square plate [0, {W}] x [0, {W}] m, thickness {T} m; central slit crack "
                     f"2a = {2*A} m through ({W/2}, {W/2}), direction angle -45 deg + beta from +x "
                     f"(beta measured from the unloaded diagonal, i.e. from the normal to the "

@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # Regenerate the FEM reference data in reference-data/<case>/.
 # Usage (from anywhere):  bash reference-data/fem/generate.sh [extra generate.py args]
+#                         bash reference-data/fem/generate.sh sen-plate
 # Creates reference-data/fem/.venv, installs the pinned requirements, runs all six problems
 # (poisson-block, block-cylinder-hole and block-hole, each with clamped and roller support)
-# at 3 mesh levels.
+# at 3 mesh levels, then the SEN plate's stress intensity factor (sen_plate_sif.py, writes
+# reference-data/sen-plate/). With the single argument `sen-plate` it runs only the latter.
 set -euo pipefail
 HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 ROOT="$(cd "$HERE/../.." && pwd)"
@@ -27,7 +29,12 @@ fi
 
 cd "$ROOT"
 start=$(date +%s)
-for case in poisson-block block-cylinder-hole block-hole; do
-    "$VENV/bin/python" "$HERE/generate.py" --case "$case" --support all --mesh-levels 3 "$@"
-done
+if [ "${1:-}" = "sen-plate" ] && [ "$#" -eq 1 ]; then
+    "$VENV/bin/python" "$HERE/sen_plate_sif.py"
+else
+    for case in poisson-block block-cylinder-hole block-hole; do
+        "$VENV/bin/python" "$HERE/generate.py" --case "$case" --support all --mesh-levels 3 "$@"
+    done
+    "$VENV/bin/python" "$HERE/sen_plate_sif.py"
+fi
 echo "generate.sh: total wall time $(( $(date +%s) - start )) s"

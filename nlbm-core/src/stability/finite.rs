@@ -1,7 +1,7 @@
 //! Spectra of small finite lattices (free surfaces, holes, broken bonds):
 //! the Bloch analysis covers only the infinite, intact lattice.
 
-use super::operator::{flush_tiny, stiffness_matrix, FLUSH};
+use super::operator::{flush_tiny, general_eigenvalues, stiffness_matrix, FLUSH};
 use super::{StabilityError, TangentialForm};
 use crate::error::InvalidParameter;
 use crate::force::Model;
@@ -116,18 +116,18 @@ where
     } else {
         let mut kf = k.clone();
         flush_tiny(&mut kf, FLUSH);
-        let ev = kf.eigenvalues().map_err(|e| eig_err(&e))?;
+        let ev = general_eigenvalues(&kf).map_err(|e| eig_err(&e))?;
         let s = kf.singular_values().map_err(|e| eig_err(&e))?;
         // guard against a silent solver failure (see `bloch::Stencil::at`)
         let trace: f64 = (0..k.nrows()).map(|i| k[(i, i)]).sum();
-        let sum: f64 = ev.iter().map(|z| z.re).sum();
-        let scale: f64 = ev.iter().map(|z| z.re.hypot(z.im)).sum();
+        let sum: f64 = ev.iter().map(|z| z.0).sum();
+        let scale: f64 = ev.iter().map(|z| z.0.hypot(z.1)).sum();
         if !(sum - trace).is_finite() || (sum - trace).abs() > 1e-9 * scale {
             return Err(StabilityError::Eigen {
                 detail: format!("the eigenvalues sum to {sum:e}, the trace is {trace:e}"),
             });
         }
-        (ev.into_iter().map(|z| (z.re, z.im)).collect(), s)
+        (ev, s)
     };
     let modulus = |&(re, im): &(f64, f64)| re.hypot(im);
     let largest = eig.iter().map(modulus).fold(0.0, f64::max);

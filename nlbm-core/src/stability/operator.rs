@@ -13,7 +13,10 @@ use super::{StabilityError, TangentialForm};
 use crate::force::Model;
 use crate::space::{dot, Dim, Space, Tensor, Vector};
 use crate::strain::{particle_strain, BondState};
-use faer::Mat;
+use faer::diag::Diag;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::evd::{self, ComputeEigenvectors, EvdError, EvdParams};
+use faer::{Auto, Mat, Par};
 
 /// Largest number of degrees of freedom assembled densely (a 4000 x 4000
 /// matrix is 128 MB; dense eigen-solvers are cubic in it).
@@ -79,6 +82,48 @@ pub(crate) fn flush_tiny(m: &mut Mat<f64>, rel: f64) {
             }
         }
     }
+}
+
+/// Eigenvalues `(re, im)` of the general real matrix `m`, by faer's
+/// unblocked double-shift QR (LAPACK's `lahqr`) after the Hessenberg
+/// reduction, single-threaded.
+///
+/// faer 0.24.4's default path for matrices above 75 rows (multishift QR
+/// with aggressive early deflation) loops forever in `schur_swap` on some
+/// stiffness matrices of the paper's form: a 5^3 cube at nu = 0.42-0.45
+/// hung after a change of the force kernel's round-off only. The unblocked
+/// QR has an iteration limit (30 sweeps per eigenvalue) and reports
+/// non-convergence as an error instead; it costs O(n^3) like the blocked
+/// one, without its cache blocking (seconds at the dense limit).
+///
+/// # Errors
+/// [`EvdError`] when the QR iteration does not converge.
+pub(crate) fn general_eigenvalues(m: &Mat<f64>) -> Result<Vec<(f64, f64)>, EvdError> {
+    let n = m.nrows();
+    let mut params = <EvdParams as Auto<f64>>::auto();
+    params.schur.blocking_threshold = usize::MAX;
+    let scratch = evd::evd_scratch::<f64>(
+        n,
+        ComputeEigenvectors::No,
+        ComputeEigenvectors::No,
+        Par::Seq,
+        params.into(),
+    );
+    let mut re = Diag::<f64>::zeros(n);
+    let mut im = Diag::<f64>::zeros(n);
+    evd::evd_real(
+        m.as_ref(),
+        re.as_mut(),
+        im.as_mut(),
+        None,
+        None,
+        Par::Seq,
+        MemStack::new(&mut MemBuffer::new(scratch)),
+        params.into(),
+    )?;
+    Ok((0..n)
+        .map(|i| (re.column_vector()[i], im.column_vector()[i]))
+        .collect())
 }
 
 /// Normal stiffness of stencil bond `k` [N/m^7].

@@ -399,11 +399,10 @@ impl AaScene {
             ..AdrParams::default()
         };
         s.loading = Some(LoadingDef {
-            scheme: Scheme::StepPerIncrement,
-            increments: MAX_INCREMENTS,
             drop_fraction: DROP_FRACTION,
             record_every: RECORD_EVERY,
             preload_fraction: Some(PRELOAD_FRACTION),
+            ..LoadingDef::new(Scheme::StepPerIncrement, MAX_INCREMENTS)
         });
         s.comment(
             "loading",
@@ -517,8 +516,8 @@ pub fn choices() -> Vec<Choice> {
     vec![
         Choice {
             name: "loading axis",
-            value: "the plate's diagonal from the lower-left to the upper-right corner, e_L = (1, 1)/sqrt 2; the lattice is aligned with the plate's edges (Orientation::EdgesOnAxes)".into(),
-            why: "a diagonally loaded square plate on the paper's 150 x 150 square lattice: the paper's 'y direction' is read as the loading axis of Fig. 15 (missing), which draws the loaded diagonal vertical. The other reading, the same plate turned so that the load runs along the lattice's y axis (Orientation::LoadOnAxis, a diamond with staircase edges), is measured beside it by the aa_probe example (analysis.md): the cracks follow the lattice rows, so the orientation moves the angles",
+            value: "the plate's diagonal through both holes, along the lattice's y axis: the plate is turned 45 deg on the lattice (Orientation::LoadOnAxis, a diamond cut from a larger box, staircase edges), 2R = 1 mm at the paper's fidelity (150 particles along each edge). The gates judge this plate; the plate with its edges on the lattice axes (Orientation::EdgesOnAxes, the load along the lattice diagonal, as in the scene files) is the rate study's and the lattice-orientation record".into(),
+            why: "the paper: 'the velocity ... is applied to the lattices confined to the two holes in the y direction' (issue 14, decision 1). With the edges on the lattice axes the cracks follow the lattice rows, 45 deg off the perpendicular to the load (analysis.md, the aa_probe example), so the orientation moves the angles",
         },
         Choice {
             name: "holes",

@@ -320,11 +320,10 @@ impl BeamScene {
         );
         s.solver = AdrParams::default();
         s.loading = Some(LoadingDef {
-            scheme: Scheme::StepPerIncrement,
-            increments: MAX_INCREMENTS,
             drop_fraction: DROP_FRACTION,
             record_every: RECORD_EVERY,
             preload_fraction: None,
+            ..LoadingDef::new(Scheme::StepPerIncrement, MAX_INCREMENTS)
         });
         Ok(s)
     }

@@ -261,11 +261,10 @@ impl SenScene {
             ..LoadingParams::default().adr
         };
         s.loading = Some(LoadingDef {
-            scheme: Scheme::StepPerIncrement,
-            increments: MAX_INCREMENTS,
             drop_fraction: DROP_FRACTION,
             record_every: 1,
             preload_fraction: None,
+            ..LoadingDef::new(Scheme::StepPerIncrement, MAX_INCREMENTS)
         });
         Ok(s)
     }

@@ -233,6 +233,13 @@ impl Solver {
                 scene.solver = AdrParams::default();
                 scene.statics = Some(p.clone());
             }
+            Self::Loading(p) if p.scheme == Scheme::Events => {
+                // the event scheme's solves are static; ADR's keys are not
+                // written for it, so they stay the reader's defaults
+                scene.solver = LoadingParams::default().adr;
+                scene.statics = Some(p.events.solver.clone());
+                scene.loading = Some(LoadingDef::of(p, None));
+            }
             Self::Loading(p) => {
                 scene.solver = p.adr.clone();
                 scene.statics = None;

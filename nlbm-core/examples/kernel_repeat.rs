@@ -43,7 +43,10 @@ where
     }
     let dt = t0.elapsed().as_secs_f64() / reps as f64;
     let sum: f64 = f.iter().flatten().map(|x| x.abs()).sum();
-    println!("{D}D n={n}: {dt:.3e} s per evaluation, {:.3e} particles/s, checksum {sum:.6e}", m.len() as f64 / dt);
+    println!(
+        "{D}D n={n}: {dt:.3e} s per evaluation, {:.3e} particles/s, checksum {sum:.6e}",
+        m.len() as f64 / dt
+    );
 }
 
 fn main() {

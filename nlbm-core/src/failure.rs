@@ -193,7 +193,15 @@ where
             let mut found = Vec::new();
             let end = ((b + 1) * REDUCTION_BLOCK).min(n);
             for i in b * REDUCTION_BLOCK..end {
-                examine(model, &state.bonds, &state.u, &state.strain, failure, i, &mut found);
+                examine(
+                    model,
+                    &state.bonds,
+                    &state.u,
+                    &state.strain,
+                    failure,
+                    i,
+                    &mut found,
+                );
             }
             found
         })

@@ -412,7 +412,11 @@ where
     /// `V (sum_class cn acc_n + ct acc_t)`: the class coefficients times the
     /// class sums.
     #[inline(always)]
-    fn combine<const TANGENTIAL: bool>(&self, acc_n: &[[f64; D]; 2], acc_t: &[[f64; D]; 2]) -> Vector<D> {
+    fn combine<const TANGENTIAL: bool>(
+        &self,
+        acc_n: &[[f64; D]; 2],
+        acc_t: &[[f64; D]; 2],
+    ) -> Vector<D> {
         let [cn1, cn2] = self.normal_coef;
         let [ct1, ct2] = self.tangential_coef;
         let v = self.stiffness.cell_volume;

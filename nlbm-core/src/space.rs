@@ -76,7 +76,8 @@ impl Space<3> for Dim<3> {
         [0, 1, -1],
     ];
     const FIRST_NEIGHBOURS: usize = 6;
-    const OPPOSITE: &'static [usize] = &[3, 4, 5, 0, 1, 2, 8, 9, 6, 7, 12, 13, 10, 11, 16, 17, 14, 15];
+    const OPPOSITE: &'static [usize] =
+        &[3, 4, 5, 0, 1, 2, 8, 9, 6, 7, 12, 13, 10, 11, 16, 17, 14, 15];
     const AXES: &'static [&'static str] = &["x", "y", "z"];
 }
 
@@ -180,7 +181,11 @@ mod tests {
             for (k, o) in stencil.iter().enumerate() {
                 let neg: [i32; D] = std::array::from_fn(|d| -o[d]);
                 assert!(stencil.contains(&neg), "bond {k} has no opposite");
-                assert_eq!(stencil[<Dim<D> as Space<D>>::OPPOSITE[k]], neg, "OPPOSITE[{k}]");
+                assert_eq!(
+                    stencil[<Dim<D> as Space<D>>::OPPOSITE[k]],
+                    neg,
+                    "OPPOSITE[{k}]"
+                );
                 let n2: i32 = o.iter().map(|x| x * x).sum();
                 assert_eq!(n2, if k < first { 1 } else { 2 }, "bond {k} length");
             }

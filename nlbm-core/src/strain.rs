@@ -240,7 +240,10 @@ pub(crate) fn full_moment<const D: usize>() -> f64
 where
     Dim<D>: Space<D>,
 {
-    let m: i32 = <Dim<D> as Space<D>>::STENCIL.iter().map(|o| o[0] * o[0]).sum();
+    let m: i32 = <Dim<D> as Space<D>>::STENCIL
+        .iter()
+        .map(|o| o[0] * o[0])
+        .sum();
     f64::from(m)
 }
 
@@ -295,18 +298,16 @@ pub fn compute_strain<const D: usize>(
     Dim<D>: Space<D>,
 {
     let chunk = kernel_chunk(eps.len());
-    eps.par_chunks_mut(chunk)
-        .enumerate()
-        .for_each(|(c, eps)| {
-            vector_units::run(StrainChunk {
-                lattice,
-                bonds,
-                u,
-                start: c * chunk,
-                eps,
-                norms: None,
-            });
+    eps.par_chunks_mut(chunk).enumerate().for_each(|(c, eps)| {
+        vector_units::run(StrainChunk {
+            lattice,
+            bonds,
+            u,
+            start: c * chunk,
+            eps,
+            norms: None,
         });
+    });
 }
 
 /// The strains (and, with `norms`, their Frobenius norms) of the particles

@@ -66,11 +66,19 @@ where
     vector_units::set_isa(Isa::Native);
     // the same IEEE operations in the same order (no fused multiply-add
     // is requested in either build): bit-identical, round-off bound 0
-    assert_eq!(bits(&f_base), bits(&f_vec), "{D}D forces ({})", vector_units::native_name());
+    assert_eq!(
+        bits(&f_base),
+        bits(&f_vec),
+        "{D}D forces ({})",
+        vector_units::native_name()
+    );
     let eb: Vec<u64> = e_base.iter().map(|v| v.to_bits()).collect();
     let ev: Vec<u64> = e_vec.iter().map(|v| v.to_bits()).collect();
     assert_eq!(eb, ev, "{D}D strains");
-    assert!(f_vec.iter().flatten().any(|v| *v != 0.0), "a field that exercises the kernel");
+    assert!(
+        f_vec.iter().flatten().any(|v| *v != 0.0),
+        "a field that exercises the kernel"
+    );
 }
 
 #[test]
@@ -109,10 +117,25 @@ where
     // the same bonds in the same order with the same energies and stretches,
     // and the forces and strains of internal_forces, exactly
     assert_eq!(got, want, "{D}D, {compression:?}");
-    assert!(want.len() > energies.len() / 40, "{D}D: {} bonds break", want.len());
+    assert!(
+        want.len() > energies.len() / 40,
+        "{D}D: {} bonds break",
+        want.len()
+    );
     assert_eq!(bits(&f), bits(&state.force), "{D}D fused forces");
-    let eb: Vec<u64> = eps.iter().flatten().flatten().map(|v| v.to_bits()).collect();
-    let sb: Vec<u64> = state.strain.iter().flatten().flatten().map(|v| v.to_bits()).collect();
+    let eb: Vec<u64> = eps
+        .iter()
+        .flatten()
+        .flatten()
+        .map(|v| v.to_bits())
+        .collect();
+    let sb: Vec<u64> = state
+        .strain
+        .iter()
+        .flatten()
+        .flatten()
+        .map(|v| v.to_bits())
+        .collect();
     assert_eq!(eb, sb, "{D}D fused strains");
 }
 

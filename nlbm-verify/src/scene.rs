@@ -451,10 +451,19 @@ where
         .checkpoint_minutes
         .map(|m| Duration::from_secs_f64(m * 60.0));
     let written = Cell::new((0usize, None, false));
+    let events = matches!(&solver, Solver::Loading(p) if p.scheme == Scheme::Events);
     let mut hooks = Hooks {
         observe: Box::new(|i: &IncrementInfo| {
-            meter.borrow_mut().say(
-                Some(i.increment as u64),
+            let line = if events {
+                format!(
+                    "event {} iterations {} load {:.4e} m reaction {:.4e} N broken {}",
+                    i.increment,
+                    i.steps,
+                    start + i.displacement,
+                    i.reaction,
+                    i.broken_in_run
+                )
+            } else {
                 format!(
                     "increment {} step {} load {:.4e} m reaction {:.4e} N residual {:.2e} broken {}",
                     i.increment,
@@ -463,8 +472,9 @@ where
                     i.reaction,
                     i.residual,
                     i.broken_in_run
-                ),
-            );
+                )
+            };
+            meter.borrow_mut().say(Some(i.increment as u64), line);
             !opts.interrupt.load(Ordering::SeqCst)
         }),
         stop_now: Box::new(|| opts.interrupt.load(Ordering::SeqCst)),
@@ -508,6 +518,17 @@ where
     }
 }
 
+/// `history.csv`'s columns for the event scheme: `increment` is the event
+/// (0: the unit solve before the first break), `steps` the Krylov
+/// iterations so far, then the event's own: the reaction just before its
+/// breaks, the bonds it broke, whether it was an avalanche (1) or the next
+/// critical bond (0), the secant envelope's next critical point
+/// (displacement [m], reaction [N]; empty when nothing can break) and its
+/// iterations.
+const EVENT_COLUMNS: &str = "increment,steps,displacement,reaction,broken_bonds,stored_energy,\
+dissipated_energy,residual,reaction_before,broken_now,avalanche,critical_displacement,\
+critical_reaction,iterations";
+
 /// `history.csv`: per recorded increment of a loading run (nothing when
 /// it could not start), else per residual of the relaxations or the
 /// Krylov solve.
@@ -516,12 +537,16 @@ fn history_csv<const D: usize>(solver: &Solver, s: &Solved<D>, start: f64) -> St
         let Some(r) = &s.loading else {
             return String::new();
         };
-        let mut t = String::from(
-            "increment,steps,displacement,reaction,broken_bonds,stored_energy,dissipated_energy,residual\n",
-        );
+        let events = r.history.iter().any(|h| h.event.is_some());
+        let mut t = String::from(if events {
+            EVENT_COLUMNS
+        } else {
+            "increment,steps,displacement,reaction,broken_bonds,stored_energy,dissipated_energy,residual"
+        });
+        t.push('\n');
         for h in &r.history {
             t.push_str(&format!(
-                "{},{},{:e},{:e},{},{:e},{:e},{:e}\n",
+                "{},{},{:e},{:e},{},{:e},{:e},{:e}",
                 h.increment,
                 h.steps,
                 start + h.displacement,
@@ -531,6 +556,26 @@ fn history_csv<const D: usize>(solver: &Solver, s: &Solved<D>, start: f64) -> St
                 h.dissipated_energy,
                 h.residual
             ));
+            if let Some(e) = &h.event {
+                // an event that leaves nothing to break has no next
+                // critical point: empty cells, not inf
+                let (cd, cr) = if e.critical_displacement.is_finite() {
+                    (
+                        format!("{:e}", start + e.critical_displacement),
+                        format!("{:e}", e.critical_reaction),
+                    )
+                } else {
+                    (String::new(), String::new())
+                };
+                t.push_str(&format!(
+                    ",{:e},{},{},{cd},{cr},{}",
+                    e.reaction_before,
+                    e.broken_now,
+                    u8::from(e.avalanche),
+                    e.iterations
+                ));
+            }
+            t.push('\n');
         }
         return t;
     }
@@ -769,6 +814,9 @@ where
             ("history.csv:stored_energy", "J"),
             ("history.csv:dissipated_energy", "J"),
             ("history.csv:residual", "-"),
+            ("history.csv:reaction_before", "N"),
+            ("history.csv:critical_displacement", "m"),
+            ("history.csv:critical_reaction", "N"),
             ("peak_reaction", "N"),
             ("loading.dissipated_energy", "J"),
             ("loading.preload.displacement", "m"),

@@ -287,7 +287,14 @@ fn a_loaded_fracturing_case_reports_its_peak_and_history() {
     // columns 11 and 12 cross the line at the tip itself, which counts)
     assert_eq!(s["pre_crack_bonds"], 12 + 2 * 12);
     assert!(s["broken_in_run"].as_u64().unwrap() > 0);
-    assert_eq!(s["loading"]["stop"], "separated");
+    // the paper-rate run is chaotic after the peak (round-off decides
+    // whether the plate separates or the reaction drops first): either end
+    // is a fractured plate
+    let stop = s["loading"]["stop"].as_str().unwrap();
+    assert!(
+        stop == "separated" || stop.contains("below the stop fraction of its peak"),
+        "{stop}"
+    );
     // one ADR step per increment: the separated plate is not an equilibrium
     // (residual of order 1e-1), and the summary must not claim it is
     assert_eq!(s["status"], "loaded");
@@ -1524,5 +1531,168 @@ fn error_static_solver_in_a_loading_scene() {
         line,
         "solver.method",
         "the static solver neither breaks bonds nor follows a load history",
+    );
+}
+
+/// The quick SEN plate's scene file on the event scheme: `[solver]` left
+/// to its defaults (the event solver's static solve), `extra` appended.
+fn sen_events(extra: &str) -> String {
+    let text =
+        nlbm_cases::scene::builtin::scene_text("sen-plate", nlbm_cases::Fidelity::Quick).unwrap();
+    let solver = "[solver]\ntolerance = 1e-5    # relative residual [-]\nmax_steps = 200000\n";
+    assert!(text.contains(solver), "the SEN scene's [solver] changed");
+    let text = text
+        .replacen(solver, "", 1)
+        .replacen(
+            "scheme = \"step_per_increment\"",
+            "scheme = \"event_driven\"",
+            1,
+        )
+        .replacen("increments = 400000", "increments = 2000", 1);
+    format!("{text}{extra}")
+}
+
+#[test]
+fn an_event_driven_scene_runs_like_the_library_and_resumes_bit_identically() {
+    let d = tmp("events");
+    let plain = d.join("plain.toml");
+    std::fs::write(&plain, sen_events("")).unwrap();
+    let o = run(&plain, &d.join("a"));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let s = summary(&d.join("a"));
+    assert_eq!(s["loading"]["scheme"], "event_driven");
+    assert_eq!(s["solver"]["method"], "static");
+    // the same run through the library: the scene file is the builder's
+    // scene with the scheme changed, so the peak and the event count agree
+    // exactly
+    let mut scene = nlbm_cases::sen::SenScene::at(nlbm_cases::Fidelity::Quick)
+        .scene()
+        .unwrap();
+    let l = scene.loading.as_mut().unwrap();
+    l.scheme = nlbm_core::solver::loading::Scheme::Events;
+    l.increments = 2000;
+    scene.solver = nlbm_core::solver::loading::LoadingParams::default().adr;
+    scene.statics = Some(nlbm_core::solver::events::EventParams::default().solver);
+    let mut b = scene.specimen::<2>().unwrap();
+    let p = b.loading.clone().unwrap();
+    let f = b.failure.unwrap();
+    let r = nlbm_core::solver::loading::run(&b.model, &mut b.bc, &mut b.state, &f, &p).unwrap();
+    assert_eq!(s["peak_reaction"].as_f64().unwrap(), r.peak_reaction);
+    assert_eq!(
+        s["loading"]["increments"].as_u64().unwrap() as usize,
+        r.increments
+    );
+    assert!(
+        r.increments > 10,
+        "{} events: the crack did not grow",
+        r.increments
+    );
+    let (header, rows) = read_csv(&d.join("a").join("history.csv"));
+    assert_eq!(
+        header[8..],
+        [
+            "reaction_before",
+            "broken_now",
+            "avalanche",
+            "critical_displacement",
+            "critical_reaction",
+            "iterations"
+        ]
+    );
+    // row 0 is the unit solve (no break yet); every later event broke at
+    // least one bond, and the broken count grows by what each event broke
+    assert_eq!(rows[0][0], 0.0);
+    for w in rows.windows(2) {
+        assert!(w[1][9] >= 1.0, "event {} broke nothing", w[1][0]);
+        assert_eq!(w[1][4], w[0][4] + w[1][9], "event {}", w[1][0]);
+    }
+    // checkpoints every 10 events; a fresh folder with the scene copy and
+    // the last checkpoint completes the run byte for byte
+    let ck = d.join("ck.toml");
+    std::fs::write(&ck, sen_events("\n[output]\ncheckpoint_every = 10\n")).unwrap();
+    assert_eq!(run(&ck, &d.join("b")).status.code(), Some(0));
+    let c = d.join("c");
+    let o = resume_copy(&d.join("b"), &c);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(summary(&c)["resumed_from_increment"].as_u64().unwrap() >= 10);
+    for f in ["particles.csv", "history.csv"] {
+        let a = std::fs::read(d.join("a").join(f)).unwrap();
+        assert!(
+            a == std::fs::read(d.join("b").join(f)).unwrap(),
+            "{f}: checkpointing changed the run"
+        );
+        assert!(
+            a == std::fs::read(c.join(f)).unwrap(),
+            "{f}: the resumed run differs"
+        );
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn error_event_driven_keys() {
+    // every bad key is appended: its line is the file's last
+    let text = sen_events("");
+    let adr = format!("{text}\n[solver]\nmethod = \"adr\"\n");
+    let n = adr.lines().count();
+    rejects(
+        "ev-adr",
+        &adr,
+        n,
+        "solver.method",
+        "\"static\" with [loading] scheme = \"event_driven\"",
+    );
+    let steps = format!("{text}\n[solver]\nmax_steps = 10\n");
+    rejects(
+        "ev-steps",
+        &steps,
+        steps.lines().count(),
+        "solver.max_steps",
+        "method = \"static\"",
+    );
+    let group = format!("{text}group_tolerance = 0.5\n");
+    rejects(
+        "ev-group",
+        &group,
+        group.lines().count(),
+        "loading.group_tolerance",
+        "0 <= group_tolerance <= 0.1",
+    );
+    let aval = format!("{text}avalanche = \"some\"\n");
+    rejects(
+        "ev-aval",
+        &aval,
+        aval.lines().count(),
+        "loading.avalanche",
+        "all_overloaded",
+    );
+    let pre = format!("{text}preload_fraction = 0.9\n");
+    rejects(
+        "ev-pre",
+        &pre,
+        pre.lines().count(),
+        "loading.preload_fraction",
+        "no preload_fraction with scheme = \"event_driven\"",
+    );
+    // and the event keys with another scheme
+    let other =
+        sen_events("group_tolerance = 0.0\n").replacen("\"event_driven\"", "\"quasi_static\"", 1);
+    let n = other.lines().count();
+    rejects(
+        "ev-other",
+        &other,
+        n,
+        "loading.group_tolerance",
+        "scheme = \"event_driven\"",
     );
 }

@@ -256,7 +256,10 @@ impl Scene {
             },
             _ => None,
         };
-        let loading = self.loading.as_ref().map(|ld| ld.params(&self.solver));
+        let loading = self
+            .loading
+            .as_ref()
+            .map(|ld| ld.params(&self.solver, self.statics.as_ref()));
         Ok(Specimen {
             model,
             bc,

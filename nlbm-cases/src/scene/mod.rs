@@ -53,7 +53,8 @@
 //! select = { center = [0.02, 0.02], radius = 0.02 }   # any selection of [[boundary]]; pre-cracks still cut them
 //!
 //! [solver]                      # adaptive dynamic relaxation (defaults of AdrParams)
-//! method = "adr"                # or "static" (elastic scenes only: no [loading], no Gc / w0)
+//! method = "adr"                # or "static" (elastic scenes, and the solves of
+//!                               # scheme = "event_driven", where it is the default)
 //! tolerance = 1e-8              # relative residual [-] (static: of the Krylov method)
 //! max_steps = 200000            # ADR only
 //! damping_cap = 1.9             # ADR only
@@ -66,8 +67,11 @@
 //! # max_iterations = 2000
 //!
 //! [loading]                     # required with a `rate`, refused without
-//! scheme = "quasi_static"       # or "step_per_increment" (the paper's)
-//! increments = 1000
+//! scheme = "quasi_static"       # or "step_per_increment" (the paper's), or "event_driven"
+//!                               # (rate-free, sequentially linear: one static solve per event;
+//!                               # the rates give the direction of a proportional load, their
+//!                               # size only the unit; [solver] is then the static solver's)
+//! increments = 1000             # event_driven: the event limit
 //! drop_fraction = 0.1           # stop below this fraction of the peak reaction after breakage
 //! record_every = 1              # history row every N increments
 //! preload_fraction = 0.9        # optional, with Gc or w0: start from the relaxed elastic state at this
@@ -75,6 +79,11 @@
 //!                               # (one direct solve, scaled; needs every prescribed value 0 before the
 //!                               # first increment and no traction or body force); absent: start at rest.
 //!                               # history.csv's displacement counts the preload.
+//!                               # Not with event_driven (its first event is exact).
+//! # event_driven only (defaults shown):
+//! # group_tolerance = 1e-6       # critical displacements within this relative distance of the
+//!                               # smallest break in one event [-], 0 ..= 0.1
+//! # avalanche = "all_overloaded" # or "most_overloaded" (one bond per solve while any is over w0)
 //!
 //! [output]
 //! fields = ["displacement", "damage", "strain", "stress"]   # columns of particles.csv
@@ -100,6 +109,7 @@ pub use write::typed;
 use nlbm_core::failure::Compression;
 use nlbm_core::material::{BondModel, Elastic, Section};
 use nlbm_core::solver::adr::AdrParams;
+use nlbm_core::solver::events::{Avalanche, EventParams};
 use nlbm_core::solver::loading::{LoadingParams, Scheme};
 use nlbm_core::solver::statics::{Method, Preconditioner, StaticParams};
 use nlbm_core::stability::TangentialForm;
@@ -109,9 +119,16 @@ use std::path::Path;
 /// The loading schemes by their scene name (`[loading] scheme`): the one
 /// place a scheme of [`nlbm_core::solver::loading`] gets its name; the
 /// reader, the writer and the run summary read it from here.
-pub const SCHEMES: [(&str, Scheme); 2] = [
+pub const SCHEMES: [(&str, Scheme); 3] = [
     ("quasi_static", Scheme::QuasiStatic),
     ("step_per_increment", Scheme::StepPerIncrement),
+    ("event_driven", Scheme::Events),
+];
+/// The event scheme's avalanche rules by their scene name (`[loading]
+/// avalanche`).
+pub const AVALANCHES: [(&str, Avalanche); 2] = [
+    ("all_overloaded", Avalanche::AllOverloaded),
+    ("most_overloaded", Avalanche::MostOverloaded),
 ];
 /// The static solver's methods by their scene name (`[solver] krylov`).
 pub const KRYLOV: [(&str, Method); 3] = [
@@ -325,13 +342,39 @@ pub struct LoadingDef {
     /// Start from the elastic state at this fraction of the first-break
     /// load [-] ([`crate::preload`]); `None`: start at rest.
     pub preload_fraction: Option<f64>,
+    /// Event scheme only: critical displacements within this relative
+    /// distance of the smallest break in one event [-]
+    /// ([`EventParams::group_tolerance`]).
+    pub group_tolerance: f64,
+    /// Event scheme only: which overloaded bonds break per solve.
+    pub avalanche: Avalanche,
 }
 
 impl LoadingDef {
+    /// A schedule of `scheme` with at most `increments` increments
+    /// (events, for [`Scheme::Events`]), the core's defaults otherwise:
+    /// drop fraction, a row per increment, a start at rest, the event
+    /// solver's grouping and avalanche rule.
+    pub fn new(scheme: Scheme, increments: usize) -> Self {
+        let d = LoadingParams::default();
+        Self {
+            scheme,
+            increments,
+            drop_fraction: d.drop_fraction,
+            record_every: 1,
+            preload_fraction: None,
+            group_tolerance: d.events.group_tolerance,
+            avalanche: d.events.avalanche,
+        }
+    }
+
     /// The loading run this table describes, relaxed with `adr` (the
-    /// scene's `[solver]`): the one place a `[loading]` table becomes the
+    /// scene's `[solver]`) or, for the event scheme, solved with `statics`
+    /// (the scene's `[solver]` with `method = "static"`; `None`: the event
+    /// solver's defaults): the one place a `[loading]` table becomes the
     /// core's [`LoadingParams`] ([`LoadingDef::of`] is the way back).
-    pub fn params(&self, adr: &AdrParams) -> LoadingParams {
+    pub fn params(&self, adr: &AdrParams, statics: Option<&StaticParams>) -> LoadingParams {
+        let d = EventParams::default();
         LoadingParams {
             scheme: self.scheme,
             increments: self.increments,
@@ -339,6 +382,11 @@ impl LoadingDef {
             drop_fraction: self.drop_fraction,
             record_every: self.record_every,
             snapshots: Vec::new(),
+            events: EventParams {
+                solver: statics.cloned().unwrap_or(d.solver),
+                group_tolerance: self.group_tolerance,
+                avalanche: self.avalanche,
+            },
             ..LoadingParams::default()
         }
     }
@@ -354,6 +402,8 @@ impl LoadingDef {
             drop_fraction: p.drop_fraction,
             record_every: p.record_every,
             preload_fraction,
+            group_tolerance: p.events.group_tolerance,
+            avalanche: p.events.avalanche,
         }
     }
 }

@@ -361,12 +361,15 @@ pub(crate) fn parse(file: &str, text: &str) -> R<Scene> {
     } else {
         AdrParams::default()
     };
+    let events = loading.as_ref().is_some_and(|l| l.scheme == Scheme::Events);
     let (solver, statics) = match root.get("solver") {
         Some(v) => {
             let t = r.table(v, "solver")?;
             let breaks = material.failure.is_some() || loading.is_some();
-            read_solver(&mut r, &t, defaults, breaks)?
+            read_solver(&mut r, &t, defaults, breaks, events)?
         }
+        // the event scheme's solves are static ones
+        None if events => (defaults, Some(EventParams::default().solver)),
         None => (defaults, None),
     };
     let output = match root.get("output") {
@@ -963,12 +966,14 @@ const STATIC_KEYS: [&str; 4] = ["krylov", "preconditioner", "form", "max_iterati
 
 /// `[solver]`: ADR's parameters, and the static solver's when `method =
 /// "static"`. `breaks`: the scene has a failure criterion or a loading
-/// schedule, which only ADR follows.
+/// schedule, which only ADR follows unless `events`: the schedule is the
+/// event scheme's, whose solves are static (the default method then).
 fn read_solver(
     r: &mut Reader,
     t: &Tab,
     defaults: AdrParams,
     breaks: bool,
+    events: bool,
 ) -> R<(AdrParams, Option<StaticParams>)> {
     r.keys(
         t,
@@ -987,8 +992,22 @@ fn read_solver(
     )?;
     let method = match t.get("method") {
         Some(v) => r.choice(v, &t.key("method"), &["adr", "static"])?,
+        None if events => "static",
         None => "adr",
     };
+    if events && method == "adr" {
+        let v = t
+            .get("method")
+            .ok_or_else(|| r.missing(t, "method", "a method"))?;
+        return Err(r.range(
+            v,
+            &t.key("method"),
+            "\"adr\"".into(),
+            "\"static\" with [loading] scheme = \"event_driven\" (every event is one linear \
+             solve of the current bonds; ADR belongs to the relaxation schemes)"
+                .into(),
+        ));
+    }
     // keys of the other method are refused, not ignored
     let (foreign, own): (&[&str], &[&str]) = if method == "static" {
         (&ADR_KEYS, &STATIC_KEYS)
@@ -1010,7 +1029,7 @@ fn read_solver(
         }
     }
     if method == "static" {
-        if breaks {
+        if breaks && !events {
             let v = t
                 .get("method")
                 .ok_or_else(|| r.missing(t, "method", "a method"))?;
@@ -1024,7 +1043,7 @@ fn read_solver(
                     .into(),
             ));
         }
-        return read_static(r, t).map(|p| (defaults, Some(p)));
+        return read_static(r, t, events).map(|p| (defaults, Some(p)));
     }
     let mut p = defaults;
     if let Some(v) = t.get("tolerance") {
@@ -1059,13 +1078,18 @@ fn read_solver(
 }
 
 /// The static solver's keys of `[solver]` (defaults: BiCGSTAB + multigrid
-/// on the paper's form, the form ADR relaxes, tolerance 1e-8).
-fn read_static(r: &mut Reader, t: &Tab) -> R<StaticParams> {
-    let mut p = StaticParams {
-        form: TangentialForm::Paper,
-        method: Method::BiCgStab,
-        preconditioner: Preconditioner::Multigrid,
-        ..StaticParams::default()
+/// on the paper's form, the form ADR relaxes, tolerance 1e-8; for the
+/// solves of the event scheme (`events`), its solver's defaults).
+fn read_static(r: &mut Reader, t: &Tab, events: bool) -> R<StaticParams> {
+    let mut p = if events {
+        EventParams::default().solver
+    } else {
+        StaticParams {
+            form: TangentialForm::Paper,
+            method: Method::BiCgStab,
+            preconditioner: Preconditioner::Multigrid,
+            ..StaticParams::default()
+        }
     };
     if let Some(v) = t.get("krylov") {
         p.method = r.named(v, &t.key("krylov"), &KRYLOV)?;
@@ -1111,6 +1135,8 @@ fn read_loading(r: &mut Reader, t: &Tab, fractures: bool) -> R<LoadingDef> {
             "drop_fraction",
             "record_every",
             "preload_fraction",
+            "group_tolerance",
+            "avalanche",
         ],
     )?;
     let names: Vec<&str> = SCHEMES.iter().map(|(n, _)| *n).collect();
@@ -1169,13 +1195,65 @@ fn read_loading(r: &mut Reader, t: &Tab, fractures: bool) -> R<LoadingDef> {
         }
         None => None,
     };
-    Ok(LoadingDef {
-        scheme,
-        increments,
+    let mut def = LoadingDef {
+        preload_fraction,
         drop_fraction,
         record_every,
-        preload_fraction,
-    })
+        ..LoadingDef::new(scheme, increments)
+    };
+    read_event_keys(r, t, &mut def)?;
+    Ok(def)
+}
+
+/// The keys of `[loading]` that only `scheme = "event_driven"` takes, and
+/// the one it refuses (`preload_fraction`: its first event is exact, there
+/// is no elastic approach to shorten).
+fn read_event_keys(r: &mut Reader, t: &Tab, def: &mut LoadingDef) -> R<()> {
+    let events = def.scheme == Scheme::Events;
+    let scheme = name_of(&SCHEMES, &def.scheme);
+    if !events {
+        for k in ["group_tolerance", "avalanche"] {
+            if let Some(v) = t.get(k) {
+                return Err(r.range(
+                    v,
+                    &t.key(k),
+                    format!("`{k}` with scheme = \"{scheme}\""),
+                    format!("scheme = \"event_driven\" (`{k}` sets how its events break bonds)"),
+                ));
+            }
+        }
+        return Ok(());
+    }
+    if let Some(v) = t.get("preload_fraction") {
+        let x = r.num(v, &t.key("preload_fraction"), "-")?;
+        return Err(r.range(
+            v,
+            &t.key("preload_fraction"),
+            fmt_num(x),
+            "no preload_fraction with scheme = \"event_driven\" (its first event is the exact \
+             first break, with nothing to relax before it): remove the key"
+                .into(),
+        ));
+    }
+    if let Some(v) = t.get("group_tolerance") {
+        let key = t.key("group_tolerance");
+        let x = r.num(v, &key, "-")?;
+        if !(x.is_finite() && (0.0..=0.1).contains(&x)) {
+            return Err(r.range(
+                v,
+                &key,
+                fmt_num(x),
+                "0 <= group_tolerance <= 0.1 (a relative distance of critical displacements; \
+                 0 breaks only exact ties together)"
+                    .into(),
+            ));
+        }
+        def.group_tolerance = x;
+    }
+    if let Some(v) = t.get("avalanche") {
+        def.avalanche = r.named(v, &t.key("avalanche"), &AVALANCHES)?;
+    }
+    Ok(())
 }
 
 fn read_output(r: &mut Reader, t: &Tab, loaded: bool) -> R<OutputDef> {

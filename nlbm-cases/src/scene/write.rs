@@ -310,6 +310,11 @@ impl Text<'_> {
         if let Some(f) = l.preload_fraction {
             self.key("preload_fraction", number(f), "");
         }
+        if l.scheme == nlbm_core::solver::loading::Scheme::Events {
+            self.key("group_tolerance", number(l.group_tolerance), "[-]");
+            let a = name_of(&AVALANCHES, &l.avalanche);
+            self.key("avalanche", format!("\"{a}\""), "");
+        }
     }
 
     /// `[output]`, only the keys that differ from the defaults (none: no

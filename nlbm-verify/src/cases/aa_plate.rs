@@ -13,7 +13,7 @@ use crate::io::Table;
 use crate::plot::{Figure, Panel, Series, Style};
 use crate::reference;
 use crate::run::Context;
-use nlbm_cases::aa_plate::{self, AaScene};
+use nlbm_cases::aa_plate::{self, AaScene, Orientation};
 use nlbm_cases::preload::elastic_start;
 use nlbm_cases::scene::{name_of, SCHEMES};
 use nlbm_cases::{Fidelity, Specimen};
@@ -82,6 +82,14 @@ const FAST_RATE: f64 = 10.0 * aa_plate::RATE;
 /// Increments between kept fields [-]: the damage stages of Fig. 16 are
 /// chosen among them after the run.
 const SNAPSHOT_EVERY: usize = 2000;
+/// Events after which the event scheme keeps fields, all of them up to
+/// this many [-] (a run at the paper's size takes a few hundred).
+const EVENT_SNAPSHOTS: usize = 5000;
+/// The gated plate: turned so that the load runs along the lattice's y
+/// axis, the paper's "applied ... to the lattices confined to the two
+/// holes in the y direction" (issue 14, decision 1). The plate with its
+/// edges on the lattice axes is the rate study's.
+const GATED: Orientation = Orientation::LoadOnAxis;
 /// Pin displacement of the unit elastic solve [m] (any value: the elastic
 /// problem is linear).
 const UNIT_DISPLACEMENT: f64 = 1e-5;
@@ -130,9 +138,9 @@ impl VerifyCase for AaPlateCase {
             let mts = mts_at(&refs, beta)?;
             let run = run_one(
                 ctx,
-                study.n,
+                (study.n, GATED),
                 beta,
-                Scheme::StepPerIncrement,
+                Scheme::Events,
                 study.rate,
                 true,
             )?;
@@ -208,16 +216,12 @@ struct Study {
 impl Study {
     fn new(fidelity: Fidelity) -> Self {
         let n = aa_plate::cells(fidelity);
-        // the scheme of the gates: the paper's rate (see the note on the
-        // speed-accuracy table for why it is close to quasi-static here)
-        let (rate, rate_name) = if fidelity == Fidelity::Paper {
-            (aa_plate::RATE, "paper rate".to_string())
-        } else {
-            (
-                FAST_RATE,
-                format!("{:.2e} mm/step (10 x the paper's)", FAST_RATE * 1e3),
-            )
-        };
+        // the scheme of the gates: rate-free, on the turned plate (the
+        // pins' rate is the direction of the proportional load only)
+        let (rate, rate_name) = (
+            aa_plate::RATE,
+            "rate-free, load on the lattice y axis".to_string(),
+        );
         Self {
             n,
             spacing: aa_plate::WIDTH / n as f64,
@@ -479,7 +483,16 @@ fn stages_figure(
             .find(|h| h.increment <= inc)
             .map_or(f64::NAN, |h| run.scene.pin_load(h.reaction) * 1e-3)
     };
-    let at = |inc: usize| 1e3 * (run.preload + inc as f64) * run.rate;
+    let at = |inc: usize| {
+        run.report
+            .history
+            .iter()
+            .rev()
+            .find(|h| h.increment <= inc)
+            .map_or(f64::NAN, |h| {
+                1e3 * (run.scene.pin_displacement(h.displacement) + run.preload * run.rate)
+            })
+    };
     ctx.figure(Figure::Maps {
         file: format!("{c}/fig16_damage_beta{b}.png"),
         title: format!(
@@ -564,14 +577,15 @@ fn rate_study(ctx: &mut Context, refs: &[(f64, Mts)], speed: &mut Table) -> Resu
         for (scheme, rate) in [
             (Scheme::StepPerIncrement, aa_plate::RATE),
             (Scheme::StepPerIncrement, FAST_RATE),
-            (Scheme::QuasiStatic, 0.0),
+            (Scheme::Events, aa_plate::RATE),
         ] {
-            let r = run_one(ctx, qn, beta, scheme, rate.max(aa_plate::RATE), false)?;
-            let qs = scheme == Scheme::QuasiStatic;
+            let on = (qn, Orientation::EdgesOnAxes);
+            let r = run_one(ctx, on, beta, scheme, rate, false)?;
+            let qs = scheme == Scheme::Events;
             let name = format!(
                 "load_{qn}_{}_beta{}",
                 if qs {
-                    "qs".to_string()
+                    "rate_free".to_string()
                 } else {
                     format!("{:.0e}", r.rate * 1e3).replace('-', "m")
                 },
@@ -585,7 +599,7 @@ fn rate_study(ctx: &mut Context, refs: &[(f64, Mts)], speed: &mut Table) -> Resu
                 label: format!(
                     "beta = {beta} deg, {}",
                     if qs {
-                        "quasi-static".to_string()
+                        "rate-free".to_string()
                     } else {
                         format!("{:.1e} mm/step", r.rate * 1e3)
                     }
@@ -599,7 +613,7 @@ fn rate_study(ctx: &mut Context, refs: &[(f64, Mts)], speed: &mut Table) -> Resu
         ctx.figure(Figure::Lines {
             file: format!("{c}/rate_comparison.png"),
             title: format!(
-                "DLSP {qn}x{qn}: the paper's rate, ten times it, and quasi-static loading"
+                "DLSP {qn}x{qn} (edges on the lattice axes): the paper's rate, ten times it, and rate-free loading"
             ),
             x_label: "pin displacement [mm]".into(),
             y_label: "pin load [kN]".into(),
@@ -723,8 +737,9 @@ fn preloaded(scene: &AaScene) -> Result<(Specimen<2>, f64, f64), Error> {
 }
 
 /// The plate's loading run (its scene's) with `scheme`, fields kept every
-/// [`SNAPSHOT_EVERY`] increments when `snapshots`, a history row every
-/// increment of the quasi-static scheme.
+/// [`SNAPSHOT_EVERY`] increments when `snapshots` (after every event of the
+/// event scheme, up to [`EVENT_SNAPSHOTS`]), a history row every increment
+/// of the quasi-static and the event schemes.
 fn params(plate: &Specimen<2>, scheme: Scheme, snapshots: bool) -> Result<LoadingParams, Error> {
     let kept = if snapshots {
         (1..=aa_plate::MAX_INCREMENTS / SNAPSHOT_EVERY)
@@ -736,6 +751,13 @@ fn params(plate: &Specimen<2>, scheme: Scheme, snapshots: bool) -> Result<Loadin
     let mut p = loading_of(plate, scheme, kept)?;
     if scheme == Scheme::QuasiStatic {
         p.record_every = 1;
+    }
+    if scheme == Scheme::Events {
+        // a row and, for the figures, the fields after every event
+        p.record_every = 1;
+        if snapshots {
+            p.snapshots = (1..=EVENT_SNAPSHOTS).collect();
+        }
     }
     Ok(p)
 }
@@ -793,7 +815,9 @@ fn measure(
     };
     Measured {
         peak_load: scene.pin_load(r.peak_reaction),
-        peak_displacement: peak.map_or(f64::NAN, |h| (preload + h.increment as f64) * rate),
+        peak_displacement: peak.map_or(f64::NAN, |h| {
+            scene.pin_displacement(h.displacement) + preload * rate
+        }),
         first_break,
         traces,
         initiation,
@@ -813,7 +837,7 @@ fn aa_history(name: &str, plate: &AaScene, r: &LoadingReport<2>, rate: f64, prel
         name,
         r,
         ("pin_displacement_mm", &|h| {
-            (preload + h.increment as f64) * rate
+            plate.pin_displacement(h.displacement) + preload * rate
         }),
         ("load_kN", &|reaction| plate.pin_load(reaction)),
     )
@@ -853,7 +877,7 @@ struct Run {
 
 fn run_one(
     ctx: &mut Context,
-    cells: usize,
+    (cells, orientation): (usize, Orientation),
     beta: f64,
     scheme: Scheme,
     step_rate: f64,
@@ -863,7 +887,7 @@ fn run_one(
         cells,
         beta_deg: beta,
         rate: step_rate,
-        orientation: aa_plate::Orientation::EdgesOnAxes,
+        orientation,
     };
     let qs = scheme == Scheme::QuasiStatic;
     let rate = if qs {
@@ -874,19 +898,43 @@ fn run_one(
         step_rate
     };
     let scene = AaScene { rate, ..probe };
-    let (mut plate, first_break, preload) = preloaded(&scene)?;
+    // the event scheme starts at rest: its first event is the exact first
+    // break, with no elastic approach to shorten
+    let events = scheme == Scheme::Events;
+    let (mut plate, first_break, preload) = if events {
+        (scene.build()?, f64::NAN, 0.0)
+    } else {
+        preloaded(&scene)?
+    };
+    let turned = if orientation == Orientation::LoadOnAxis {
+        " load on y"
+    } else {
+        ""
+    };
     let label = format!(
-        "{cells}x{cells} beta {beta} deg {}",
-        if scheme == Scheme::StepPerIncrement {
-            format!("{:.2e} mm/step", rate * 1e3)
-        } else {
-            let name = name_of(&SCHEMES, &scheme).replace('_', "-");
-            format!("{name} {:.2e} mm/increment", rate * 1e3)
+        "{cells}x{cells}{turned} beta {beta} deg {}",
+        match scheme {
+            Scheme::StepPerIncrement => format!("{:.2e} mm/step", rate * 1e3),
+            Scheme::Events => "rate-free (event-driven)".to_string(),
+            _ => {
+                let name = name_of(&SCHEMES, &scheme).replace('_', "-");
+                format!("{name} {:.2e} mm/increment", rate * 1e3)
+            }
         }
     );
     let p = params(&plate, scheme, snapshots)?;
     let report = ctx.load(&label, &mut plate, &p)?;
     let seconds = ctx.last_run_seconds();
+    let first_break = if events {
+        // the pin displacement of the first event that broke a bond
+        report
+            .breakages
+            .first()
+            .and_then(|b| report.history.iter().find(|h| h.increment == b.increment))
+            .map_or(f64::NAN, |h| scene.pin_displacement(h.displacement))
+    } else {
+        first_break
+    };
     let m = measure(&scene, &plate, &report, rate, preload, first_break);
     Ok(Run {
         scene,

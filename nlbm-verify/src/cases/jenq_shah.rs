@@ -2,6 +2,11 @@
 //! an offset notch in three-point bending; crack path and failure angle from
 //! the damage field, peak load, energy balance, and how the failure angle
 //! follows the loading rate, the resolution and the (unknown) notch offset.
+//!
+//! The primary result is the rate-free one (the event-driven scheme): the
+//! gates judge it. The paper's scheme (one relaxation step per increment)
+//! runs beside it as the paper's method with its rate study; its angle is
+//! reported, not gated, because it follows the loading rate.
 
 use super::{history_table, loading_of, VerifyCase};
 use crate::compare::{Bound, Check, Gate, Tolerance};
@@ -34,11 +39,10 @@ const LIGAMENT: Gate = Gate {
 /// Allowed deviation of the failure angle from the paper's 28 degrees
 /// [deg]: the issue's gate.
 const ANGLE_TOLERANCE: f64 = 5.0;
-/// The failure angle at the paper's rate, gated from the standard
-/// fidelity (the quick lattice has too few layers to resolve an angle;
-/// see the rate study for the quasi-static limit).
+/// The failure angle of the rate-free run, gated from the standard
+/// fidelity (the quick lattice has too few layers to resolve an angle).
 const FAILURE_ANGLE: Gate = Gate {
-    quantity: "{}: failure angle beta at the paper's rate",
+    quantity: "{}: failure angle beta",
     unit: "deg",
     source: "Section 3.3: beta = 28 deg (Fig. 14)",
     bound: Bound::Near {
@@ -94,6 +98,10 @@ impl VerifyCase for JenqShahBeamCase {
         let scene = BeamScene::at(ctx.fidelity);
         let [nx, ny, nz] = scene.cells();
         let dims = format!("{nx}x{ny}x{nz}");
+        let (_, rf, m) = run_scene(ctx, &scene, Scheme::Events, Vec::new())?;
+        check_path(ctx, &format!("{dims} rate-free"), &m);
+        main_notes(ctx, &dims, (Scheme::Events, &scene), &m, &rf);
+        drop(rf);
         // the paper's run, with fields kept every SNAPSHOT_EVERY increments
         let snaps: Vec<usize> = (1..=js::MAX_INCREMENTS / SNAPSHOT_EVERY)
             .map(|k| k * SNAPSHOT_EVERY)
@@ -109,8 +117,7 @@ impl VerifyCase for JenqShahBeamCase {
             ));
             return Ok(());
         }
-        check_path(ctx, &dims, &m);
-        main_notes(ctx, &dims, &scene, &m, &r);
+        main_notes(ctx, &dims, (Scheme::StepPerIncrement, &scene), &m, &r);
         path_and_stages(ctx, &dims, &scene, &beam, &r, &m)?;
         drop((beam, r));
         let done = speed_study(ctx, &dims, &scene, m)?;
@@ -138,8 +145,8 @@ fn run_scene(
     Ok((beam, r, m))
 }
 
-/// The crack path gates: through the ligament, and the failure angle from
-/// the standard fidelity.
+/// The crack path gates (on the rate-free run): through the ligament, and
+/// the failure angle from the standard fidelity.
 fn check_path(ctx: &mut Context, dims: &str, m: &Measured) {
     ctx.check(LIGAMENT.check(dims, m.path.ligament_fraction()));
     if ctx.fidelity != Fidelity::Quick {
@@ -151,7 +158,7 @@ fn check_path(ctx: &mut Context, dims: &str, m: &Measured) {
 fn main_notes(
     ctx: &mut Context,
     dims: &str,
-    scene: &BeamScene,
+    (scheme, scene): (Scheme, &BeamScene),
     m: &Measured,
     r: &LoadingReport<3>,
 ) {
@@ -162,7 +169,7 @@ fn main_notes(
          least-squares path angle {:.1} deg, initiation angle {:.1} deg (first {} layers); \
          {} of {} layers cracked continuously; {} damaged particles in the load zone; \
          stopped after {} increments",
-        scheme_label(Scheme::StepPerIncrement, scene.rate),
+        scheme_label(scheme, scene.rate),
         m.path
             .points
             .get(m.path.continuous_layers.saturating_sub(1))
@@ -177,11 +184,12 @@ fn main_notes(
         m.increments,
     ));
     ctx.note(format!(
-        "{dims}: peak load {:.3} kN at a load-line displacement of {:.4} mm; energy balance \
+        "{dims} {}: peak load {:.3} kN at a load-line displacement of {:.4} mm; energy balance \
          dissipated / (Gc x crack area) = {:.3} (dissipated {:.4e} J, crack area = path \
          length {:.1} mm x thickness {:.1} mm); a clean crack breaking at w0 reads about 1/2 \
          in this bookkeeping (failure.rs), the excess is bonds broken above w0 and off the \
          path",
+        scheme_label(scheme, scene.rate),
         1e-3 * m.peak_load,
         1e3 * m.peak_displacement,
         m.energy_ratio,

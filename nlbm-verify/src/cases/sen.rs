@@ -1,6 +1,12 @@
 //! The single-edge-notched plate (paper Section 3.2, Figs. 11 and 12): crack
 //! path from the damage field, peak load against LEFM, energy balance, and
 //! the cost of resolution and loading rate.
+//!
+//! The primary result is the rate-free one (the event-driven scheme,
+//! `nlbm_core::solver::events`): the gates below judge it. The paper's
+//! scheme (one relaxation step per increment) runs beside it as the
+//! paper's method, with its rate study; its path and grip damage are
+//! reported, not gated, because they follow the loading rate.
 
 use super::{history_table, loading_of, VerifyCase};
 use crate::compare::{Bound, Check, Gate, Tolerance};
@@ -55,13 +61,12 @@ const GRIPS_HOLD: Gate = Gate {
 const _: () = assert!(sen::GRIP_ROWS == 3);
 /// Why a paper-rate run whose relaxation fails fails the case.
 const MUST_NOT_FAIL: &str = "the relaxation must not fail";
+/// The fixed-grip LEFM fracture load of the plate (FEM), the reference of
+/// the peak-load ratios (notes, no gate: the lattice has its own strength).
+const FEM_SIF: &str = "sen-plate/sif.csv";
 
 // ---- Settings of the runs ---------------------------------------------------
 
-/// Displacement per increment of the quasi-static reference [m]: 1/50 of
-/// the per-edge displacement at the first break of the 24-cell plate
-/// (0.26 mm, measured), so the peak is resolved to about 2 %.
-const QS_RATE: f64 = 5e-6;
 /// The slow step-per-increment rate of the speed-accuracy table [m/step]:
 /// a tenth of the paper's, to show how far the paper's rate is from the
 /// quasi-static limit.
@@ -92,23 +97,185 @@ impl VerifyCase for SenPlateCase {
 
     fn run(&self, ctx: &mut Context) -> Result<(), Error> {
         ctx.choices(sen::choices());
+        let fem = FemLoads::read()?;
         let scene = SenScene::at(ctx.fidelity);
+        let dims = format!("{}x{}", scene.cells_x, scene.cells_y());
+        let (rate_free, seconds) = rate_free_run(ctx, &scene)?;
+        check_path(ctx, &format!("{dims} rate-free"), &rate_free);
+        rate_free_notes(ctx, &dims, &rate_free, &fem);
+        peak_trend(ctx, (&rate_free, seconds), &fem)?;
         let Some(main) = paper_rate_run(ctx, &scene)? else {
             return Ok(());
         };
-        let dims = format!("{}x{}", scene.cells_x, scene.cells_y());
         let m = measure(
             &main.plate,
             scene.notch_length(),
             &main.report,
             &main.plate.state,
         );
-        check_path(ctx, &dims, &m);
         main_notes(ctx, &dims, &scene, &m, &main.report);
         damage_stages(ctx, &dims, &scene, &main)?;
         let coarse = speed_study(ctx, &scene, &main)?;
-        notch_study(ctx, coarse)
+        notch_study(ctx, coarse, &fem)
     }
+}
+
+/// The fixed-grip LEFM fracture loads of the FEM reference ([`FEM_SIF`]):
+/// the grip reaction [N] and displacement per grip [m] at which
+/// `K_I = sqrt(Gc E)`, by `a / W`.
+struct FemLoads {
+    rows: Vec<(f64, f64, f64)>,
+}
+
+impl FemLoads {
+    /// # Errors
+    /// The reference file missing or without its columns.
+    fn read() -> Result<Self, Error> {
+        let t = Table::read(&crate::reference::root().join(FEM_SIF))?;
+        let (a, p, d) = (
+            t.column("a_over_W")?,
+            t.column("critical_reaction_N")?,
+            t.column("critical_grip_displacement_m")?,
+        );
+        Ok(Self {
+            rows: (0..a.len()).map(|i| (a[i], p[i], d[i])).collect(),
+        })
+    }
+
+    /// `(reaction [N], displacement per grip [m])` at `a_over_w` (NaN when
+    /// the reference has no row within 1e-6 of it).
+    fn at(&self, a_over_w: f64) -> (f64, f64) {
+        self.rows
+            .iter()
+            .find(|r| (r.0 - a_over_w).abs() < 1e-6)
+            .map_or((f64::NAN, f64::NAN), |r| (r.1, r.2))
+    }
+}
+
+/// The rate-free (event-driven) run of `scene`: what it measured and its
+/// wall time [s]. Its history is table `load_rate_free_<cells>`.
+///
+/// # Errors
+/// A solver error that stops the case.
+fn rate_free_run(ctx: &mut Context, scene: &SenScene) -> Result<(Measured, f64), Error> {
+    let mut plate = scene.build()?;
+    let p = loading_of(&plate, Scheme::Events, Vec::new())?;
+    let label = format!("rate-free {}x{}", scene.cells_x, scene.cells_y());
+    let r = ctx.load(&label, &mut plate, &p)?;
+    let name = format!("load_rate_free_{}", scene.cells_x);
+    ctx.table(&sen_history(&name, &r))?;
+    let seconds = ctx.last_run_seconds();
+    Ok((
+        measure(&plate, scene.notch_length(), &r, &plate.state),
+        seconds,
+    ))
+}
+
+/// The rate-free run's path, peak against the FEM fixed-grip load and
+/// energy balance, as notes.
+fn rate_free_notes(ctx: &mut Context, dims: &str, m: &Measured, fem: &FemLoads) {
+    let (p_c, d_c) = fem.at(sen::NOTCH_LENGTH / sen::WIDTH);
+    ctx.note(format!(
+        "{dims} rate-free (event-driven, {} events): crack path max deviation {:.2} spacings, {} damaged particles in the grip rows, ligament cracked {:.2}; peak specimen force {:.3} kN at {:.4} mm per grip against the fixed-grip LEFM load {:.3} kN at {:.4} mm (FEM, {FEM_SIF}): ratio {:.3} (force), {:.3} (displacement); energy balance {:.3}",
+        m.increments,
+        m.path.max_deviation,
+        m.path.grip_damaged,
+        m.path.ligament_fraction(),
+        1e-3 * m.peak_force,
+        1e3 * m.peak_displacement,
+        1e-3 * p_c,
+        1e3 * d_c,
+        m.peak_force / p_c,
+        m.peak_displacement / d_c,
+        m.energy_ratio
+    ));
+}
+
+/// Lattice sizes (cells along W) of the peak-load trend at a fidelity:
+/// the fidelity's and its neighbours.
+fn trend_sizes(fidelity: Fidelity) -> [usize; 3] {
+    match fidelity {
+        Fidelity::Quick => [16, 24, 50],
+        Fidelity::Standard => [24, 50, 100],
+        Fidelity::Paper => [50, 100, 200],
+    }
+}
+
+/// The rate-free peak load at three resolutions against the FEM
+/// fixed-grip LEFM load: table `peak_trend`, figure and note.
+///
+/// # Errors
+/// A solver or I/O error.
+fn peak_trend(ctx: &mut Context, main: (&Measured, f64), fem: &FemLoads) -> Result<(), Error> {
+    let c = ctx.case().to_string();
+    let (p_c, d_c) = fem.at(sen::NOTCH_LENGTH / sen::WIDTH);
+    let mut t = Table::new(
+        "peak_trend",
+        &[
+            "cells_x",
+            "spacing_mm",
+            "events",
+            "wall_s",
+            "peak_force_kN",
+            "peak_displacement_mm",
+            "force_over_fem",
+            "displacement_over_fem",
+            "max_deviation_spacings",
+        ],
+    );
+    let own = sen::cells_x(ctx.fidelity);
+    let mut row = |n: usize, (m, secs): (&Measured, f64)| {
+        t.push(vec![
+            n as f64,
+            1e3 * sen::WIDTH / n as f64,
+            m.increments as f64,
+            secs,
+            1e-3 * m.peak_force,
+            1e3 * m.peak_displacement,
+            m.peak_force / p_c,
+            m.peak_displacement / d_c,
+            m.path.max_deviation,
+        ]);
+    };
+    for n in trend_sizes(ctx.fidelity) {
+        if n == own {
+            row(n, main);
+        } else {
+            let scene = SenScene {
+                cells_x: n,
+                ..SenScene::at(ctx.fidelity)
+            };
+            let (m, secs) = rate_free_run(ctx, &scene)?;
+            row(n, (&m, secs));
+        }
+    }
+    let ratios: Vec<String> = t
+        .rows
+        .iter()
+        .map(|r| format!("{}x{}: {:.3}", r[0], 3.0 * r[0], r[6]))
+        .collect();
+    ctx.note(format!(
+        "peak_trend.csv: rate-free peak specimen force over the fixed-grip LEFM load ({:.3} kN, FEM) by resolution: {}. No gate: the lattice's strength is its own (bonds break at w0 from the pointwise strain, with no process zone resolved); the ratio falling toward 1 with the spacing would mean LEFM is the lattice's limit",
+        1e-3 * p_c,
+        ratios.join("; ")
+    ));
+    ctx.table(&t)?;
+    ctx.figure(Figure::Lines {
+        file: format!("{c}/peak_trend.png"),
+        title: "SEN plate, rate-free: peak force over the FEM fixed-grip LEFM load".into(),
+        x_label: "spacing 2R [mm]".into(),
+        y_label: "peak force / LEFM [-]".into(),
+        log_x: true,
+        log_y: false,
+        series: vec![Series {
+            table: format!("{c}/peak_trend.csv"),
+            x: "spacing_mm".into(),
+            y: "force_over_fem".into(),
+            label: "rate-free (event-driven)".into(),
+            style: Style::LinePoints,
+        }],
+    });
+    Ok(())
 }
 
 /// The paper's run at the case's fidelity.
@@ -158,8 +325,8 @@ fn paper_rate_run(ctx: &mut Context, scene: &SenScene) -> Result<Option<Main>, E
     }))
 }
 
-/// The gates: the crack crosses the ligament along the notch line, the
-/// grips hold.
+/// The gates (on the rate-free run): the crack crosses the ligament along
+/// the notch line, the grips hold.
 fn check_path(ctx: &mut Context, dims: &str, m: &Measured) {
     ctx.check(LIGAMENT.check(dims, m.path.ligament_fraction()));
     ctx.check(ON_NOTCH_LINE.check(dims, m.path.max_deviation));
@@ -290,8 +457,9 @@ struct Variant {
 }
 
 impl Variant {
+    /// A rate-free run (the event scheme): no rate.
     fn quasi_static(&self) -> bool {
-        self.scheme == Scheme::QuasiStatic
+        self.scheme != Scheme::StepPerIncrement
     }
 
     /// Its label in the run list, e.g. `24x72 step-per-increment 0.0020 mm/step`
@@ -302,11 +470,14 @@ impl Variant {
         } else {
             "increment"
         };
+        let scheme = name_of(&SCHEMES, &self.scheme).replace('_', "-");
+        if self.quasi_static() {
+            return format!("{}x{} {scheme}", self.cells_x, 3 * self.cells_x);
+        }
         format!(
-            "{}x{} {} {} mm/{per}",
+            "{}x{} {scheme} {} mm/{per}",
             self.cells_x,
             3 * self.cells_x,
-            name_of(&SCHEMES, &self.scheme).replace('_', "-"),
             rate_label(self.rate),
         )
     }
@@ -318,7 +489,7 @@ impl Variant {
             self.cells_x,
             3 * self.cells_x,
             if self.quasi_static() {
-                "quasi-static".to_string()
+                "rate-free".to_string()
             } else {
                 format!("{} mm/step", rate_label(self.rate))
             }
@@ -327,8 +498,8 @@ impl Variant {
 }
 
 /// The runs of the speed-accuracy table at a fidelity: two resolutions x
-/// two paper-like rates, a slow rate at the coarse one, and a
-/// quasi-static reference from the standard fidelity up.
+/// two paper-like rates, a slow rate at the coarse one, and the rate-free
+/// reference at the coarse one (the line the rates should reach).
 fn variants(fidelity: Fidelity) -> Vec<Variant> {
     let resolutions = match fidelity {
         Fidelity::Quick => [16, 24],
@@ -347,9 +518,7 @@ fn variants(fidelity: Fidelity) -> Vec<Variant> {
         }
     }
     runs.push(v(resolutions[0], Scheme::StepPerIncrement, SLOW_RATE));
-    if fidelity != Fidelity::Quick {
-        runs.push(v(resolutions[0], Scheme::QuasiStatic, QS_RATE));
-    }
+    runs.push(v(resolutions[0], Scheme::Events, 0.0));
     runs
 }
 
@@ -427,7 +596,7 @@ fn speed_study(ctx: &mut Context, scene: &SenScene, main: &Main) -> Result<usize
          tall): the grip reaction jumps in the first steps to a level that grows with the rate \
          (the grip rows push into particles that have not yet followed), so the peak \
          reaction is not the quasi-static failure load, and it rises with resolution and \
-         rate. The slow rate and, from the standard fidelity, the quasi-static run show the \
+         rate. The slow rate and the rate-free (event-driven) run show the \
          limit; the NLBM/LEFM ratio means something only for those."
             .into(),
     );
@@ -442,9 +611,11 @@ fn speed_run(
     v: &Variant,
     series: &mut Vec<Series>,
 ) -> Result<(Measured, f64, usize), Error> {
+    // the rate-free run takes the grips' rates as the direction of its
+    // proportional load only: the paper's
     let s = SenScene {
         cells_x: v.cells_x,
-        rate: v.rate,
+        rate: if v.quasi_static() { sen::RATE } else { v.rate },
         notch: sen::NOTCH_LENGTH,
     };
     let mut p = s.build()?;
@@ -452,13 +623,18 @@ fn speed_run(
     let rr = ctx.load(&v.label(), &mut p, &params)?;
     let m = measure(&p, s.notch_length(), &rr, &p.state);
     let secs = ctx.last_run_seconds();
-    let name = format!(
-        "load_{}_{}{}",
-        v.cells_x,
-        if v.quasi_static() { "qs_" } else { "" },
-        rate_label(v.rate).replace('.', "p")
-    );
-    ctx.table(&sen_history(&name, &rr))?;
+    let name = if v.quasi_static() {
+        // the same run as the peak trend's at this size, which wrote it
+        format!("load_rate_free_{}", v.cells_x)
+    } else {
+        let name = format!(
+            "load_{}_{}",
+            v.cells_x,
+            rate_label(v.rate).replace('.', "p")
+        );
+        ctx.table(&sen_history(&name, &rr))?;
+        name
+    };
     let c = ctx.case().to_string();
     series.push(Series {
         table: format!("{c}/{name}.csv"),
@@ -519,19 +695,21 @@ fn speed_notes(ctx: &mut Context, speed: &Table) {
     ));
 }
 
-/// Sensitivity to the open notch length: a/W = 0.25 and 0.5 at the slow
-/// rate on the `coarse` lattice, each against its own LEFM value.
-fn notch_study(ctx: &mut Context, coarse: usize) -> Result<(), Error> {
+/// Sensitivity to the open notch length: a/W = 0.25 and 0.5, rate-free,
+/// on the `coarse` lattice, each against its own fixed-grip LEFM load
+/// (FEM) and the remote-tension formula.
+fn notch_study(ctx: &mut Context, coarse: usize, fem: &FemLoads) -> Result<(), Error> {
     let mut notch_t = Table::new(
         "notch_sensitivity",
         &[
             "cells_x",
             "a_over_w",
-            "rate_mm_per_step",
             "peak_force_kN",
+            "fem_force_kN",
+            "force_over_fem",
             "nominal_MPa",
-            "lefm_MPa",
-            "nlbm_over_lefm",
+            "remote_lefm_MPa",
+            "nominal_over_remote_lefm",
             "max_deviation_spacings",
             "energy_ratio",
         ],
@@ -540,27 +718,30 @@ fn notch_study(ctx: &mut Context, coarse: usize) -> Result<(), Error> {
     for a_w in NOTCH_SENSITIVITY {
         let s = SenScene {
             cells_x: coarse,
-            rate: SLOW_RATE,
+            rate: sen::RATE,
             notch: a_w * sen::WIDTH,
         };
         let a = s.notch_length();
         let mut p = s.build()?;
         let label = format!(
-            "{}x{} notch a/W = {:.3} at {} mm/step",
+            "{}x{} notch a/W = {:.3} rate-free",
             s.cells_x,
             s.cells_y(),
             a / sen::WIDTH,
-            rate_label(SLOW_RATE)
         );
-        let params = loading_of(&p, Scheme::StepPerIncrement, Vec::new())?;
+        let params = loading_of(&p, Scheme::Events, Vec::new())?;
         let rr = ctx.load(&label, &mut p, &params)?;
         let mm = measure(&p, a, &rr, &p.state);
         let lefm = sen::lefm_failure_stress(a);
+        // the notch lies on a cell boundary at every coarse size
+        // (NOTCH_SENSITIVITY), so the FEM row of the nominal a/W is its own
+        let (p_c, _) = fem.at(a_w);
         notch_t.push(vec![
             s.cells_x as f64,
             a / sen::WIDTH,
-            1e3 * SLOW_RATE,
             1e-3 * mm.peak_force,
+            1e-3 * p_c,
+            mm.peak_force / p_c,
             1e-6 * mm.nominal,
             1e-6 * lefm,
             mm.nominal / lefm,
@@ -568,21 +749,20 @@ fn notch_study(ctx: &mut Context, coarse: usize) -> Result<(), Error> {
             mm.energy_ratio,
         ]);
         lines.push(format!(
-            "a/W = {:.3}: {:.1} MPa vs LEFM {:.1} MPa, ratio {:.2}",
+            "a/W = {:.3}: {:.2} kN vs fixed-grip LEFM {:.2} kN, ratio {:.3}",
             a / sen::WIDTH,
-            1e-6 * mm.nominal,
-            1e-6 * lefm,
-            mm.nominal / lefm
+            1e-3 * mm.peak_force,
+            1e-3 * p_c,
+            mm.peak_force / p_c
         ));
     }
     ctx.table(&notch_t)?;
     ctx.note(format!(
-        "notch-length sensitivity ({}x{}, {} mm/step): {}. A ratio that stays put across \
+        "notch-length sensitivity ({}x{}, rate-free): {}. A ratio that stays put across \
          a/W means the lattice follows the LEFM dependence on the notch up to a constant \
          factor.",
         coarse,
         3 * coarse,
-        rate_label(SLOW_RATE),
         lines.join("; ")
     ));
     Ok(())

@@ -20,6 +20,7 @@ pub mod aa_plate;
 pub mod block;
 mod error;
 pub mod jenq_shah;
+pub mod orientation;
 pub mod path;
 pub mod preload;
 pub mod scene;

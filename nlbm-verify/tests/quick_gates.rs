@@ -13,12 +13,28 @@ use serde_json::json;
 
 /// Checks that fail today, with the reason the report gives. Each must
 /// still fail as described; fixing one means moving it out of this list.
-const KNOWN_GAPS: &[(&str, &str, &str)] = &[(
-    "poisson-block",
-    "nu at input 0.45",
-    "the paper's tangential form diverges at the free edges of a 3D lattice near nu = 0.45 \
-     (independent of the fictitious density: an instability of the lattice)",
-)];
+const KNOWN_GAPS: &[(&str, &str, &str)] = &[
+    (
+        "poisson-block",
+        "nu at input 0.45",
+        "the paper's tangential form diverges at the free edges of a 3D lattice near nu = 0.45 \
+         (independent of the fictitious density: an instability of the lattice)",
+    ),
+    (
+        "lattice-orientation",
+        "40x40 phi 45 deg tip 1: crack direction minus the straight-on direction",
+        ORIENTATION_GAP,
+    ),
+    (
+        "lattice-orientation",
+        "40x40 phi 45 deg tip 2: crack direction minus the straight-on direction",
+        ORIENTATION_GAP,
+    ),
+];
+/// Why the diagonal crack of the lattice-orientation case misses its gate.
+const ORIENTATION_GAP: &str = "a mode-I crack along the lattice diagonal turns 45 deg onto a \
+     lattice axis (measured -45.0 / +45.0 deg at 40 cells, gate 0 +/- 3): the square lattice's \
+     fracture anisotropy";
 
 fn snapshot_view(r: &Results) -> serde_json::Value {
     let round = |v: Option<f64>| v.map(|x| format!("{x:.3e}"));

@@ -8,6 +8,7 @@
 mod aa_plate;
 mod block;
 mod jenq_shah;
+mod orientation;
 mod sen;
 mod stability;
 
@@ -42,6 +43,7 @@ pub fn all() -> Vec<Box<dyn VerifyCase>> {
         Box::new(sen::SenPlateCase),
         Box::new(jenq_shah::JenqShahBeamCase),
         Box::new(aa_plate::AaPlateCase),
+        Box::new(orientation::LatticeOrientationCase),
         Box::new(stability::StabilityExtremes),
     ]
 }

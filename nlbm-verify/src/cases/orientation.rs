@@ -1,0 +1,215 @@
+//! Lattice-orientation bias (issue 14): a mode-I crack under uniaxial
+//! strain at angle `phi` to the lattice, which continuum fracture mechanics
+//! says grows straight on; the measured turn is what a user should expect
+//! of any crack path on this lattice. Rate-free (event-driven) runs.
+
+use super::VerifyCase;
+use crate::compare::{Bound, Gate, Tolerance};
+use crate::crack_trace::{trace, CrackTrace};
+use crate::error::Error;
+use crate::io::Table;
+use crate::plot::{Figure, Series, Style};
+use crate::run::Context;
+use nlbm_cases::orientation::{self as orient, OrientationScene};
+use nlbm_cases::Fidelity;
+
+// ---- Gates -----------------------------------------------------------------
+//
+// quantity ({}: the run, e.g. `40x40 phi 0 deg tip 1`) | unit | reference
+// (source) | tolerance | reason.
+
+/// Allowed turn along a lattice direction [deg] (the issue's gate).
+const STRAIGHT_TOLERANCE_DEG: f64 = 3.0;
+/// Along a lattice direction (phi = 0, 45) the crack grows straight on.
+const STRAIGHT_ON_AXIS: Gate = Gate {
+    quantity: "{}: crack direction minus the straight-on direction",
+    unit: "deg",
+    source: "LEFM: a mode-I crack grows straight on (the pre-crack's direction)",
+    bound: Bound::Near {
+        of: Some(0.0),
+        tol: Tolerance::abs(STRAIGHT_TOLERANCE_DEG),
+    },
+    reason: "the issue's gate at the lattice directions phi = 0 and 45 deg, where the lattice has a row along the straight path",
+};
+/// Angles with a gate [deg].
+const GATED: [f64; 2] = [0.0, 45.0];
+
+// ---- Settings of the measurement ---------------------------------------------
+
+/// Damage above which a particle is on the crack [-] (as the AA plate).
+const DAMAGE_THRESHOLD: f64 = 0.3;
+/// The path's direction is fitted from this far from the tip [spacings]
+/// (the seeds beside the tip lie on either side of the pre-crack line).
+const FIT_FROM_SPACINGS: f64 = 2.0;
+/// ... to this far along it, or its end [fraction of the side].
+const FIT_TO_SIDE: f64 = 0.25;
+/// Particles this close to the outer edge are left out of the trace
+/// [spacings]: the driven layer is not the crack.
+const EDGE_SPACINGS: f64 = 2.0;
+
+/// The lattice-orientation case.
+pub struct LatticeOrientationCase;
+
+impl VerifyCase for LatticeOrientationCase {
+    fn name(&self) -> &'static str {
+        "lattice-orientation"
+    }
+
+    fn title(&self) -> &'static str {
+        "Lattice-orientation bias: a mode-I crack at angle phi to the lattice"
+    }
+
+    fn paper(&self) -> &'static str {
+        "not in the paper: the bias behind every crack path of Sections 3.2-3.4"
+    }
+
+    fn run(&self, ctx: &mut Context) -> Result<(), Error> {
+        ctx.choices(orient::choices());
+        let mut t = Table::new(
+            "deviation",
+            &[
+                "phi_deg",
+                "cells",
+                "events",
+                "wall_s",
+                "deviation_tip1_deg",
+                "deviation_tip2_deg",
+                "path_tip1_mm",
+                "path_tip2_mm",
+            ],
+        );
+        for cells in orient::cells(ctx.fidelity) {
+            for phi in angles(ctx.fidelity) {
+                let row = one_angle(ctx, cells, phi)?;
+                t.push(row);
+            }
+        }
+        worst_note(ctx, &t);
+        ctx.table(&t)?;
+        figure(ctx);
+        Ok(())
+    }
+}
+
+/// The angles run at a fidelity: the gated two and one between at quick
+/// (CI), all of [`orient::ANGLES`] from the standard fidelity up.
+fn angles(fidelity: Fidelity) -> Vec<f64> {
+    if fidelity == Fidelity::Quick {
+        vec![0.0, 22.5, 45.0]
+    } else {
+        orient::ANGLES.to_vec()
+    }
+}
+
+/// One plate: run, trace both tips, check the gated angles; the table row.
+fn one_angle(ctx: &mut Context, cells: usize, phi: f64) -> Result<Vec<f64>, Error> {
+    let scene = OrientationScene {
+        cells,
+        phi_deg: phi,
+    };
+    let mut plate = scene.build()?;
+    let label = format!("{cells}x{cells} phi {phi} deg rate-free");
+    let r = ctx.load(&label, &mut plate, &OrientationScene::loading())?;
+    let seconds = ctx.last_run_seconds();
+    let m = &plate.model;
+    let damage: Vec<f64> = (0..m.len()).map(|i| plate.state.damage(m, i)).collect();
+    let a = m.lattice.spacing();
+    let tips = scene.tips();
+    let edge = EDGE_SPACINGS * a;
+    let near_edge = |x: [f64; 2]| x.iter().any(|&c| c < edge || c > orient::SIDE - edge);
+    let traces: Vec<CrackTrace> = (0..2)
+        .map(|k| {
+            trace(
+                &m.lattice,
+                &damage,
+                DAMAGE_THRESHOLD,
+                tips,
+                tips[k],
+                &near_edge,
+            )
+        })
+        .collect();
+    let dev: Vec<f64> = traces.iter().map(|tr| deviation(tr, a)).collect();
+    if GATED.contains(&phi) {
+        for (k, d) in dev.iter().enumerate() {
+            let run = format!("{cells}x{cells} phi {phi} deg tip {}", k + 1);
+            ctx.check(STRAIGHT_ON_AXIS.check(&run, *d));
+        }
+    }
+    Ok(vec![
+        phi,
+        cells as f64,
+        r.increments as f64,
+        seconds,
+        dev[0],
+        dev[1],
+        1e3 * traces[0].length(),
+        1e3 * traces[1].length(),
+    ])
+}
+
+/// Signed angle [deg] of the path's fitted direction against the
+/// pre-crack's outward direction at the tip, counter-clockwise positive;
+/// NaN when the crack did not grow far enough to fit.
+fn deviation(tr: &CrackTrace, spacing: f64) -> f64 {
+    let to = (FIT_TO_SIDE * orient::SIDE).min(tr.length());
+    let Some(d) = tr.direction(FIT_FROM_SPACINGS * spacing, to) else {
+        return f64::NAN;
+    };
+    let o = tr.outward;
+    (o[0] * d[1] - o[1] * d[0])
+        .atan2(o[0] * d[0] + o[1] * d[1])
+        .to_degrees()
+}
+
+/// The worst deviation of each resolution, as a note (README's "Valid
+/// ranges" quotes it).
+fn worst_note(ctx: &mut Context, t: &Table) {
+    let mut parts = Vec::new();
+    for cells in orient::cells(ctx.fidelity) {
+        let rows: Vec<&Vec<f64>> = t.rows.iter().filter(|r| r[1] == cells as f64).collect();
+        let worst = rows
+            .iter()
+            .flat_map(|r| [(r[4], r[0]), (r[5], r[0])])
+            .filter(|(d, _)| d.is_finite())
+            .max_by(|a, b| a.0.abs().total_cmp(&b.0.abs()));
+        if let Some((d, phi)) = worst {
+            parts.push(format!("{cells}x{cells}: {d:.1} deg at phi = {phi} deg"));
+        }
+    }
+    ctx.note(format!(
+        "deviation.csv: the direction of each tip's grown crack (fitted from {FIT_FROM_SPACINGS} \
+         spacings off the tip to {FIT_TO_SIDE} L) against straight on; worst by resolution: {}. \
+         This is the turn the square lattice gives a crack that the continuum would grow \
+         straight: expect it in any crack path on this lattice",
+        parts.join("; ")
+    ));
+}
+
+fn figure(ctx: &mut Context) {
+    let c = ctx.case().to_string();
+    ctx.figure(Figure::Lines {
+        file: format!("{c}/deviation.png"),
+        title: "Crack direction minus straight-on against the load's angle to the lattice".into(),
+        x_label: "phi [deg]".into(),
+        y_label: "deviation [deg]".into(),
+        log_x: false,
+        log_y: false,
+        series: vec![
+            Series {
+                table: format!("{c}/deviation.csv"),
+                x: "phi_deg".into(),
+                y: "deviation_tip1_deg".into(),
+                label: "tip 1 (both resolutions)".into(),
+                style: Style::Points,
+            },
+            Series {
+                table: format!("{c}/deviation.csv"),
+                x: "phi_deg".into(),
+                y: "deviation_tip2_deg".into(),
+                label: "tip 2".into(),
+                style: Style::Points,
+            },
+        ],
+    });
+}

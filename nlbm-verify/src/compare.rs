@@ -3,6 +3,7 @@
 //! `|m - r| <= abs_floor` or `|m - r| / max(|m|, |r|) <= rel`.
 //! A NaN or missing value on either side fails.
 
+use nlbm_cases::Fidelity;
 use serde::{Deserialize, Serialize};
 
 /// An acceptance band.
@@ -52,6 +53,85 @@ pub enum Judgement {
     Below,
 }
 
+/// The verdict on a check, like pytest's `xfail(strict=True)` for the
+/// gates a case declares as [`KnownGap`]s.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    /// The gate is met.
+    Pass,
+    /// The gate is missed.
+    Fail,
+    /// A known gap, missed as expected.
+    KnownGap,
+    /// A known gap that was met: a failure, so that the list of known gaps
+    /// stays true (remove the gap from the case's list).
+    UnexpectedPass,
+}
+
+impl Verdict {
+    /// The verdict on a gate met (`passed`) or not, declared a known gap or
+    /// not.
+    pub const fn of(passed: bool, known_gap: bool) -> Self {
+        match (passed, known_gap) {
+            (true, false) => Self::Pass,
+            (false, false) => Self::Fail,
+            (false, true) => Self::KnownGap,
+            (true, true) => Self::UnexpectedPass,
+        }
+    }
+
+    /// Whether it fails the run: [`Verdict::Fail`] and
+    /// [`Verdict::UnexpectedPass`] (a known gap fails it only under
+    /// `nlbm verify --strict`).
+    pub const fn fails_the_run(self) -> bool {
+        matches!(self, Self::Fail | Self::UnexpectedPass)
+    }
+}
+
+/// A gate that the model is known to miss at some fidelities, declared in
+/// the case's list ([`crate::cases::VerifyCase::known_gaps`]): its check
+/// is [`Verdict::KnownGap`] while it fails and [`Verdict::UnexpectedPass`]
+/// (a failure) once it passes. It stays a gate: the report shows its
+/// measured distance.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct KnownGap {
+    /// The check's quantity as the report shows it (with the gate's `{}`
+    /// filled in, e.g. `nu at input 0.45`).
+    pub quantity: &'static str,
+    /// The fidelities at which the model misses it.
+    pub fidelities: &'static [Fidelity],
+    /// Why the model misses it.
+    pub reason: &'static str,
+    /// Where that is documented.
+    pub documented: &'static str,
+}
+
+impl KnownGap {
+    /// Whether this gap is declared for `quantity` at `fidelity`.
+    pub fn covers(&self, quantity: &str, fidelity: Fidelity) -> bool {
+        self.quantity == quantity && self.fidelities.contains(&fidelity)
+    }
+}
+
+/// A [`KnownGap`] as stored with its check.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct KnownGapRecord {
+    /// Why the model misses the gate.
+    pub reason: String,
+    /// Where that is documented.
+    pub documented: String,
+}
+
+impl From<&KnownGap> for KnownGapRecord {
+    fn from(g: &KnownGap) -> Self {
+        Self {
+            reason: g.reason.into(),
+            documented: g.documented.into(),
+        }
+    }
+}
+
 /// One measured quantity against its reference.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Check {
@@ -71,10 +151,19 @@ pub struct Check {
     pub tolerance: Option<Tolerance>,
     /// Why the tolerance is what it is.
     pub reason: String,
-    /// The verdict.
+    /// Whether the gate is met (false for a known gap missed as expected:
+    /// the verdict is [`Check::verdict`]).
     pub passed: bool,
     /// Set when the run behind it failed (divergence, missing reference).
     pub failure: Option<String>,
+    /// Set when the gate is a declared known gap.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub known_gap: Option<KnownGapRecord>,
+    /// The verdict as recorded; absent in results written before verdicts
+    /// were (schema 1), where it is read from `passed`: use
+    /// [`Check::verdict`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub verdict: Option<Verdict>,
 }
 
 impl Check {
@@ -99,7 +188,10 @@ impl Check {
             reason: reason.into(),
             passed: tol.accepts(measured, reference),
             failure: None,
+            known_gap: None,
+            verdict: None,
         }
+        .judged()
     }
 
     /// `measured < bound`.
@@ -122,7 +214,43 @@ impl Check {
             reason: reason.into(),
             passed: measured.is_finite() && bound.is_finite() && measured < bound,
             failure: None,
+            known_gap: None,
+            verdict: None,
         }
+        .judged()
+    }
+
+    /// The check with its verdict recorded from `passed` and `known_gap`.
+    fn judged(mut self) -> Self {
+        self.verdict = Some(Verdict::of(self.passed, self.known_gap.is_some()));
+        self
+    }
+
+    /// The check as the known gap `gap`: [`Verdict::KnownGap`] when it
+    /// fails, [`Verdict::UnexpectedPass`] when it passes.
+    #[must_use]
+    pub fn known_gap(mut self, gap: &KnownGap) -> Self {
+        self.known_gap = Some(gap.into());
+        self.judged()
+    }
+
+    /// The verdict: as recorded, or (results of schema 1, which had no
+    /// known gaps) pass or fail.
+    pub fn verdict(&self) -> Verdict {
+        self.verdict
+            .unwrap_or(Verdict::of(self.passed, self.known_gap.is_some()))
+    }
+
+    /// How far the measurement is from meeting its gate, in the check's
+    /// unit: `|m - r|` for [`Judgement::Near`], `m - bound` for
+    /// [`Judgement::Below`] (positive when missed); `None` without a
+    /// measured value or reference (a failed run: see `failure`).
+    pub fn distance(&self) -> Option<f64> {
+        let (m, r) = (self.measured?, self.reference?);
+        Some(match self.judgement {
+            Judgement::Near => (m - r).abs(),
+            Judgement::Below => m - r,
+        })
     }
 
     /// The check with its source named by the run (a reference file).
@@ -144,7 +272,10 @@ impl Check {
             reason: reason.into(),
             passed: false,
             failure: Some(failure),
+            known_gap: None,
+            verdict: None,
         }
+        .judged()
     }
 }
 

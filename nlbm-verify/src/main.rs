@@ -2,8 +2,10 @@
 //!
 //! - `nlbm verify [--fidelity quick|standard|paper] [--case NAME]... [--out DIR]`
 //!   runs the paper's cases, compares with the references, writes
-//!   `results.json`, the CSV tables, VTK files and `report.md`; exits 1 if a
-//!   gate fails, 2 on bad usage.
+//!   `results.json`, the CSV tables, VTK files and `report.md`; exits 0 when
+//!   every gate passes or fails as a declared known gap, 1 when a gate fails
+//!   or a known gap passes (with `--strict` also when a known gap fails), 2
+//!   on bad usage.
 //! - `nlbm render DIR` re-renders `report.md` from a finished run.
 //! - `nlbm run SCENE.toml --out DIR [--threads N] [--quiet]` runs one scene
 //!   file (`nlbm_cases::scene`), `nlbm case NAME --fidelity F --out DIR`
@@ -59,6 +61,9 @@ enum Command {
         /// replace only those run now.
         #[arg(long)]
         update: bool,
+        /// Exit 1 also when a known gap fails as expected.
+        #[arg(long)]
+        strict: bool,
     },
     /// Bloch-wave stability of the infinite lattice at one Poisson's ratio,
     /// or a sweep over Poisson's ratio written as CSV and PNG.
@@ -141,6 +146,7 @@ fn main() -> ExitCode {
             out,
             quiet,
             update,
+            strict,
         } => {
             let out = out.unwrap_or_else(|| PathBuf::from("reports").join(fidelity.name()));
             let progress = if quiet {
@@ -166,14 +172,22 @@ fn main() -> ExitCode {
                 return ExitCode::from(1);
             }
             println!("wrote {}", out.join("report.md").display());
+            println!("{}", results.verdict_line());
             let failures = results.failures();
-            if failures.is_empty() {
-                println!("all gates pass");
-                ExitCode::SUCCESS
-            } else {
-                println!("{} gate(s) fail: {}", failures.len(), failures.join("; "));
-                ExitCode::from(1)
+            if !failures.is_empty() {
+                println!("failing: {}", failures.join("; "));
             }
+            let gaps = results.known_gaps();
+            if !gaps.is_empty() {
+                let names: Vec<String> =
+                    gaps.iter().map(|(c, k)| format!("{c}: {}", k.quantity)).collect();
+                println!(
+                    "known gaps (expected to fail{}): {}",
+                    if strict { "; --strict: they fail the run" } else { "" },
+                    names.join("; ")
+                );
+            }
+            ExitCode::from(results.exit_code(strict))
         }
         Command::Stability {
             dim,

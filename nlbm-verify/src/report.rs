@@ -2,7 +2,7 @@
 //! figures. Reads nothing else, so a report can be re-rendered from a
 //! finished run (`nlbm render DIR`).
 
-use crate::compare::{Check, Judgement};
+use crate::compare::{Check, Judgement, Verdict};
 use crate::error::Error;
 use crate::io::write_atomic;
 use crate::plot::draw;
@@ -55,15 +55,12 @@ pub fn render(dir: &Path) -> Result<(), Error> {
     write_atomic(&dir.join("report.md"), md.as_bytes())
 }
 
-/// The report's title, stamp, how to reproduce and read it, and its failed
-/// checks.
+/// The report's title, stamp, how to reproduce and read it, its verdict
+/// line ([`Results::verdict_line`]), its known gaps (with reason and
+/// measured distance) and its failed checks.
 fn head(r: &Results) -> String {
     let mut md = String::new();
-    let verdict = if r.passed {
-        "all gates pass"
-    } else {
-        "SOME GATES FAIL"
-    };
+    let verdict = r.verdict_line();
     let _ = writeln!(md, "# NLBM verification report ({} fidelity)\n", r.fidelity);
     let _ = writeln!(
         md,
@@ -83,13 +80,54 @@ fn head(r: &Results) -> String {
         "How to read it: each case lists the values it chose where the paper is silent, \
          then its checks (measured against reference, with the tolerance and why), its \
          solver runs with their wall time, and its figures. A failed check is a measured \
-         gap, not hidden: its row says by how much.\n"
+         gap, not hidden: its row says by how much. A known gap is a gate the model \
+         misses for a documented reason: it stays a gate, expected to fail (`nlbm verify` \
+         exits 0 when only known gaps fail, 1 with `--strict`); one that passes is a \
+         failure until it is taken off the case's list.\n"
     );
+    let gaps = r.known_gaps();
+    if !gaps.is_empty() {
+        let _ = writeln!(md, "Known gaps (failed as expected):\n");
+        for (case, k) in gaps {
+            let (reason, documented) = k
+                .known_gap
+                .as_ref()
+                .map_or(("", ""), |g| (g.reason.as_str(), g.documented.as_str()));
+            let _ = writeln!(
+                md,
+                "- {case}: {}: {}. Why: {reason} (documented: {documented}).",
+                k.quantity,
+                miss(k)
+            );
+        }
+        md.push('\n');
+    }
     let failures = r.failures();
     if !failures.is_empty() {
         let _ = writeln!(md, "Failed checks: {}.\n", failures.join("; "));
     }
     md
+}
+
+/// How far a check is from its gate: the measured value against the
+/// reference and band, and the distance; or why there is no value.
+fn miss(k: &Check) -> String {
+    match (&k.failure, k.distance()) {
+        (Some(f), _) => format!("no value ({f})"),
+        (None, Some(d)) => format!(
+            "measured {} [{}] against {} {}, off by {}",
+            num(k.measured),
+            k.unit,
+            num(k.reference),
+            tolerance(k),
+            num(Some(d))
+        ),
+        (None, None) => format!(
+            "measured {} against {}",
+            num(k.measured),
+            num(k.reference)
+        ),
+    }
 }
 
 /// One case: its stamp, choices, checks, runs, figures (drawn into
@@ -160,10 +198,14 @@ fn checks_table(md: &mut String, c: &CaseResult) {
     let _ = writeln!(md, "### Checks\n");
     let _ = writeln!(md, "| quantity | measured | reference | tolerance | verdict | reference source | why this tolerance |\n|---|---|---|---|---|---|---|");
     for k in &c.checks {
-        let verdict = match (&k.failure, k.passed) {
-            (Some(f), _) => format!("FAIL: {f}"),
-            (None, true) => "pass".into(),
-            (None, false) => "**FAIL**".into(),
+        let verdict = match (k.verdict(), &k.failure) {
+            (Verdict::Pass, _) => "pass".into(),
+            (Verdict::Fail, Some(f)) => format!("FAIL: {f}"),
+            (Verdict::Fail, None) => "**FAIL**".into(),
+            (Verdict::KnownGap, _) => format!("known gap: {}", miss(k)),
+            (Verdict::UnexpectedPass, _) => {
+                "**UNEXPECTED PASS** of a known gap: take it off the case's list".into()
+            }
         };
         let _ = writeln!(
             md,

@@ -1,13 +1,15 @@
 //! The machine-readable results of a verification run: everything the
 //! report is rendered from.
 
-use crate::compare::Check;
+use crate::compare::{Check, Verdict};
 use crate::plot::Figure;
 use nlbm_cases::Choice;
 use serde::{Deserialize, Serialize};
 
-/// Version of the `results.json` layout.
-pub const SCHEMA_VERSION: u32 = 1;
+/// Version of the `results.json` layout. 2: each check records its
+/// `verdict` and, for a declared known gap, `known_gap` (its reason);
+/// files of version 1 still read (verdict from `passed`).
+pub const SCHEMA_VERSION: u32 = 2;
 
 /// One solver run inside a case.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -104,24 +106,74 @@ pub struct Results {
     pub machine: String,
     /// Cases, in run order.
     pub cases: Vec<CaseResult>,
-    /// Whether every check passed.
+    /// Whether no check fails the run: every check passed or is a known
+    /// gap that failed as expected ([`Verdict::fails_the_run`]).
     pub passed: bool,
     /// Wall time of the run [s].
     pub wall_seconds: f64,
 }
 
 impl Results {
-    /// Every failed check, as `case: quantity`.
-    pub fn failures(&self) -> Vec<String> {
+    /// Every check whose verdict satisfies `which`, with its case's name.
+    pub fn checks_where(&self, which: impl Fn(Verdict) -> bool) -> Vec<(&str, &Check)> {
         self.cases
             .iter()
-            .flat_map(|c| {
-                c.checks
-                    .iter()
-                    .filter(|k| !k.passed)
-                    .map(move |k| format!("{}: {}", c.name, k.quantity))
-            })
+            .flat_map(|c| c.checks.iter().map(move |k| (c.name.as_str(), k)))
+            .filter(|(_, k)| which(k.verdict()))
             .collect()
+    }
+
+    /// Every check that fails the run (a missed gate, a known gap that
+    /// passed), as `case: quantity`.
+    pub fn failures(&self) -> Vec<String> {
+        self.checks_where(Verdict::fails_the_run)
+            .into_iter()
+            .map(|(c, k)| format!("{c}: {}", k.quantity))
+            .collect()
+    }
+
+    /// Every known gap that failed as expected, with its case's name.
+    pub fn known_gaps(&self) -> Vec<(&str, &Check)> {
+        self.checks_where(|v| v == Verdict::KnownGap)
+    }
+
+    /// One line for the report's header and the command's last line:
+    /// `all gates pass; 2 known gaps`, `3 of 40 gates fail; 2 known
+    /// gaps`, with the known gaps that passed named among the failures.
+    pub fn verdict_line(&self) -> String {
+        let total: usize = self.cases.iter().map(|c| c.checks.len()).sum();
+        let failing = self.checks_where(Verdict::fails_the_run).len();
+        let unexpected = self.checks_where(|v| v == Verdict::UnexpectedPass).len();
+        let gaps = self.known_gaps().len();
+        let mut line = match failing {
+            0 => "all gates pass".to_string(),
+            1 => format!("1 of {total} gates fails"),
+            n => format!("{n} of {total} gates fail"),
+        };
+        match unexpected {
+            0 => {}
+            1 if failing == 1 => line.push_str(": a known gap that now passes"),
+            1 => line.push_str(", 1 of them a known gap that now passes"),
+            n => line.push_str(&format!(", {n} of them known gaps that now pass")),
+        }
+        match gaps {
+            0 => {}
+            1 => line.push_str("; 1 known gap"),
+            n => line.push_str(&format!("; {n} known gaps")),
+        }
+        line
+    }
+
+    /// The exit code of `nlbm verify`: 1 when a check fails the run (a
+    /// missed gate, a known gap that passed), or with `strict` when a
+    /// known gap failed as expected; else 0.
+    pub fn exit_code(&self, strict: bool) -> u8 {
+        let known = strict && !self.known_gaps().is_empty();
+        if known || !self.failures().is_empty() {
+            1
+        } else {
+            0
+        }
     }
 }
 

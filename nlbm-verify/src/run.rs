@@ -2,7 +2,7 @@
 //! top-level `verify` that writes `results.json`.
 
 use crate::cases;
-use crate::compare::Check;
+use crate::compare::{Check, KnownGap};
 use crate::error::Error;
 use crate::io::{write_atomic, Table};
 use crate::plot::Figure;
@@ -68,6 +68,7 @@ pub struct Context<'a> {
     out: PathBuf,
     case: String,
     progress: &'a Progress,
+    gaps: &'static [KnownGap],
     result: CaseResult,
 }
 
@@ -78,6 +79,7 @@ impl<'a> Context<'a> {
         name: &str,
         title: &str,
         paper: &str,
+        gaps: &'static [KnownGap],
         progress: &'a Progress,
     ) -> Self {
         Self {
@@ -85,6 +87,7 @@ impl<'a> Context<'a> {
             out: out.to_path_buf(),
             case: name.to_string(),
             progress,
+            gaps,
             result: CaseResult {
                 name: name.into(),
                 title: title.into(),
@@ -184,9 +187,43 @@ impl<'a> Context<'a> {
         self.result.runs.last().map_or(0.0, |r| r.wall_seconds)
     }
 
-    /// Records a check.
+    /// Records a check; one the case declares a known gap at this
+    /// fidelity ([`cases::VerifyCase::known_gaps`]) is judged as one.
     pub fn check(&mut self, c: Check) {
+        let c = match self
+            .gaps
+            .iter()
+            .find(|g| g.covers(&c.quantity, self.fidelity))
+        {
+            Some(g) => c.known_gap(g),
+            None => c,
+        };
         self.result.checks.push(c);
+    }
+
+    /// A failed check for every known gap declared at this fidelity that
+    /// matched no check (a renamed quantity, a check no longer made): the
+    /// list of known gaps must name checks that exist.
+    fn check_gaps_matched(&mut self) {
+        let missing: Vec<&KnownGap> = self
+            .gaps
+            .iter()
+            .filter(|g| g.fidelities.contains(&self.fidelity))
+            .filter(|g| !self.result.checks.iter().any(|k| k.quantity == g.quantity))
+            .collect();
+        for g in missing {
+            self.result.checks.push(Check::failed(
+                &format!("known gap `{}` matches a check", g.quantity),
+                "-",
+                "the case's list of known gaps",
+                "a known gap must name a check the case makes at this fidelity",
+                format!(
+                    "no check named `{}` at {} fidelity: correct or remove the known gap",
+                    g.quantity,
+                    self.fidelity.name()
+                ),
+            ));
+        }
     }
 
     /// Records a value the paper leaves open.
@@ -366,6 +403,7 @@ pub fn verify(opts: &VerifyOptions, progress: &Progress) -> Result<Results, Erro
             case.name(),
             case.title(),
             case.paper(),
+            case.known_gaps(),
             progress,
         );
         let t = Instant::now();
@@ -378,6 +416,7 @@ pub fn verify(opts: &VerifyOptions, progress: &Progress) -> Result<Results, Erro
                 e.to_string(),
             ));
         }
+        ctx.check_gaps_matched();
         ctx.result.wall_seconds = t.elapsed().as_secs_f64();
         results.push(ctx.result);
     }
@@ -442,7 +481,9 @@ fn kept_with(
 /// The results of `cases`, stamped: a report updated case by case names
 /// every commit and machine that ran one of its cases.
 fn stamped(cases: Vec<CaseResult>, fidelity: Fidelity, wall_seconds: f64) -> Results {
-    let passed = cases.iter().all(|c| c.checks.iter().all(|k| k.passed));
+    let passed = cases
+        .iter()
+        .all(|c| c.checks.iter().all(|k| !k.verdict().fails_the_run()));
     let mut commits: Vec<String> = Vec::new();
     let mut machines: Vec<String> = Vec::new();
     for c in &cases {

@@ -735,6 +735,23 @@ where
     r
 }
 
+/// The status word of `summary.json`. The specimen's word is kept apart
+/// from the run's: a loading run whose specimen broke as intended (its
+/// reaction fell below the stop fraction of the peak, or no load path is
+/// left) is `fractured`; `failed` is for a run that failed (the solver's
+/// error, a failed increment, a checkpoint not written).
+fn status<const D: usize>(ran: &Ran<D>) -> &'static str {
+    let s = &ran.solved;
+    match &s.loading {
+        _ if s.interrupted => "interrupted",
+        _ if ran.error.is_some() => "failed",
+        Some(r) if matches!(r.stop, Stop::Failed { .. } | Stop::Separated) => "fractured",
+        Some(_) => "loaded",
+        None if s.converged => "converged",
+        None => "not converged",
+    }
+}
+
 fn summary<const D: usize>(scene: &Scene, b: &Specimen<D>, ran: &Ran<D>, wall: f64) -> Value
 where
     Dim<D>: Space<D>,
@@ -791,7 +808,7 @@ where
     }
     json!({
         "scene": scene.file,
-        "status": if s.interrupted { "interrupted" } else if ran.error.is_some() { "failed" } else if s.loading.is_some() { "loaded" } else if s.converged { "converged" } else { "not converged" },
+        "status": status(ran),
         "interrupted": s.interrupted,
         "resumed_from_increment": ran.resumed_from,
         "checkpoints": { "written": ran.checkpoints, "last_increment": ran.last_checkpoint },

@@ -288,9 +288,10 @@ fn a_loaded_fracturing_case_reports_its_peak_and_history() {
     assert_eq!(s["pre_crack_bonds"], 12 + 2 * 12);
     assert!(s["broken_in_run"].as_u64().unwrap() > 0);
     assert_eq!(s["loading"]["stop"], "separated");
+    // the specimen broke as intended: its word, not the run's "failed"
+    assert_eq!(s["status"], "fractured");
     // one ADR step per increment: the separated plate is not an equilibrium
     // (residual of order 1e-1), and the summary must not claim it is
-    assert_eq!(s["status"], "loaded");
     assert_eq!(s["converged"], false);
     assert!(s["residual"].as_f64().unwrap() > s["tolerance"].as_f64().unwrap());
     assert_eq!(s["threads"], 1);

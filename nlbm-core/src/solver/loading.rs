@@ -207,12 +207,15 @@ pub enum Stop {
 
 impl std::fmt::Display for Stop {
     /// One line for logs and result files, with the reactions in newtons.
+    /// The specimen's words (`fractured`, `separated`) are kept apart from
+    /// the run's (`solver failed`): a specimen breaking as intended is not
+    /// a failed run.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Stop::Completed => write!(f, "completed"),
             Stop::Failed { peak, reaction } => write!(
                 f,
-                "failed: the reaction fell to {reaction:.6e} N, below the stop fraction of its peak {peak:.6e} N"
+                "fractured: the reaction fell to {reaction:.6e} N, below the stop fraction of its peak {peak:.6e} N"
             ),
             Stop::Separated => write!(f, "separated"),
             Stop::SolverFailed(e) => write!(f, "solver failed: {e}"),

@@ -3,7 +3,7 @@
 //! the block with a hole against FEM (Figs. 9, 10).
 
 use super::VerifyCase;
-use crate::compare::{observed_order, relative_l2, Bound, Check, Gate, Tolerance};
+use crate::compare::{observed_order, relative_l2, Bound, Check, Gate, KnownGap, Tolerance};
 use crate::error::Error;
 use crate::io::Table;
 use crate::plot::{Figure, Panel, Series, Style};
@@ -12,7 +12,7 @@ use crate::run::Context;
 use crate::sample::interpolate;
 use nlbm_cases::block::{self, BlockScene, Hole, Support};
 use nlbm_cases::solver::{Solved, Solver, SolverError};
-use nlbm_cases::Specimen;
+use nlbm_cases::{Fidelity, Specimen};
 use nlbm_core::analysis::affine_gradient;
 use nlbm_core::material::{Elastic, Section};
 use nlbm_core::prelude::*;
@@ -137,6 +137,23 @@ const ADR_VS_STATIC: Gate = Gate {
     bound: Bound::Below(1e-6),
     reason: "ADR stops at relative residual 1e-8, which leaves a displacement error of 2.7e-8 to 7.1e-8 (relative L2) against the exact lattice solution on blocks of 1,024-250,000 particles (reports/solvers/report.md); 1e-6 (max norm) is the gate of ADR against sparse LU in nlbm-core/tests/direct.rs",
 };
+
+/// The gates the model misses ([`KnownGap`]): the top of the Poisson's
+/// ratio sweep. The runs at nu = 0.45 diverge at a free corner of the
+/// block at every fidelity: quick at ADR step 155 at [1.94, 0.98, 0.98] m
+/// (`cargo run --release -p nlbm-verify -- verify`), standard at step 157
+/// at [1.95, 0.98, 0.02] m, paper at step 161 at [1.97, 0.01, 0.99] m
+/// (`reports/{standard,paper}/results.json`).
+const KNOWN_GAPS: &[KnownGap] = &[KnownGap {
+    quantity: "nu at input 0.45",
+    fidelities: &[Fidelity::Quick, Fidelity::Standard, Fidelity::Paper],
+    reason: "the paper's tangential form is unstable on finite 3D bodies with free surfaces \
+             above nu of about 0.39-0.43 (thin plates 0.39, bars 0.40, cubes 0.431; the \
+             infinite lattice is stable): the run diverges at the block's free edges for any \
+             fictitious density, so it is the lattice, not the solver",
+    documented: "README \"Valid ranges\" (3D, paper form); nlbm_core::stability::validity \
+                 (FINITE_3D_UPPER = 0.39, warned by check_poisson_ratio)",
+}];
 
 // ---- Runs, measurements, checks, figures ------------------------------------
 
@@ -276,6 +293,10 @@ impl VerifyCase for PoissonBlock {
 
     fn paper(&self) -> &'static str {
         "Section 3.1, Figs. 7 and 8"
+    }
+
+    fn known_gaps(&self) -> &'static [KnownGap] {
+        KNOWN_GAPS
     }
 
     fn run(&self, ctx: &mut Context) -> Result<(), Error> {

@@ -11,6 +11,7 @@ mod jenq_shah;
 mod sen;
 mod stability;
 
+use crate::compare::KnownGap;
 use crate::error::Error;
 use crate::io::Table;
 use crate::run::Context;
@@ -26,6 +27,13 @@ pub trait VerifyCase {
     fn title(&self) -> &'static str;
     /// Section and figures of the paper it reproduces.
     fn paper(&self) -> &'static str;
+    /// The gates this case's model is known to miss, with the fidelities,
+    /// the reason and where it is documented: each is judged
+    /// [`Verdict::KnownGap`](crate::compare::Verdict::KnownGap) while it
+    /// fails, and fails the run once it passes. None by default.
+    fn known_gaps(&self) -> &'static [KnownGap] {
+        &[]
+    }
     /// Runs, measures and records checks, tables and figures in `ctx`.
     ///
     /// # Errors

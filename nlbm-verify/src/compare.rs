@@ -403,6 +403,7 @@ pub fn observed_order(h: &[f64], e: &[f64]) -> f64 {
 
 #[cfg(test)]
 mod tests {
+    #![allow(clippy::unwrap_used)]
     use super::*;
 
     #[test]
@@ -418,6 +419,65 @@ mod tests {
         assert!(!t.accepts(1.0, f64::NAN));
         let c = Check::near("q", "-", f64::NAN, 1.0, "s", t, "r");
         assert!(!c.passed && c.measured.is_none());
+    }
+
+    const GAP: KnownGap = KnownGap {
+        quantity: "q at 1",
+        fidelities: &[Fidelity::Quick],
+        reason: "why",
+        documented: "where",
+    };
+
+    #[test]
+    fn a_known_gap_is_strict_like_xfail() {
+        use Verdict::*;
+        // (gate met, declared a known gap) -> verdict, fails the run
+        for (passed, gap, v, fails) in [
+            (true, false, Pass, false),
+            (false, false, Fail, true),
+            (false, true, KnownGap, false),
+            (true, true, UnexpectedPass, true),
+        ] {
+            assert_eq!(Verdict::of(passed, gap), v);
+            assert_eq!(v.fails_the_run(), fails, "{v:?}");
+        }
+        let band = Tolerance::abs(0.01);
+        let missed = Check::near("q at 1", "-", 0.42, 0.45, "s", band, "r");
+        assert_eq!(missed.verdict(), Fail);
+        let gap = missed.known_gap(&GAP);
+        assert_eq!(gap.verdict(), KnownGap);
+        assert!(!gap.passed, "the gate is still missed");
+        assert_eq!(gap.known_gap.as_ref().map(|g| g.reason.as_str()), Some("why"));
+        // the measured distance, in the check's unit
+        assert!((gap.distance().unwrap_or(f64::NAN) - 0.03).abs() < 1e-12);
+        let met = Check::near("q at 1", "-", 0.449, 0.45, "s", band, "r").known_gap(&GAP);
+        assert_eq!(met.verdict(), UnexpectedPass);
+        // a run that gave no value: a known gap without a distance
+        let none = Check::failed("q at 1", "-", "s", "r", "diverged".into()).known_gap(&GAP);
+        assert_eq!((none.verdict(), none.distance()), (KnownGap, None));
+        // a bound: how far above it
+        let below = Check::below("b", "-", 0.05, 0.03, "s", "r");
+        assert!((below.distance().unwrap_or(f64::NAN) - 0.02).abs() < 1e-12);
+        assert!(GAP.covers("q at 1", Fidelity::Quick));
+        assert!(!GAP.covers("q at 1", Fidelity::Standard));
+        assert!(!GAP.covers("q at 2", Fidelity::Quick));
+    }
+
+    #[test]
+    fn a_check_of_schema_1_reads_its_verdict_from_passed() {
+        let text = r#"{"quantity": "q", "unit": "-", "measured": 1.0, "reference": 2.0,
+            "source": "s", "judgement": "near", "tolerance": null, "reason": "r",
+            "passed": false, "failure": null}"#;
+        let c: Check = serde_json::from_str(text).unwrap();
+        assert_eq!((c.verdict, c.verdict()), (None, Verdict::Fail));
+        // written again as it was read: no verdict added to a kept case
+        let again = serde_json::to_string(&c).unwrap();
+        assert!(!again.contains("verdict") && !again.contains("known_gap"), "{again}");
+        let c = Check::near("q", "-", 1.0, 1.0, "s", Tolerance::abs(0.1), "r").known_gap(&GAP);
+        let again = serde_json::to_string(&c).unwrap();
+        assert!(again.contains(r#""verdict":"unexpected_pass""#), "{again}");
+        let back: Check = serde_json::from_str(&again).unwrap();
+        assert_eq!(back, c);
     }
 
     #[test]

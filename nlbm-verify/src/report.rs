@@ -269,6 +269,44 @@ mod tests {
     }
 
     #[test]
+    fn the_header_counts_known_gaps_and_lists_each_with_its_reason_and_distance() {
+        use crate::compare::{KnownGap, Tolerance};
+        use nlbm_cases::Fidelity;
+        let gap = KnownGap {
+            quantity: "nu at input 0.45",
+            fidelities: &[Fidelity::Quick],
+            reason: "unstable at free surfaces",
+            documented: "README \"Valid ranges\"",
+        };
+        let band = Tolerance::abs(0.01);
+        let mut c = case("poisson-block");
+        c.checks = vec![
+            Check::near("nu at input 0.40", "-", 0.405, 0.4, "s", band, "r"),
+            Check::near("nu at input 0.45", "-", 0.42, 0.45, "s", band, "r").known_gap(&gap),
+        ];
+        let r = Results {
+            schema_version: SCHEMA_VERSION,
+            commit: "test".into(),
+            fidelity: "quick".into(),
+            threads: 1,
+            machine: "test".into(),
+            cases: vec![c],
+            passed: true,
+            wall_seconds: 2.0,
+        };
+        let md = head(&r);
+        assert!(md.contains("**all gates pass; 1 known gap**"), "{md}");
+        let line = "- poisson-block: nu at input 0.45: measured 0.42000 [-] against 0.45000 \
+                    ± 0.01000, off by 0.03000. Why: unstable at free surfaces (documented: \
+                    README \"Valid ranges\").";
+        assert!(md.contains(line), "{md}");
+        assert!(!md.contains("Failed checks"), "{md}");
+        let mut table = String::new();
+        checks_table(&mut table, &r.cases[0]);
+        assert!(table.contains("| known gap: measured 0.42000"), "{table}");
+    }
+
+    #[test]
     fn a_case_analysis_file_is_rendered_after_its_notes_and_only_there() {
         let dir = std::env::temp_dir().join(format!("nlbm-report-analysis-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);

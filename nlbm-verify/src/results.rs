@@ -199,3 +199,84 @@ pub fn machine() -> String {
         .unwrap_or(1);
     format!("{cpu}, {cores} cores")
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::compare::{KnownGap, Tolerance};
+    use nlbm_cases::Fidelity;
+
+    const GAP: KnownGap = KnownGap {
+        quantity: "q",
+        fidelities: &[Fidelity::Quick],
+        reason: "r",
+        documented: "d",
+    };
+
+    fn results(checks: Vec<Check>) -> Results {
+        Results {
+            schema_version: SCHEMA_VERSION,
+            commit: "test".into(),
+            fidelity: "quick".into(),
+            threads: 1,
+            machine: "test".into(),
+            cases: vec![CaseResult {
+                name: "c".into(),
+                title: "t".into(),
+                paper: "p".into(),
+                choices: Vec::new(),
+                runs: Vec::new(),
+                checks,
+                tables: Vec::new(),
+                figures: Vec::new(),
+                vtk: Vec::new(),
+                notes: Vec::new(),
+                wall_seconds: 0.0,
+                commit: "test".into(),
+                machine: String::new(),
+            }],
+            passed: true,
+            wall_seconds: 0.0,
+        }
+    }
+
+    #[test]
+    fn the_verdict_line_counts_failures_and_known_gaps() {
+        let band = Tolerance::abs(0.1);
+        let pass = || Check::near("q", "-", 1.0, 1.0, "s", band, "r");
+        let fail = || Check::near("q", "-", 2.0, 1.0, "s", band, "r");
+        // (checks, line, exit code, exit code with --strict)
+        let cases = [
+            (vec![pass(), pass()], "all gates pass", 0, 0),
+            (
+                vec![pass(), fail().known_gap(&GAP), fail().known_gap(&GAP)],
+                "all gates pass; 2 known gaps",
+                0,
+                1,
+            ),
+            (
+                vec![fail(), fail(), fail(), pass(), fail().known_gap(&GAP)],
+                "3 of 5 gates fail; 1 known gap",
+                1,
+                1,
+            ),
+            (
+                vec![fail(), pass().known_gap(&GAP), pass().known_gap(&GAP)],
+                "3 of 3 gates fail, 2 of them known gaps that now pass",
+                1,
+                1,
+            ),
+            (
+                vec![fail(), pass().known_gap(&GAP), fail().known_gap(&GAP)],
+                "2 of 3 gates fail, 1 of them a known gap that now passes; 1 known gap",
+                1,
+                1,
+            ),
+        ];
+        for (checks, line, code, strict) in cases {
+            let r = results(checks);
+            assert_eq!(r.verdict_line(), line);
+            assert_eq!((r.exit_code(false), r.exit_code(true)), (code, strict), "{line}");
+        }
+    }
+}

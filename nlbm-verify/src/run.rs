@@ -513,3 +513,85 @@ fn stamped(cases: Vec<CaseResult>, fidelity: Fidelity, wall_seconds: f64) -> Res
         wall_seconds,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::compare::{Tolerance, Verdict};
+
+    const GAPS: &[KnownGap] = &[
+        KnownGap {
+            quantity: "nu at input 0.45",
+            fidelities: &[Fidelity::Quick],
+            reason: "unstable at free surfaces",
+            documented: "README",
+        },
+        KnownGap {
+            quantity: "a check never made",
+            fidelities: &[Fidelity::Standard],
+            reason: "-",
+            documented: "-",
+        },
+    ];
+
+    fn nu_check(measured: f64) -> Check {
+        Check::near(
+            "nu at input 0.45",
+            "-",
+            measured,
+            0.45,
+            "input nu",
+            Tolerance::abs(0.01),
+            "band",
+        )
+    }
+
+    /// The case `gaps` at `fidelity` after one check of nu at 0.45 measured
+    /// as `measured`, stamped as a whole run.
+    fn run_with(fidelity: Fidelity, measured: f64) -> Results {
+        let out = std::env::temp_dir();
+        let mut ctx = Context::new(fidelity, &out, "gaps", "t", "p", GAPS, &Progress::Quiet);
+        ctx.check(nu_check(measured));
+        ctx.check_gaps_matched();
+        stamped(vec![ctx.result], fidelity, 0.0)
+    }
+
+    #[test]
+    fn a_known_gap_that_passes_flips_the_exit_code() {
+        // missed as declared: the run passes, unless --strict
+        let r = run_with(Fidelity::Quick, 0.40);
+        assert_eq!(r.cases[0].checks[0].verdict(), Verdict::KnownGap);
+        assert!(r.passed);
+        assert_eq!((r.exit_code(false), r.exit_code(true)), (0, 1));
+        assert_eq!(r.verdict_line(), "all gates pass; 1 known gap");
+        // met: an unexpected pass, which fails the run with or without --strict
+        let r = run_with(Fidelity::Quick, 0.451);
+        assert_eq!(r.cases[0].checks[0].verdict(), Verdict::UnexpectedPass);
+        assert!(!r.passed);
+        assert_eq!((r.exit_code(false), r.exit_code(true)), (1, 1));
+        assert_eq!(
+            r.verdict_line(),
+            "1 of 1 gates fails: a known gap that now passes"
+        );
+    }
+
+    #[test]
+    fn a_known_gap_holds_only_at_its_fidelities_and_must_name_a_check() {
+        // at standard the nu gap is not declared: a plain failure; and the
+        // gap declared at standard names no check of the case: a failure
+        let r = run_with(Fidelity::Standard, 0.40);
+        let verdicts: Vec<Verdict> = r.cases[0].checks.iter().map(Check::verdict).collect();
+        assert_eq!(verdicts, [Verdict::Fail, Verdict::Fail]);
+        let unmatched = &r.cases[0].checks[1];
+        assert!(
+            unmatched.quantity.contains("a check never made")
+                && unmatched
+                    .failure
+                    .as_deref()
+                    .is_some_and(|f| f.contains("standard fidelity")),
+            "{unmatched:?}"
+        );
+        assert_eq!(r.exit_code(false), 1);
+        assert_eq!(r.verdict_line(), "2 of 2 gates fail");
+    }
+}

@@ -1,24 +1,24 @@
 //! The verification gates at quick fidelity: every case runs, every check
-//! in `results.json` passes (the known gaps below excepted, each asserted to
-//! fail the way the report says), and the structure of `results.json` is
-//! pinned by an insta snapshot (rounded values, no paths or times).
+//! in `results.json` passes or fails as a known gap the case declares (a
+//! known gap that passes is a failure: the harness judges it so), the
+//! known gaps are the ones the README documents, and the structure of
+//! `results.json` is pinned by an insta snapshot (rounded values, no paths
+//! or times).
 
 #![allow(clippy::unwrap_used)]
 
 use nlbm_cases::Fidelity;
+use nlbm_verify::compare::Verdict;
 use nlbm_verify::report::render;
 use nlbm_verify::results::Results;
 use nlbm_verify::run::{verify, Progress, VerifyOptions};
 use serde_json::json;
 
-/// Checks that fail today, with the reason the report gives. Each must
-/// still fail as described; fixing one means moving it out of this list.
-const KNOWN_GAPS: &[(&str, &str, &str)] = &[(
-    "poisson-block",
-    "nu at input 0.45",
-    "the paper's tangential form diverges at the free edges of a 3D lattice near nu = 0.45 \
-     (independent of the fictitious density: an instability of the lattice)",
-)];
+/// The known gaps at quick fidelity, as `case: quantity`: the ones README
+/// documents ("Valid ranges": the paper's tangential form at nu = 0.45 on
+/// a finite 3D block). A gap added to or taken off a case's list must be
+/// added or taken off here too, with the README.
+const KNOWN_GAPS: &[&str] = &["poisson-block: nu at input 0.45"];
 
 fn snapshot_view(r: &Results) -> serde_json::Value {
     let round = |v: Option<f64>| v.map(|x| format!("{x:.3e}"));
@@ -32,6 +32,7 @@ fn snapshot_view(r: &Results) -> serde_json::Value {
             "checks": c.checks.iter().map(|k| json!({
                 "quantity": k.quantity, "unit": k.unit, "judgement": k.judgement,
                 "measured": round(k.measured), "reference": round(k.reference), "passed": k.passed,
+                "verdict": k.verdict(),
             })).collect::<Vec<_>>(),
             "tables": c.tables,
             "figures": c.figures.iter().map(|f| f.file()).collect::<Vec<_>>(),
@@ -53,35 +54,48 @@ fn quick_suite_passes_its_gates() {
     // rendering reads only what the run wrote
     render(&out).unwrap();
     assert!(out.join("report.md").exists());
-    let mut unexpected = Vec::new();
     for c in &r.cases {
         for k in &c.checks {
             println!(
-                "{}: {} = {:?} (reference {:?}) {}",
+                "{}: {} = {:?} (reference {:?}) {:?}",
                 c.name,
                 k.quantity,
                 k.measured,
                 k.reference,
-                if k.passed { "pass" } else { "FAIL" }
+                k.verdict()
             );
-            let known = KNOWN_GAPS
-                .iter()
-                .any(|(case, q, _)| *case == c.name && *q == k.quantity);
-            if known {
-                assert!(
-                    !k.passed,
-                    "{}: {} now passes: remove it from KNOWN_GAPS",
-                    c.name, k.quantity
-                );
-            } else if !k.passed {
-                unexpected.push(format!(
-                    "{}: {} (measured {:?}, reference {:?}, {:?})",
-                    c.name, k.quantity, k.measured, k.reference, k.failure
-                ));
-            }
         }
     }
-    assert!(unexpected.is_empty(), "failed gates: {unexpected:#?}");
+    let failing: Vec<String> = r
+        .checks_where(Verdict::fails_the_run)
+        .iter()
+        .map(|(c, k)| {
+            format!(
+                "{c}: {} {:?} (measured {:?}, reference {:?}, {:?})",
+                k.quantity,
+                k.verdict(),
+                k.measured,
+                k.reference,
+                k.failure
+            )
+        })
+        .collect();
+    assert!(failing.is_empty(), "failed gates: {failing:#?}");
+    let gaps: Vec<String> = r
+        .known_gaps()
+        .iter()
+        .map(|(c, k)| format!("{c}: {}", k.quantity))
+        .collect();
+    assert_eq!(gaps, KNOWN_GAPS, "the known gaps that failed as expected");
+    // each with the reason the report gives and where it is documented
+    for (_, k) in r.known_gaps() {
+        let g = k.known_gap.as_ref().unwrap();
+        assert!(
+            g.reason.contains("free surfaces") && g.documented.contains("Valid ranges"),
+            "{g:?}"
+        );
+    }
+    assert!(r.passed && r.exit_code(false) == 0 && r.exit_code(true) == 1);
     // every case ran and produced its figures and files
     assert_eq!(r.cases.len(), nlbm_verify::cases::all().len());
     for c in &r.cases {

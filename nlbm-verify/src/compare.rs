@@ -447,7 +447,10 @@ mod tests {
         let gap = missed.known_gap(&GAP);
         assert_eq!(gap.verdict(), KnownGap);
         assert!(!gap.passed, "the gate is still missed");
-        assert_eq!(gap.known_gap.as_ref().map(|g| g.reason.as_str()), Some("why"));
+        assert_eq!(
+            gap.known_gap.as_ref().map(|g| g.reason.as_str()),
+            Some("why")
+        );
         // the measured distance, in the check's unit
         assert!((gap.distance().unwrap_or(f64::NAN) - 0.03).abs() < 1e-12);
         let met = Check::near("q at 1", "-", 0.449, 0.45, "s", band, "r").known_gap(&GAP);
@@ -472,7 +475,10 @@ mod tests {
         assert_eq!((c.verdict, c.verdict()), (None, Verdict::Fail));
         // written again as it was read: no verdict added to a kept case
         let again = serde_json::to_string(&c).unwrap();
-        assert!(!again.contains("verdict") && !again.contains("known_gap"), "{again}");
+        assert!(
+            !again.contains("verdict") && !again.contains("known_gap"),
+            "{again}"
+        );
         let c = Check::near("q", "-", 1.0, 1.0, "s", Tolerance::abs(0.1), "r").known_gap(&GAP);
         let again = serde_json::to_string(&c).unwrap();
         assert!(again.contains(r#""verdict":"unexpected_pass""#), "{again}");

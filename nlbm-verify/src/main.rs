@@ -179,11 +179,17 @@ fn main() -> ExitCode {
             }
             let gaps = results.known_gaps();
             if !gaps.is_empty() {
-                let names: Vec<String> =
-                    gaps.iter().map(|(c, k)| format!("{c}: {}", k.quantity)).collect();
+                let names: Vec<String> = gaps
+                    .iter()
+                    .map(|(c, k)| format!("{c}: {}", k.quantity))
+                    .collect();
                 println!(
                     "known gaps (expected to fail{}): {}",
-                    if strict { "; --strict: they fail the run" } else { "" },
+                    if strict {
+                        "; --strict: they fail the run"
+                    } else {
+                        ""
+                    },
                     names.join("; ")
                 );
             }

@@ -122,11 +122,7 @@ fn miss(k: &Check) -> String {
             tolerance(k),
             num(Some(d))
         ),
-        (None, None) => format!(
-            "measured {} against {}",
-            num(k.measured),
-            num(k.reference)
-        ),
+        (None, None) => format!("measured {} against {}", num(k.measured), num(k.reference)),
     }
 }
 

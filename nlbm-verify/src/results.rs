@@ -276,7 +276,11 @@ mod tests {
         for (checks, line, code, strict) in cases {
             let r = results(checks);
             assert_eq!(r.verdict_line(), line);
-            assert_eq!((r.exit_code(false), r.exit_code(true)), (code, strict), "{line}");
+            assert_eq!(
+                (r.exit_code(false), r.exit_code(true)),
+                (code, strict),
+                "{line}"
+            );
         }
     }
 }

@@ -1,33 +1,56 @@
 //! A written `.vtu` read back by an independent reader (meshio, in Python):
-//! point count and a field value. CI installs meshio and sets
-//! `NLBM_PYTHON` (a python with meshio) and `NLBM_REQUIRE_MESHIO=1`, so the
-//! check cannot be skipped there; elsewhere it runs when meshio is found.
+//! point count and a field value. CI installs meshio (`.ci/setup`, into
+//! `.ci/.venv`) and sets `NLBM_PYTHON` (a python with meshio) and
+//! `NLBM_REQUIRE_MESHIO=1`, so the check cannot be skipped there; elsewhere
+//! it runs when meshio is found (`NLBM_PYTHON`, else `.ci/.venv` when
+//! `.ci/setup` made it, else `python3`) and says it was skipped when not.
 
 #![allow(clippy::unwrap_used)]
 
 use nlbm_core::material::{Elastic, Section};
 use nlbm_core::prelude::*;
 use nlbm_verify::vtk::write_vtu;
+use std::io::Write;
 use std::process::Command;
 
-fn python() -> Option<String> {
-    let py = std::env::var("NLBM_PYTHON").unwrap_or_else(|_| "python3".into());
+/// A python that imports meshio; `None` (after saying so, `what` being
+/// what is skipped) when there is none, which fails the test when
+/// `NLBM_REQUIRE_MESHIO` is set (CI).
+fn python(what: &str) -> Option<String> {
+    let venv = concat!(env!("CARGO_MANIFEST_DIR"), "/../.ci/.venv/bin/python");
+    let py = std::env::var("NLBM_PYTHON").unwrap_or_else(|_| {
+        if std::path::Path::new(venv).exists() {
+            venv.into()
+        } else {
+            "python3".into()
+        }
+    });
+    // the import's traceback is captured, not printed: a missing meshio is
+    // a skip, not an error
     let ok = Command::new(&py)
         .args(["-c", "import meshio"])
-        .status()
-        .map(|s| s.success())
+        .output()
+        .map(|o| o.status.success())
         .unwrap_or(false);
-    ok.then_some(py)
+    if ok {
+        return Some(py);
+    }
+    assert!(
+        std::env::var("NLBM_REQUIRE_MESHIO").is_err(),
+        "NLBM_REQUIRE_MESHIO is set but `{py}` cannot import meshio (run .ci/setup, set NLBM_PYTHON)"
+    );
+    // straight to stderr: the test harness would hide eprintln! of a
+    // passing test
+    let _ = writeln!(
+        std::io::stderr(),
+        "{what} skipped: meshio not installed (run .ci/setup)"
+    );
+    None
 }
 
 #[test]
 fn vtu_reads_back_in_meshio() {
-    let Some(py) = python() else {
-        assert!(
-            std::env::var("NLBM_REQUIRE_MESHIO").is_err(),
-            "NLBM_REQUIRE_MESHIO is set but no python with meshio was found"
-        );
-        eprintln!("skipped: no python with meshio (set NLBM_PYTHON)");
+    let Some(py) = python("vtu_reads_back_in_meshio:") else {
         return;
     };
     let e = Elastic {
@@ -132,9 +155,8 @@ fn series_lists_frames_that_read_back() {
         times, applied,
         "time = applied displacement [m], written to round-trip"
     );
-    let Some(py) = python() else {
-        assert!(std::env::var("NLBM_REQUIRE_MESHIO").is_err());
-        eprintln!("frames not read back: no python with meshio (set NLBM_PYTHON)");
+    let Some(py) = python("series_lists_frames_that_read_back: reading the frames back in meshio")
+    else {
         return;
     };
     let script = r#"

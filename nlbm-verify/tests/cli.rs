@@ -3,7 +3,9 @@
 //! stable / 1 unstable / 2 bad usage, a known stable and a known unstable
 //! point (model notes, "Stability"), the sweep's files, usage messages
 //! that name the flag, the value and the range, and `verify --update`
-//! keeping the machine each case ran on.
+//! keeping the machine each case ran on and exiting 0 on a known gap
+//! (the verdicts and exit codes themselves: unit tests of `results` and
+//! `run`).
 
 use std::process::Command;
 
@@ -205,16 +207,21 @@ fn a_sweep_writes_a_table_and_a_plot_per_form() {
 }
 
 #[test]
-fn an_updated_report_keeps_the_machine_of_each_case() {
+fn an_updated_report_keeps_the_machine_of_each_case_and_exits_0_on_a_known_gap() {
     // a results file from before machines were recorded per case: its one
-    // case ran on the file's machine
+    // case ran on the file's machine; its one check is a known gap that
+    // failed as expected, which leaves the exit code 0
     let dir = std::env::temp_dir().join(format!("nlbm-cli-update-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
+    let gap = r#"{"quantity": "kept gap", "unit": "-", "measured": 0.5, "reference": 0.45,
+        "source": "s", "judgement": "near", "tolerance": {"abs_floor": 0.01, "rel": 0.0},
+        "reason": "r", "passed": false, "failure": null, "verdict": "known_gap",
+        "known_gap": {"reason": "documented instability", "documented": "README"}}"#;
     let old = format!(
         r#"{{"schema_version": {}, "commit": "old", "fidelity": "quick", "threads": 1,
         "machine": "Old CPU, 1 cores", "passed": true, "wall_seconds": 1.0,
         "cases": [{{"name": "sen-plate", "title": "t", "paper": "p", "choices": [], "runs": [],
-        "checks": [], "tables": [], "figures": [], "vtk": [], "notes": [], "wall_seconds": 1.0,
+        "checks": [{gap}], "tables": [], "figures": [], "vtk": [], "notes": [], "wall_seconds": 1.0,
         "commit": "old"}}]}}"#,
         nlbm_verify::results::SCHEMA_VERSION
     );
@@ -229,6 +236,11 @@ fn an_updated_report_keeps_the_machine_of_each_case() {
         dir.to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "{text}");
+    assert!(
+        text.contains("all gates pass; 1 known gap\n")
+            && text.contains("known gaps (expected to fail): sen-plate: kept gap"),
+        "{text}"
+    );
     let r: nlbm_verify::results::Results =
         serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap();
     let kept = r.cases.iter().find(|c| c.name == "sen-plate").unwrap();
@@ -243,6 +255,12 @@ fn an_updated_report_keeps_the_machine_of_each_case() {
     let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(
         report.contains("commit `old` · Old CPU, 1 cores"),
+        "{report}"
+    );
+    assert!(
+        report.contains("**all gates pass; 1 known gap**")
+            && report.contains("- sen-plate: kept gap: measured 0.50000 [-] against 0.45000")
+            && report.contains("Why: documented instability (documented: README)"),
         "{report}"
     );
     let _ = std::fs::remove_dir_all(&dir);

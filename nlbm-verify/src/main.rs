@@ -172,7 +172,6 @@ fn main() -> ExitCode {
                 return ExitCode::from(1);
             }
             println!("wrote {}", out.join("report.md").display());
-            println!("{}", results.verdict_line());
             let failures = results.failures();
             if !failures.is_empty() {
                 println!("failing: {}", failures.join("; "));
@@ -193,6 +192,7 @@ fn main() -> ExitCode {
                     names.join("; ")
                 );
             }
+            println!("{}", results.verdict_line());
             ExitCode::from(results.exit_code(strict))
         }
         Command::Stability {

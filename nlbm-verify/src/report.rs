@@ -244,24 +244,12 @@ fn runs_table(md: &mut String, c: &CaseResult) {
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
-    use crate::results::{CaseResult, Results, SCHEMA_VERSION};
+    use crate::results::fixtures::{self, results};
 
     fn case(name: &str) -> CaseResult {
-        CaseResult {
-            name: name.into(),
-            title: format!("title of {name}"),
-            paper: "Section 0".into(),
-            choices: Vec::new(),
-            runs: Vec::new(),
-            checks: Vec::new(),
-            tables: Vec::new(),
-            figures: Vec::new(),
-            vtk: Vec::new(),
-            notes: vec![format!("note of {name}")],
-            wall_seconds: 1.0,
-            commit: "test".into(),
-            machine: String::new(),
-        }
+        let mut c = fixtures::case(name, Vec::new());
+        c.notes = vec![format!("note of {name}")];
+        c
     }
 
     #[test]
@@ -280,16 +268,7 @@ mod tests {
             Check::near("nu at input 0.40", "-", 0.405, 0.4, "s", band, "r"),
             Check::near("nu at input 0.45", "-", 0.42, 0.45, "s", band, "r").known_gap(&gap),
         ];
-        let r = Results {
-            schema_version: SCHEMA_VERSION,
-            commit: "test".into(),
-            fidelity: "quick".into(),
-            threads: 1,
-            machine: "test".into(),
-            cases: vec![c],
-            passed: true,
-            wall_seconds: 2.0,
-        };
+        let r = results(vec![c]);
         let md = head(&r);
         assert!(md.contains("**all gates pass; 1 known gap**"), "{md}");
         let line = "- poisson-block: nu at input 0.45: measured 0.42000 [-] against 0.45000 \
@@ -307,16 +286,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("nlbm-report-analysis-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(dir.join("with")).unwrap();
-        let r = Results {
-            schema_version: SCHEMA_VERSION,
-            commit: "test".into(),
-            fidelity: "quick".into(),
-            threads: 1,
-            machine: "test".into(),
-            cases: vec![case("with"), case("without")],
-            passed: true,
-            wall_seconds: 2.0,
-        };
+        let r = results(vec![case("with"), case("without")]);
         std::fs::write(dir.join("results.json"), serde_json::to_string(&r).unwrap()).unwrap();
         let text = "### Why\n\nmeasured 42 deg";
         std::fs::write(dir.join("with").join(ANALYSIS_FILE), format!("{text}\n\n")).unwrap();

@@ -200,6 +200,45 @@ pub fn machine() -> String {
     format!("{cpu}, {cores} cores")
 }
 
+/// Results to test the reading and rendering of: no runs, tables or files.
+#[cfg(test)]
+pub(crate) mod fixtures {
+    use super::*;
+
+    /// The case `name` with `checks`.
+    pub(crate) fn case(name: &str, checks: Vec<Check>) -> CaseResult {
+        CaseResult {
+            name: name.into(),
+            title: format!("title of {name}"),
+            paper: "Section 0".into(),
+            choices: Vec::new(),
+            runs: Vec::new(),
+            checks,
+            tables: Vec::new(),
+            figures: Vec::new(),
+            vtk: Vec::new(),
+            notes: Vec::new(),
+            wall_seconds: 1.0,
+            commit: "test".into(),
+            machine: String::new(),
+        }
+    }
+
+    /// A quick run of `cases`.
+    pub(crate) fn results(cases: Vec<CaseResult>) -> Results {
+        Results {
+            schema_version: SCHEMA_VERSION,
+            commit: "test".into(),
+            fidelity: "quick".into(),
+            threads: 1,
+            machine: "test".into(),
+            cases,
+            passed: true,
+            wall_seconds: 2.0,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -214,30 +253,7 @@ mod tests {
     };
 
     fn results(checks: Vec<Check>) -> Results {
-        Results {
-            schema_version: SCHEMA_VERSION,
-            commit: "test".into(),
-            fidelity: "quick".into(),
-            threads: 1,
-            machine: "test".into(),
-            cases: vec![CaseResult {
-                name: "c".into(),
-                title: "t".into(),
-                paper: "p".into(),
-                choices: Vec::new(),
-                runs: Vec::new(),
-                checks,
-                tables: Vec::new(),
-                figures: Vec::new(),
-                vtk: Vec::new(),
-                notes: Vec::new(),
-                wall_seconds: 0.0,
-                commit: "test".into(),
-                machine: String::new(),
-            }],
-            passed: true,
-            wall_seconds: 0.0,
-        }
+        fixtures::results(vec![fixtures::case("c", checks)])
     }
 
     #[test]

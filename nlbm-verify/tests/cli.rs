@@ -238,6 +238,7 @@ fn an_updated_report_keeps_the_machine_of_each_case_and_exits_0_on_a_known_gap()
     assert_eq!(code, 0, "{text}");
     assert!(
         text.contains("all gates pass; 1 known gap\n")
+            && text.trim_end().ends_with("1 known gap")
             && text.contains("known gaps (expected to fail): sen-plate: kept gap"),
         "{text}"
     );

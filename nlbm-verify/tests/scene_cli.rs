@@ -287,8 +287,14 @@ fn a_loaded_fracturing_case_reports_its_peak_and_history() {
     // columns 11 and 12 cross the line at the tip itself, which counts)
     assert_eq!(s["pre_crack_bonds"], 12 + 2 * 12);
     assert!(s["broken_in_run"].as_u64().unwrap() > 0);
-    assert_eq!(s["loading"]["stop"], "separated");
-    // the specimen broke as intended: its word, not the run's "failed"
+    // since the kernel16 merge this run may end Failed (reaction below the
+    // stop fraction) as well as Separated, as scene_builtin accepts; both
+    // are the specimen breaking as intended: its word, not the run's "failed"
+    let stop = s["loading"]["stop"].as_str().unwrap();
+    assert!(
+        stop == "separated" || stop.starts_with("fractured: the reaction fell to "),
+        "{stop}"
+    );
     assert_eq!(s["status"], "fractured");
     // one ADR step per increment: the separated plate is not an equilibrium
     // (residual of order 1e-1), and the summary must not claim it is

@@ -3,6 +3,7 @@
 //! `|m - r| <= abs_floor` or `|m - r| / max(|m|, |r|) <= rel`.
 //! A NaN or missing value on either side fails.
 
+use nlbm_cases::Fidelity;
 use serde::{Deserialize, Serialize};
 
 /// An acceptance band.
@@ -52,6 +53,85 @@ pub enum Judgement {
     Below,
 }
 
+/// The verdict on a check, like pytest's `xfail(strict=True)` for the
+/// gates a case declares as [`KnownGap`]s.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    /// The gate is met.
+    Pass,
+    /// The gate is missed.
+    Fail,
+    /// A known gap, missed as expected.
+    KnownGap,
+    /// A known gap that was met: a failure, so that the list of known gaps
+    /// stays true (remove the gap from the case's list).
+    UnexpectedPass,
+}
+
+impl Verdict {
+    /// The verdict on a gate met (`passed`) or not, declared a known gap or
+    /// not.
+    pub const fn of(passed: bool, known_gap: bool) -> Self {
+        match (passed, known_gap) {
+            (true, false) => Self::Pass,
+            (false, false) => Self::Fail,
+            (false, true) => Self::KnownGap,
+            (true, true) => Self::UnexpectedPass,
+        }
+    }
+
+    /// Whether it fails the run: [`Verdict::Fail`] and
+    /// [`Verdict::UnexpectedPass`] (a known gap fails it only under
+    /// `nlbm verify --strict`).
+    pub const fn fails_the_run(self) -> bool {
+        matches!(self, Self::Fail | Self::UnexpectedPass)
+    }
+}
+
+/// A gate that the model is known to miss at some fidelities, declared in
+/// the case's list ([`crate::cases::VerifyCase::known_gaps`]): its check
+/// is [`Verdict::KnownGap`] while it fails and [`Verdict::UnexpectedPass`]
+/// (a failure) once it passes. It stays a gate: the report shows its
+/// measured distance.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct KnownGap {
+    /// The check's quantity as the report shows it (with the gate's `{}`
+    /// filled in, e.g. `nu at input 0.45`).
+    pub quantity: &'static str,
+    /// The fidelities at which the model misses it.
+    pub fidelities: &'static [Fidelity],
+    /// Why the model misses it.
+    pub reason: &'static str,
+    /// Where that is documented.
+    pub documented: &'static str,
+}
+
+impl KnownGap {
+    /// Whether this gap is declared for `quantity` at `fidelity`.
+    pub fn covers(&self, quantity: &str, fidelity: Fidelity) -> bool {
+        self.quantity == quantity && self.fidelities.contains(&fidelity)
+    }
+}
+
+/// A [`KnownGap`] as stored with its check.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct KnownGapRecord {
+    /// Why the model misses the gate.
+    pub reason: String,
+    /// Where that is documented.
+    pub documented: String,
+}
+
+impl From<&KnownGap> for KnownGapRecord {
+    fn from(g: &KnownGap) -> Self {
+        Self {
+            reason: g.reason.into(),
+            documented: g.documented.into(),
+        }
+    }
+}
+
 /// One measured quantity against its reference.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Check {
@@ -71,10 +151,19 @@ pub struct Check {
     pub tolerance: Option<Tolerance>,
     /// Why the tolerance is what it is.
     pub reason: String,
-    /// The verdict.
+    /// Whether the gate is met (false for a known gap missed as expected:
+    /// the verdict is [`Check::verdict`]).
     pub passed: bool,
     /// Set when the run behind it failed (divergence, missing reference).
     pub failure: Option<String>,
+    /// Set when the gate is a declared known gap.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub known_gap: Option<KnownGapRecord>,
+    /// The verdict as recorded; absent in results written before verdicts
+    /// were (schema 1), where it is read from `passed`: use
+    /// [`Check::verdict`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub verdict: Option<Verdict>,
 }
 
 impl Check {
@@ -99,7 +188,10 @@ impl Check {
             reason: reason.into(),
             passed: tol.accepts(measured, reference),
             failure: None,
+            known_gap: None,
+            verdict: None,
         }
+        .judged()
     }
 
     /// `measured < bound`.
@@ -122,7 +214,43 @@ impl Check {
             reason: reason.into(),
             passed: measured.is_finite() && bound.is_finite() && measured < bound,
             failure: None,
+            known_gap: None,
+            verdict: None,
         }
+        .judged()
+    }
+
+    /// The check with its verdict recorded from `passed` and `known_gap`.
+    fn judged(mut self) -> Self {
+        self.verdict = Some(Verdict::of(self.passed, self.known_gap.is_some()));
+        self
+    }
+
+    /// The check as the known gap `gap`: [`Verdict::KnownGap`] when it
+    /// fails, [`Verdict::UnexpectedPass`] when it passes.
+    #[must_use]
+    pub fn known_gap(mut self, gap: &KnownGap) -> Self {
+        self.known_gap = Some(gap.into());
+        self.judged()
+    }
+
+    /// The verdict: as recorded, or (results of schema 1, which had no
+    /// known gaps) pass or fail.
+    pub fn verdict(&self) -> Verdict {
+        self.verdict
+            .unwrap_or(Verdict::of(self.passed, self.known_gap.is_some()))
+    }
+
+    /// How far the measurement is from meeting its gate, in the check's
+    /// unit: `|m - r|` for [`Judgement::Near`], `m - bound` for
+    /// [`Judgement::Below`] (positive when missed); `None` without a
+    /// measured value or reference (a failed run: see `failure`).
+    pub fn distance(&self) -> Option<f64> {
+        let (m, r) = (self.measured?, self.reference?);
+        Some(match self.judgement {
+            Judgement::Near => (m - r).abs(),
+            Judgement::Below => m - r,
+        })
     }
 
     /// The check with its source named by the run (a reference file).
@@ -144,7 +272,10 @@ impl Check {
             reason: reason.into(),
             passed: false,
             failure: Some(failure),
+            known_gap: None,
+            verdict: None,
         }
+        .judged()
     }
 }
 
@@ -272,6 +403,7 @@ pub fn observed_order(h: &[f64], e: &[f64]) -> f64 {
 
 #[cfg(test)]
 mod tests {
+    #![allow(clippy::unwrap_used)]
     use super::*;
 
     #[test]
@@ -287,6 +419,71 @@ mod tests {
         assert!(!t.accepts(1.0, f64::NAN));
         let c = Check::near("q", "-", f64::NAN, 1.0, "s", t, "r");
         assert!(!c.passed && c.measured.is_none());
+    }
+
+    const GAP: KnownGap = KnownGap {
+        quantity: "q at 1",
+        fidelities: &[Fidelity::Quick],
+        reason: "why",
+        documented: "where",
+    };
+
+    #[test]
+    fn a_known_gap_is_strict_like_xfail() {
+        use Verdict::*;
+        // (gate met, declared a known gap) -> verdict, fails the run
+        for (passed, gap, v, fails) in [
+            (true, false, Pass, false),
+            (false, false, Fail, true),
+            (false, true, KnownGap, false),
+            (true, true, UnexpectedPass, true),
+        ] {
+            assert_eq!(Verdict::of(passed, gap), v);
+            assert_eq!(v.fails_the_run(), fails, "{v:?}");
+        }
+        let band = Tolerance::abs(0.01);
+        let missed = Check::near("q at 1", "-", 0.42, 0.45, "s", band, "r");
+        assert_eq!(missed.verdict(), Fail);
+        let gap = missed.known_gap(&GAP);
+        assert_eq!(gap.verdict(), KnownGap);
+        assert!(!gap.passed, "the gate is still missed");
+        assert_eq!(
+            gap.known_gap.as_ref().map(|g| g.reason.as_str()),
+            Some("why")
+        );
+        // the measured distance, in the check's unit
+        assert!((gap.distance().unwrap_or(f64::NAN) - 0.03).abs() < 1e-12);
+        let met = Check::near("q at 1", "-", 0.449, 0.45, "s", band, "r").known_gap(&GAP);
+        assert_eq!(met.verdict(), UnexpectedPass);
+        // a run that gave no value: a known gap without a distance
+        let none = Check::failed("q at 1", "-", "s", "r", "diverged".into()).known_gap(&GAP);
+        assert_eq!((none.verdict(), none.distance()), (KnownGap, None));
+        // a bound: how far above it
+        let below = Check::below("b", "-", 0.05, 0.03, "s", "r");
+        assert!((below.distance().unwrap_or(f64::NAN) - 0.02).abs() < 1e-12);
+        assert!(GAP.covers("q at 1", Fidelity::Quick));
+        assert!(!GAP.covers("q at 1", Fidelity::Standard));
+        assert!(!GAP.covers("q at 2", Fidelity::Quick));
+    }
+
+    #[test]
+    fn a_check_of_schema_1_reads_its_verdict_from_passed() {
+        let text = r#"{"quantity": "q", "unit": "-", "measured": 1.0, "reference": 2.0,
+            "source": "s", "judgement": "near", "tolerance": null, "reason": "r",
+            "passed": false, "failure": null}"#;
+        let c: Check = serde_json::from_str(text).unwrap();
+        assert_eq!((c.verdict, c.verdict()), (None, Verdict::Fail));
+        // written again as it was read: no verdict added to a kept case
+        let again = serde_json::to_string(&c).unwrap();
+        assert!(
+            !again.contains("verdict") && !again.contains("known_gap"),
+            "{again}"
+        );
+        let c = Check::near("q", "-", 1.0, 1.0, "s", Tolerance::abs(0.1), "r").known_gap(&GAP);
+        let again = serde_json::to_string(&c).unwrap();
+        assert!(again.contains(r#""verdict":"unexpected_pass""#), "{again}");
+        let back: Check = serde_json::from_str(&again).unwrap();
+        assert_eq!(back, c);
     }
 
     #[test]

@@ -4,7 +4,7 @@
 //! of any crack path on this lattice. Rate-free (event-driven) runs.
 
 use super::VerifyCase;
-use crate::compare::{Bound, Gate, Tolerance};
+use crate::compare::{Bound, Gate, KnownGap, Tolerance};
 use crate::crack_trace::{trace, CrackTrace};
 use crate::error::Error;
 use crate::io::Table;
@@ -34,6 +34,43 @@ const STRAIGHT_ON_AXIS: Gate = Gate {
 /// Angles with a gate [deg].
 const GATED: [f64; 2] = [0.0, 45.0];
 
+/// Why the diagonal crack misses [`STRAIGHT_ON_AXIS`].
+const DIAGONAL_REASON: &str = "a mode-I crack along the lattice diagonal turns 45 deg onto a \
+     lattice axis (measured -45.0 / +45.0 deg at 40, 60 and 100 cells): the square lattice's \
+     fracture anisotropy, the same that makes every crack of the study run on an axis or a \
+     diagonal";
+/// Where that is documented.
+const DIAGONAL_DOCUMENTED: &str = "README \"Valid ranges\" (crack paths follow the lattice); \
+     reports/standard/lattice-orientation/deviation.csv";
+/// The known gap of the run `$run` at `$fid`: the gate's quantity with
+/// `$run` for its `{}` (a literal, so that the table is a constant).
+macro_rules! diagonal {
+    ($run:literal, $fid:expr) => {
+        KnownGap {
+            quantity: concat!($run, ": crack direction minus the straight-on direction"),
+            fidelities: $fid,
+            reason: DIAGONAL_REASON,
+            documented: DIAGONAL_DOCUMENTED,
+        }
+    };
+}
+/// The gates the model misses: phi = 45 at every size measured (quick 40
+/// cells, standard 60 and 100; the paper's 200 cells is not measured yet).
+const KNOWN_GAPS: &[KnownGap] = &[
+    diagonal!("40x40 phi 45 deg tip 1", &[Fidelity::Quick]),
+    diagonal!("40x40 phi 45 deg tip 2", &[Fidelity::Quick]),
+    diagonal!("60x60 phi 45 deg tip 1", &[Fidelity::Standard]),
+    diagonal!("60x60 phi 45 deg tip 2", &[Fidelity::Standard]),
+    diagonal!(
+        "100x100 phi 45 deg tip 1",
+        &[Fidelity::Standard, Fidelity::Paper]
+    ),
+    diagonal!(
+        "100x100 phi 45 deg tip 2",
+        &[Fidelity::Standard, Fidelity::Paper]
+    ),
+];
+
 // ---- Settings of the measurement ---------------------------------------------
 
 /// Damage above which a particle is on the crack [-] (as the AA plate).
@@ -61,6 +98,10 @@ impl VerifyCase for LatticeOrientationCase {
 
     fn paper(&self) -> &'static str {
         "not in the paper: the bias behind every crack path of Sections 3.2-3.4"
+    }
+
+    fn known_gaps(&self) -> &'static [KnownGap] {
+        KNOWN_GAPS
     }
 
     fn run(&self, ctx: &mut Context) -> Result<(), Error> {

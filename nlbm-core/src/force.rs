@@ -21,6 +21,7 @@ use crate::material::BondStiffness;
 use crate::solver::REDUCTION_BLOCK;
 use crate::space::{dot, mat_vec, Dim, Space, Tensor, Vector};
 use crate::strain::{compute_strain, BondState};
+use crate::surface::{BondFactors, SurfaceError};
 use rayon::prelude::*;
 
 /// The lattice with its bond constants: everything the force kernel reads.
@@ -36,6 +37,9 @@ pub struct Model<const D: usize> {
     normal_coef: [f64; 2],
     /// `ks / (2 l0 |o|)` of the first and of the second neighbours.
     tangential_coef: [f64; 2],
+    /// Surface-correction factors ([`crate::surface`]); `None`: every
+    /// bond at its calibrated stiffness.
+    surface: Option<BondFactors<D>>,
 }
 
 impl<const D: usize> Model<D>
@@ -69,6 +73,40 @@ where
             kn,
             normal_coef,
             tangential_coef,
+            surface: None,
+        }
+    }
+
+    /// The model with the surface-correction factors `factors`
+    /// ([`crate::surface`]), which must have been computed for this
+    /// lattice and stiffness.
+    ///
+    /// # Errors
+    /// [`SurfaceError::Mismatch`] when `factors` is for another number of
+    /// particles.
+    pub fn with_surface(mut self, factors: BondFactors<D>) -> Result<Self, SurfaceError> {
+        if factors.len() != self.len() {
+            return Err(SurfaceError::Mismatch {
+                given: factors.len(),
+                particles: self.len(),
+            });
+        }
+        self.surface = Some(factors);
+        Ok(self)
+    }
+
+    /// The surface-correction factors, if the model has them.
+    pub fn surface(&self) -> Option<&BondFactors<D>> {
+        self.surface.as_ref()
+    }
+
+    /// `(g_n, g_t)` of bond `k` of particle `i` [-]: its surface-correction
+    /// factors, `(1, 1)` without a correction.
+    #[inline(always)]
+    pub fn bond_factors(&self, i: usize, k: usize) -> (f64, f64) {
+        match &self.surface {
+            None => (1.0, 1.0),
+            Some(s) => s.of(i, k),
         }
     }
 
@@ -88,9 +126,16 @@ where
         self.stiffness.ks != 0.0
     }
 
+    /// Whether the forces read the non-local strain: tangential bonds or a
+    /// dilatation term ([`crate::material::BondModel::NlbmDilatation`]).
+    pub fn uses_strain(&self) -> bool {
+        self.stiffness.ks != 0.0 || self.stiffness.kv != 0.0
+    }
+
     /// Internal force density [N/m^3] on every particle for displacements
     /// `u` [m], into `f`; `eps` receives the particle strains (left
-    /// untouched for a lattice without tangential bonds).
+    /// untouched for a lattice whose forces do not read the strain, see
+    /// [`Model::uses_strain`]).
     ///
     /// A gather: each particle sums its own bonds in stencil order, in
     /// parallel over particles, so results are bit-identical for any thread
@@ -102,7 +147,7 @@ where
         eps: &mut [Tensor<D>],
         f: &mut [Vector<D>],
     ) {
-        if self.has_tangential() {
+        if self.uses_strain() {
             compute_strain(&self.lattice, bonds, u, eps);
         }
         let eps: &[Tensor<D>] = eps;
@@ -120,6 +165,10 @@ where
         eps: &[Tensor<D>],
         i: usize,
     ) -> Vector<D> {
+        let factors = self.surface.as_ref().and_then(|s| s.row(i));
+        if factors.is_some() || self.stiffness.kv != 0.0 {
+            return self.particle_force_dense(bonds, u, eps, i, factors);
+        }
         if !self.has_tangential() {
             self.particle_force_of::<false, false>(bonds, u, eps, i)
         } else if bonds.intact()[i] == Lattice::<D>::full_mask() {
@@ -215,7 +264,74 @@ where
         })
     }
 
-    /// Energy `w` [J/m^6] of bond `k` of particle `i` (stretch plus rotation)
+    /// The force of particle `i`, written densely, for the particles the
+    /// unrolled kernel does not serve: those whose bonds carry
+    /// surface-correction factors `(g_n, g_t)` per stencil bond
+    /// ([`crate::surface`]; `None`: all 1), and every particle of a model
+    /// with a dilatation term. Per intact bond `k` (partner `j`):
+    ///
+    /// ```text
+    /// V (g_n kn dl n + g_t ks t / l0) + kv l0 (tr(eps_i) B_i^+ + tr(eps_j) B_j^+) n
+    /// ```
+    ///
+    /// the last term the exact gradient of the particles' dilatation energy
+    /// `sum_i V kv (tr eps_i)^2 / 2` (as [`crate::variational`] derives its
+    /// tangential force: `B^+` the strain basis of [`crate::strain`]).
+    #[inline(never)]
+    fn particle_force_dense(
+        &self,
+        bonds: &BondState<D>,
+        u: &[Vector<D>],
+        eps: &[Tensor<D>],
+        i: usize,
+        factors: Option<(&[f64], &[f64])>,
+    ) -> Vector<D> {
+        let lat = &self.lattice;
+        let ks = self.stiffness.ks;
+        let kv = self.stiffness.kv;
+        let trace = |e: &Tensor<D>| (0..D).map(|d| e[d][d]).sum::<f64>();
+        let mi: Tensor<D> = if kv != 0.0 {
+            let t = trace(&eps[i]);
+            bonds.basis(i).map(|row| row.map(|x| t * x))
+        } else {
+            [[0.0; D]; D]
+        };
+        let mut acc = [0.0; D];
+        let mut dil = [0.0; D];
+        let mut mask = bonds.intact()[i];
+        while mask != 0 {
+            let k = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            let j = lat.partner(i, k);
+            let n = &lat.normals()[k];
+            let (gn, gt) = factors.map_or((1.0, 1.0), |(gn, gt)| (gn[k], gt[k]));
+            let du: Vector<D> = std::array::from_fn(|p| u[j][p] - u[i][p]);
+            let fnorm = gn * self.kn[k] * dot(n, &du);
+            for p in 0..D {
+                acc[p] += fnorm * n[p];
+            }
+            if ks != 0.0 {
+                let t = tangential_part(&eps[i], &eps[j], n);
+                let c = gt * ks / lat.lengths()[k];
+                for p in 0..D {
+                    acc[p] += c * t[p];
+                }
+            }
+            if kv != 0.0 {
+                let tj = trace(&eps[j]);
+                let bj = bonds.basis(j);
+                let l0 = lat.lengths()[k];
+                for p in 0..D {
+                    let m: f64 = (0..D).map(|q| (mi[p][q] + tj * bj[p][q]) * n[q]).sum();
+                    dil[p] += l0 * m;
+                }
+            }
+        }
+        std::array::from_fn(|p| acc[p] * self.stiffness.cell_volume + kv * dil[p])
+    }
+
+    /// Energy `w` [J/m^6] of bond `k` of particle `i` (stretch plus rotation,
+    /// each times its surface-correction factor)
     /// for displacements `u` [m] and particle strains `eps`.
     pub fn bond_energy(&self, u: &[Vector<D>], eps: &[Tensor<D>], i: usize, k: usize) -> f64 {
         let j = self.lattice.partner(i, k);
@@ -223,7 +339,8 @@ where
         let du: Vector<D> = std::array::from_fn(|p| u[j][p] - u[i][p]);
         let dl = dot(n, &du);
         let t = tangential_part(&eps[i], &eps[j], n);
-        0.5 * self.kn[k] * dl * dl + 0.5 * self.stiffness.ks * dot(&t, &t)
+        let (gn, gt) = self.bond_factors(i, k);
+        0.5 * gn * self.kn[k] * dl * dl + 0.5 * gt * self.stiffness.ks * dot(&t, &t)
     }
 
     /// Stretch `dl = n . (u_j - u_i)` [m] of bond `k` of particle `i` for
@@ -258,7 +375,8 @@ where
 
     /// Strain energy density [J/m^3] of particle `i`:
     /// `W = 1/2 sum_k w_k V` over its intact bonds (each bond is shared by
-    /// two particles, hence the 1/2).
+    /// two particles, hence the 1/2), plus `kv (tr eps_i)^2 / 2` with a
+    /// dilatation term.
     pub fn energy_density(
         &self,
         bonds: &BondState<D>,
@@ -273,7 +391,13 @@ where
             mask &= mask - 1;
             w += self.bond_energy(u, eps, i, k);
         }
-        0.5 * w * self.stiffness.cell_volume
+        let dilatation = if self.stiffness.kv != 0.0 {
+            let t: f64 = (0..D).map(|d| eps[i][d][d]).sum();
+            0.5 * self.stiffness.kv * t * t
+        } else {
+            0.0
+        };
+        0.5 * w * self.stiffness.cell_volume + dilatation
     }
 }
 

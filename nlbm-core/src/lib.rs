@@ -40,6 +40,7 @@ pub mod space;
 pub mod stability;
 pub mod state;
 pub mod strain;
+pub mod surface;
 pub mod variational;
 
 /// The names most programs need.

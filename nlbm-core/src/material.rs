@@ -76,6 +76,27 @@ pub enum BondModel {
     /// the lattice (1/4 in 3D and plane strain, 1/3 in plane stress) whatever
     /// `nu` the material asks for.
     Classical,
+    /// [`BondModel::Nlbm`] below the lattice's Cauchy value `nu_c` (1/4 in
+    /// 3D and plane strain, 1/3 in plane stress), where `ks >= 0`; above
+    /// it, instead of a negative `ks`, the normal bonds of the classical
+    /// lattice with the material's shear modulus plus a dilatation term of
+    /// the non-local strain, energy density `kv (tr eps_i)^2 / 2` per
+    /// particle with `kv = lambda - mu >= 0` (plane stress: `lambda*`).
+    /// Every term of its energy is a square with a positive coefficient,
+    /// so every lattice, with free surfaces, holes or cracks, is stable
+    /// (no negative eigenvalue) up to `nu -> 1/2` (see [`crate::stability`]).
+    NlbmDilatation,
+}
+
+impl BondModel {
+    /// The scene-file name: `nlbm`, `classical`, `nlbm-dilatation`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            BondModel::Nlbm => "nlbm",
+            BondModel::Classical => "classical",
+            BondModel::NlbmDilatation => "nlbm-dilatation",
+        }
+    }
 }
 
 /// Calibrated bond constants of a regular lattice of spacing `2R`.
@@ -89,6 +110,10 @@ pub struct BondStiffness {
     /// Tangential stiffness `ks` [N/m^5] of the energy `ks |t|^2 / 2` (3D form
     /// in every dimension: see the module docs for the 2D factor of 2).
     pub ks: f64,
+    /// Dilatation modulus `kv` [Pa] of the non-local strain: every particle
+    /// stores `kv (tr eps_i)^2 / 2` [J/m^3] besides its bonds' energy
+    /// ([`BondModel::NlbmDilatation`] above the Cauchy value; 0 otherwise).
+    pub kv: f64,
     /// Cell volume `V` [m^3]: `(2R)^3` in 3D, `(2R)^2 h` in 2D.
     pub cell_volume: f64,
 }
@@ -140,6 +165,11 @@ fn check_common(e: &Elastic, spacing: f64) -> Result<(), MaterialError> {
 /// [`BondModel::Classical`] ignores `nu` (it uses the value at which the NLBM
 /// tangential stiffness vanishes: 1/4 in 3D and plane strain, 1/3 in plane
 /// stress, where Eqs. 12, 16, 17 reduce to normal bonds only).
+/// [`BondModel::NlbmDilatation`] is [`BondModel::Nlbm`] up to that value;
+/// above it, the classical lattice's constants for `E_c = 2 mu (1 + nu_c)`
+/// (the material's shear modulus `mu`) with `ks = 0` and the dilatation
+/// modulus `kv = lambda - mu` [Pa] (plane stress `lambda* = E nu / (1 -
+/// nu^2)`): normal bonds give `lambda = mu`, the dilatation term the rest.
 ///
 /// # Errors
 /// [`MaterialError`] when `E`, the density, the spacing or the thickness is
@@ -158,80 +188,101 @@ where
     check_common(elastic, spacing)?;
     let e = elastic.youngs_modulus;
     let r = spacing / 2.0;
-    match (D, section) {
-        (3, Section::Solid) => {
-            let nu = match model {
-                BondModel::Nlbm => check_nu(
-                    elastic.poisson_ratio,
-                    -0.5,
-                    "in 3D kn2 = E(1+2nu)/(192 R^5 (1+nu)(1-2nu)) must be > 0",
-                )?,
-                BondModel::Classical => 0.25,
-            };
+    // the section's thickness, checked, and the range of nu
+    let (h, lo, lo_reason, cauchy) = match (D, section) {
+        (3, Section::Solid) => (
+            1.0,
+            -0.5,
+            "in 3D kn2 = E(1+2nu)/(192 R^5 (1+nu)(1-2nu)) must be > 0",
+            0.25,
+        ),
+        (2, Section::PlaneStress { thickness }) => (
+            InvalidParameter::positive("thickness", thickness, "m")?,
+            -1.0,
+            "plane-stress stiffnesses carry 1/(1 - nu^2)",
+            1.0 / 3.0,
+        ),
+        (2, Section::PlaneStrain { thickness }) => (
+            InvalidParameter::positive("thickness", thickness, "m")?,
+            -1.0,
+            "plane-strain stiffnesses carry 1/(1 + nu)",
+            0.25,
+        ),
+        (3, s) => {
+            return Err(MaterialError::SectionMismatch {
+                dim: 3,
+                section: s.name(),
+                expected: "Section::Solid",
+            })
+        }
+        (_, s) => {
+            return Err(MaterialError::SectionMismatch {
+                dim: D,
+                section: s.name(),
+                expected: "Section::PlaneStress or Section::PlaneStrain with a thickness",
+            })
+        }
+    };
+    let nu = match model {
+        BondModel::Nlbm | BondModel::NlbmDilatation => {
+            check_nu(elastic.poisson_ratio, lo, lo_reason)?
+        }
+        // the value at which the NLBM tangential stiffness vanishes
+        BondModel::Classical => cauchy,
+    };
+    if model == BondModel::NlbmDilatation && nu > cauchy {
+        // the classical lattice with the material's shear modulus, plus the
+        // dilatation modulus that raises lambda from mu to its value
+        let mu = e / (2.0 * (1.0 + nu));
+        let lambda = match section {
+            Section::PlaneStress { .. } => e * nu / (1.0 - nu * nu),
+            _ => e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)),
+        };
+        let e_c = 2.0 * mu * (1.0 + cauchy);
+        let mut k = nlbm_constants(section, e_c, cauchy, r, h);
+        k.ks = 0.0; // exactly: it is zero at the Cauchy value up to round-off
+        k.kv = lambda - mu;
+        return Ok(k);
+    }
+    let mut k = nlbm_constants(section, e, nu, r, h);
+    if model == BondModel::Classical {
+        k.ks = 0.0;
+    }
+    Ok(k)
+}
+
+/// Eqs. 12, 16, 17 (the 2D `ks` doubled: module docs) for a section that
+/// fits `D`, radius `r = 2R / 2` [m] and thickness `h` [m] (2D).
+fn nlbm_constants(section: Section, e: f64, nu: f64, r: f64, h: f64) -> BondStiffness {
+    let a = 2.0 * r; // the spacing, exactly
+    match section {
+        Section::Solid => {
             let d = (1.0 + nu) * (1.0 - 2.0 * nu);
-            Ok(BondStiffness {
+            BondStiffness {
                 kn1: e * (1.0 - nu) / (96.0 * r.powi(5) * d),
                 kn2: e * (1.0 + 2.0 * nu) / (192.0 * r.powi(5) * d),
-                ks: match model {
-                    BondModel::Nlbm => e * (1.0 - 4.0 * nu) / (24.0 * r.powi(3) * d),
-                    BondModel::Classical => 0.0,
-                },
-                cell_volume: spacing.powi(3),
-            })
+                ks: e * (1.0 - 4.0 * nu) / (24.0 * r.powi(3) * d),
+                kv: 0.0,
+                cell_volume: a.powi(3),
+            }
         }
-        (2, Section::PlaneStress { thickness }) => {
-            let h = InvalidParameter::positive("thickness", thickness, "m")?;
-            let nu = match model {
-                BondModel::Nlbm => check_nu(
-                    elastic.poisson_ratio,
-                    -1.0,
-                    "plane-stress stiffnesses carry 1/(1 - nu^2)",
-                )?,
-                BondModel::Classical => 1.0 / 3.0,
-            };
-            Ok(BondStiffness {
-                kn1: e / (32.0 * r.powi(4) * h * (1.0 - nu)),
-                kn2: e / (64.0 * r.powi(4) * h * (1.0 - nu)),
-                // twice Eq. 16's ks: 3D-form rotation energy (module docs)
-                ks: match model {
-                    BondModel::Nlbm => e * (1.0 - 3.0 * nu) / (8.0 * r * r * h * (1.0 - nu * nu)),
-                    BondModel::Classical => 0.0,
-                },
-                cell_volume: spacing * spacing * h,
-            })
-        }
-        (2, Section::PlaneStrain { thickness }) => {
-            let h = InvalidParameter::positive("thickness", thickness, "m")?;
-            let nu = match model {
-                BondModel::Nlbm => check_nu(
-                    elastic.poisson_ratio,
-                    -1.0,
-                    "plane-strain stiffnesses carry 1/(1 + nu)",
-                )?,
-                BondModel::Classical => 0.25,
-            };
+        Section::PlaneStress { .. } => BondStiffness {
+            kn1: e / (32.0 * r.powi(4) * h * (1.0 - nu)),
+            kn2: e / (64.0 * r.powi(4) * h * (1.0 - nu)),
+            ks: e * (1.0 - 3.0 * nu) / (8.0 * r * r * h * (1.0 - nu * nu)),
+            kv: 0.0,
+            cell_volume: a * a * h,
+        },
+        Section::PlaneStrain { .. } => {
             let d = (1.0 + nu) * (1.0 - 2.0 * nu);
-            Ok(BondStiffness {
+            BondStiffness {
                 kn1: e / (32.0 * r.powi(4) * h * d),
                 kn2: e / (64.0 * r.powi(4) * h * d),
-                // twice Eq. 17's ks: 3D-form rotation energy (module docs)
-                ks: match model {
-                    BondModel::Nlbm => e * (1.0 - 4.0 * nu) / (8.0 * r * r * h * d),
-                    BondModel::Classical => 0.0,
-                },
-                cell_volume: spacing * spacing * h,
-            })
+                ks: e * (1.0 - 4.0 * nu) / (8.0 * r * r * h * d),
+                kv: 0.0,
+                cell_volume: a * a * h,
+            }
         }
-        (3, s) => Err(MaterialError::SectionMismatch {
-            dim: 3,
-            section: s.name(),
-            expected: "Section::Solid",
-        }),
-        (_, s) => Err(MaterialError::SectionMismatch {
-            dim: D,
-            section: s.name(),
-            expected: "Section::PlaneStress or Section::PlaneStrain with a thickness",
-        }),
     }
 }
 

@@ -39,7 +39,7 @@ where
     /// Recomputes [`State::strain`] and [`State::force`] from [`State::u`].
     pub fn update_fields(&mut self, model: &Model<D>) {
         model.internal_forces(&self.bonds, &self.u, &mut self.strain, &mut self.force);
-        if !model.has_tangential() {
+        if !model.uses_strain() {
             // the kernel skips the strain pass without tangential bonds;
             // outputs still want the strain
             compute_strain(&model.lattice, &self.bonds, &self.u, &mut self.strain);

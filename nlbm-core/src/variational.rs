@@ -4,8 +4,12 @@
 //! dense Hessian of the same energy is [`crate::stability::stiffness_matrix`]
 //! with [`TangentialForm::Variational`](crate::stability::TangentialForm)).
 //!
-//! The energy is `E = sum_bonds V^2 (kn dl^2 + ks |t|^2) / 2` (each physical
-//! bond once), with `t = (I - n n) eps_b n`, `eps_b = (eps_i + eps_j) / 2`
+//! The energy is `E = sum_bonds V^2 (g_n kn dl^2 + g_t ks |t|^2) / 2` (each
+//! physical bond once; `g_n`, `g_t` the surface-correction factors of
+//! [`crate::surface`], 1 without a correction), plus `sum_i V kv (tr
+//! eps_i)^2 / 2` with a dilatation term
+//! ([`crate::material::BondModel::NlbmDilatation`]), with `t = (I - n n)
+//! eps_b n`, `eps_b = (eps_i + eps_j) / 2`
 //! and `eps_i = P_i sym(A_i B_i^+) P_i` the least-squares strain of
 //! [`crate::strain`] (`A_i = sum_k (u_j - u_i) (x) l0 n_k` over the intact
 //! bonds of `i`, `P_i` the projector onto the span of those bonds, the
@@ -13,9 +17,10 @@
 //!
 //! ```text
 //! strain        eps_i                                               [-]
-//! dual stress   S_i = ks/2 sum_k sym(t_ik (x) n_k)                  [N/m^5]
+//! dual stress   S_i = ks/2 sum_k g_t sym(t_ik (x) n_k)
+//!                     + kv tr(eps_i) I / V                          [N/m^5]
 //!               M_i = P_i S_i P_i B_i^+                             [N/m^7]
-//! force on i    f_i = V sum_k [ kn dl n_k + l0 (M_i + M_j) n_k ]     [N/m^3]
+//! force on i    f_i = V sum_k [ g_n kn dl n_k + l0 (M_i + M_j) n_k ] [N/m^3]
 //! ```
 //!
 //! (`dE/d eps_i = V^2 S_i`, and `S : eps_i` is linear in the bond
@@ -127,7 +132,9 @@ where
         debug_assert_eq!(u.len(), self.eps.len());
         let lat = &model.lattice;
         let ks = model.stiffness.ks;
-        let tangential = ks != 0.0;
+        let kv = model.stiffness.kv;
+        let v = model.stiffness.cell_volume;
+        let tangential = model.uses_strain();
         if tangential {
             compute_strain(lat, bonds, u, &mut self.eps);
             let eps: &[Tensor<D>] = &self.eps;
@@ -140,16 +147,25 @@ where
                 .for_each(|(i, m)| {
                     let mut s = [[0.0; D]; D];
                     let mut mask = bonds.intact()[i];
+                    let row = model.surface().and_then(|f| f.row(i));
                     while mask != 0 {
                         let k = mask.trailing_zeros() as usize;
                         mask &= mask - 1;
                         let j = lat.partner(i, k);
                         let n = &lat.normals()[k];
                         let t = tangential_part(&eps[i], &eps[j], n);
+                        let c = 0.25 * ks * row.map_or(1.0, |(_, gt)| gt[k]);
                         for p in 0..D {
                             for q in 0..D {
-                                s[p][q] += 0.25 * ks * (t[p] * n[q] + t[q] * n[p]);
+                                s[p][q] += c * (t[p] * n[q] + t[q] * n[p]);
                             }
+                        }
+                    }
+                    if kv != 0.0 {
+                        // d/d eps_i of V kv (tr eps_i)^2 / 2, over V^2
+                        let tr: f64 = (0..D).map(|d| eps[i][d][d]).sum();
+                        for d in 0..D {
+                            s[d][d] += kv * tr / v;
                         }
                     }
                     if let Some(p) = projectors.get(projector[i] as usize) {
@@ -160,7 +176,6 @@ where
         }
         let dual: &[Tensor<D>] = &self.dual;
         let kn = &self.kn;
-        let v = model.stiffness.cell_volume;
         f.par_iter_mut()
             .with_min_len(256)
             .enumerate()
@@ -168,13 +183,14 @@ where
                 let mut acc = [0.0; D];
                 let mut mask = bonds.intact()[i];
                 let ui = u[i];
+                let row = model.surface().and_then(|f| f.row(i));
                 while mask != 0 {
                     let k = mask.trailing_zeros() as usize;
                     mask &= mask - 1;
                     let j = lat.partner(i, k);
                     let n = &lat.normals()[k];
                     let du: Vector<D> = std::array::from_fn(|p| u[j][p] - ui[p]);
-                    let fnorm = kn[k] * dot(n, &du);
+                    let fnorm = kn[k] * row.map_or(1.0, |(gn, _)| gn[k]) * dot(n, &du);
                     for p in 0..D {
                         acc[p] += fnorm * n[p];
                     }

@@ -173,9 +173,10 @@ where
                 let n = lat.normals()[k];
                 let l0 = lat.lengths()[k];
                 let kn = if k < first { s.kn1 } else { s.kn2 };
+                let (gn, gt) = model.bond_factors(i, k);
                 for p in 0..D {
-                    diag[p] +=
-                        s.cell_volume * (kn * n[p] * n[p] + s.ks * (1.0 - n[p] * n[p]) / (l0 * l0));
+                    diag[p] += s.cell_volume
+                        * (gn * kn * n[p] * n[p] + gt * s.ks * (1.0 - n[p] * n[p]) / (l0 * l0));
                 }
             }
             std::array::from_fn(|p| {
@@ -358,6 +359,8 @@ where
         kn1: k.kn1 * two.powi(-(D as i32 + 2)),
         kn2: k.kn2 * two.powi(-(D as i32 + 2)),
         ks: k.ks * two.powi(-(D as i32)),
+        // a modulus [Pa]: the same at every spacing
+        kv: k.kv,
         cell_volume: k.cell_volume * two.powi(D as i32),
     };
     let cons: Vec<u8> = (0..coarse_lat.len())

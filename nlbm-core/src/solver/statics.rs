@@ -433,7 +433,7 @@ where
     }
     state.v.iter_mut().for_each(|v| *v = [0.0; D]);
     kernel.forces(model, &state.bonds, &state.u, &mut state.force);
-    if model.has_tangential() {
+    if model.uses_strain() {
         state.strain.copy_from_slice(kernel.strain());
     } else {
         crate::strain::compute_strain(&model.lattice, &state.bonds, &state.u, &mut state.strain);

@@ -163,7 +163,7 @@ where
         };
         for comp in 0..D {
             probe.u[m][comp] = 1.0;
-            if model.has_tangential() {
+            if model.uses_strain() {
                 for &s in &strained {
                     probe.eps[s] = particle_strain(lat, bonds, &probe.u, s);
                 }

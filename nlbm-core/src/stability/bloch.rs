@@ -60,8 +60,22 @@ where
     /// range (3D `-1/2 < nu < 1/2`, 2D `-1 < nu < 1/2`) or the section does
     /// not fit `D`.
     pub fn new(section: Section, nu: f64, form: TangentialForm) -> Result<Self, StabilityError> {
+        Self::with_bonds(section, nu, BondModel::Nlbm, form)
+    }
+
+    /// [`Stencil::new`] for the lattice of `bonds` (the interactions and
+    /// calibration of [`BondModel`]).
+    ///
+    /// # Errors
+    /// As [`Stencil::new`].
+    pub fn with_bonds(
+        section: Section,
+        nu: f64,
+        bonds: BondModel,
+        form: TangentialForm,
+    ) -> Result<Self, StabilityError> {
         let elastic = unit_elastic(nu);
-        let k = calibrate::<D>(&elastic, section, 1.0, BondModel::Nlbm)?;
+        let k = calibrate::<D>(&elastic, section, 1.0, bonds)?;
         let lattice = Lattice::new(&LatticeSpec::boxed(1.0, [2 * HALF + 1; D]))?;
         let centre = lattice
             .particle_at([HALF; D])
@@ -395,8 +409,25 @@ pub fn bloch<const D: usize>(
 where
     Dim<D>: Space<D>,
 {
+    bloch_with_bonds(section, nu, BondModel::Nlbm, form, params)
+}
+
+/// [`bloch`] for the lattice of `bonds`.
+///
+/// # Errors
+/// As [`bloch`].
+pub fn bloch_with_bonds<const D: usize>(
+    section: Section,
+    nu: f64,
+    bonds: BondModel,
+    form: TangentialForm,
+    params: &BlochParams,
+) -> Result<BlochResult<D>, StabilityError>
+where
+    Dim<D>: Space<D>,
+{
     params.validate(D)?;
-    let stencil = Stencil::<D>::new(section, nu, form)?;
+    let stencil = Stencil::<D>::with_bonds(section, nu, bonds, form)?;
     scan(&stencil, section, nu, params)
 }
 

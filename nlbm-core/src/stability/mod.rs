@@ -131,10 +131,12 @@ use crate::material::MaterialError;
 use std::fmt;
 use thiserror::Error;
 
-pub use bloch::{bloch, sweep, table, threshold, BlochParams, BlochResult, Stencil};
+pub use bloch::{bloch, bloch_with_bonds, sweep, table, threshold, BlochParams, BlochResult, Stencil};
 pub use finite::{spectrum, FiniteParams, Spectrum};
 pub use operator::stiffness_matrix;
-pub use validity::{calibrate_checked, check_poisson_ratio, Assessment, Policy};
+pub use validity::{
+    calibrate_checked, check_bonds_poisson_ratio, check_poisson_ratio, Assessment, Policy,
+};
 
 /// How the tangential interaction is formed (module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

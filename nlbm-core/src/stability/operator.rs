@@ -136,24 +136,8 @@ where
     let n = lat.len();
     let v = model.stiffness.cell_volume;
     let ks = model.stiffness.ks;
-    // d eps_i / d u_(m c) for every particle m the strain of i depends on
-    let mut u: Vec<Vector<D>> = vec![[0.0; D]; n];
-    let mut jac: Vec<Vec<(usize, [Tensor<D>; D])>> = Vec::with_capacity(n);
-    for i in 0..n {
-        let support =
-            std::iter::once(i).chain(intact_bonds(bonds.intact()[i]).map(|b| lat.partner(i, b)));
-        let mut rows = Vec::new();
-        for m in support {
-            let mut d = [[[0.0; D]; D]; D];
-            for (c, dc) in d.iter_mut().enumerate() {
-                u[m][c] = 1.0;
-                *dc = particle_strain(lat, bonds, &u, i);
-                u[m][c] = 0.0;
-            }
-            rows.push((m, d));
-        }
-        jac.push(rows);
-    }
+    let jac = strain_jacobian(model, bonds);
+    add_dilatation(model, &jac, k);
     let mut g: Vec<(usize, f64)> = Vec::new();
     let mut tcoef: Vec<(usize, Vector<D>)> = Vec::new();
     for i in 0..n {
@@ -167,7 +151,8 @@ where
                 g.push((j * D + c, nrm[c]));
                 g.push((i * D + c, -nrm[c]));
             }
-            add_outer(k, &g, w * kn(model, b));
+            let (gn, gt) = model.bond_factors(i, b);
+            add_outer(k, &g, w * gn * kn(model, b));
             if ks == 0.0 {
                 continue;
             }
@@ -192,16 +177,75 @@ where
             }
             for &(a, ta) in &tcoef {
                 for &(bb, tb) in &tcoef {
-                    k[(a, bb)] += w * ks * dot(&ta, &tb);
+                    k[(a, bb)] += w * gt * ks * dot(&ta, &tb);
                 }
             }
         }
     }
 }
 
+/// `d eps_i / d u_(m c)` for every particle `i` and every particle `m` its
+/// strain depends on (itself and its intact partners), read from
+/// [`particle_strain`] by unit displacements.
+fn strain_jacobian<const D: usize>(
+    model: &Model<D>,
+    bonds: &BondState<D>,
+) -> Vec<Vec<(usize, [Tensor<D>; D])>>
+where
+    Dim<D>: Space<D>,
+{
+    let lat = &model.lattice;
+    let n = lat.len();
+    let mut u: Vec<Vector<D>> = vec![[0.0; D]; n];
+    let mut jac: Vec<Vec<(usize, [Tensor<D>; D])>> = Vec::with_capacity(n);
+    for i in 0..n {
+        let support =
+            std::iter::once(i).chain(intact_bonds(bonds.intact()[i]).map(|b| lat.partner(i, b)));
+        let mut rows = Vec::new();
+        for m in support {
+            let mut d = [[[0.0; D]; D]; D];
+            for (c, dc) in d.iter_mut().enumerate() {
+                u[m][c] = 1.0;
+                *dc = particle_strain(lat, bonds, &u, i);
+                u[m][c] = 0.0;
+            }
+            rows.push((m, d));
+        }
+        jac.push(rows);
+    }
+    jac
+}
+
+/// Adds the Hessian of the dilatation energy `sum_i V kv (tr eps_i)^2 / 2`
+/// (divided by `V`): `kv g_i g_i^T` with `g_i` the coefficients of
+/// `tr eps_i`. Nothing when `kv = 0`.
+fn add_dilatation<const D: usize>(
+    model: &Model<D>,
+    jac: &[Vec<(usize, [Tensor<D>; D])>],
+    k: &mut Mat<f64>,
+) where
+    Dim<D>: Space<D>,
+{
+    let kv = model.stiffness.kv;
+    if kv == 0.0 {
+        return;
+    }
+    let mut g: Vec<(usize, f64)> = Vec::new();
+    for rows in jac {
+        g.clear();
+        for &(m, ref d) in rows {
+            for (c, dc) in d.iter().enumerate() {
+                g.push((m * D + c, (0..D).map(|p| dc[p][p]).sum()));
+            }
+        }
+        add_outer(k, &g, kv);
+    }
+}
+
 /// The pairwise shear spring: per bond `V^2 (kn dl^2 + ks |du_perp|^2 /
 /// l0^2) / 2` with `du_perp = du - (n . du) n`, so the force density on `i`
-/// is `V sum_j [kn (n . du) n + ks du_perp / l0^2]`.
+/// is `V sum_j [kn (n . du) n + ks du_perp / l0^2]`; a dilatation term is
+/// added as in the variational form.
 fn pairwise<const D: usize>(model: &Model<D>, bonds: &BondState<D>, k: &mut Mat<f64>)
 where
     Dim<D>: Space<D>,
@@ -209,17 +253,21 @@ where
     let lat = &model.lattice;
     let v = model.stiffness.cell_volume;
     let ks = model.stiffness.ks;
+    if model.stiffness.kv != 0.0 {
+        add_dilatation(model, &strain_jacobian(model, bonds), k);
+    }
     for i in 0..lat.len() {
         for b in intact_bonds(bonds.intact()[i]) {
             let j = lat.partner(i, b);
             let nrm = lat.normals()[b];
             let l0 = lat.lengths()[b];
-            let kb = kn(model, b);
+            let (gn, gt) = model.bond_factors(i, b);
+            let kb = gn * kn(model, b);
             for p in 0..D {
                 for q in 0..D {
                     let id = if p == q { 1.0 } else { 0.0 };
                     let nn = nrm[p] * nrm[q];
-                    let e = v * (kb * nn + ks / (l0 * l0) * (id - nn));
+                    let e = v * (kb * nn + gt * ks / (l0 * l0) * (id - nn));
                     k[(i * D + p, i * D + q)] += e;
                     k[(i * D + p, j * D + q)] -= e;
                 }

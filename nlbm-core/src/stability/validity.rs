@@ -93,6 +93,16 @@ fn bloch_bounds(
     }
 }
 
+/// `section` with a unit thickness (a 2D check must not fail on the
+/// thickness it does not use).
+fn unit_section(section: Section) -> Section {
+    match section {
+        Section::Solid => Section::Solid,
+        Section::PlaneStress { .. } => Section::PlaneStress { thickness: 1.0 },
+        Section::PlaneStrain { .. } => Section::PlaneStrain { thickness: 1.0 },
+    }
+}
+
 /// Classifies Poisson's ratio `nu` for a `D`-dimensional lattice with
 /// `section` and tangential `form` against the stability analysis (table in
 /// the [module docs](self)).
@@ -115,12 +125,7 @@ where
         poisson_ratio: nu,
         density: 1.0,
     };
-    let thin = match section {
-        Section::Solid => Section::Solid,
-        Section::PlaneStress { .. } => Section::PlaneStress { thickness: 1.0 },
-        Section::PlaneStrain { .. } => Section::PlaneStrain { thickness: 1.0 },
-    };
-    calibrate::<D>(&unit, thin, 1.0, BondModel::Nlbm)?;
+    calibrate::<D>(&unit, unit_section(section), 1.0, BondModel::Nlbm)?;
     let mut out = Assessment::default();
     let (lo, hi, why) = bloch_bounds(section, form);
     let below = lo.is_some_and(|l| nu < l);
@@ -186,6 +191,48 @@ where
     Ok(out)
 }
 
+/// [`check_poisson_ratio`] for the lattice of `bonds`:
+/// [`BondModel::Nlbm`] as there; [`BondModel::Classical`] ignores `nu`
+/// (nothing to check); [`BondModel::NlbmDilatation`] is the NLBM up to
+/// the lattice's Cauchy value (1/4 in 3D and plane strain, 1/3 in plane
+/// stress) and checked as it there, and above it a lattice whose energy
+/// is a sum of squares with positive coefficients: stable on every body
+/// (measured: `tests/stability.rs`), so nothing to warn about.
+///
+/// # Errors
+/// As [`check_poisson_ratio`] (the calibration's range for every model but
+/// the classical one).
+pub fn check_bonds_poisson_ratio<const D: usize>(
+    section: Section,
+    bonds: BondModel,
+    form: TangentialForm,
+    nu: f64,
+    policy: Policy,
+) -> Result<Assessment, StabilityError>
+where
+    Dim<D>: Space<D>,
+{
+    let cauchy = match section {
+        Section::PlaneStress { .. } => 1.0 / 3.0,
+        _ => 0.25,
+    };
+    match bonds {
+        BondModel::Classical => Ok(Assessment::default()),
+        BondModel::Nlbm => check_poisson_ratio::<D>(section, form, nu, policy),
+        BondModel::NlbmDilatation if nu > cauchy => {
+            // the calibration's range (its error names nu and the bound)
+            let unit = Elastic {
+                youngs_modulus: 1.0,
+                poisson_ratio: nu,
+                density: 1.0,
+            };
+            calibrate::<D>(&unit, unit_section(section), 1.0, bonds)?;
+            Ok(Assessment::default())
+        }
+        BondModel::NlbmDilatation => check_poisson_ratio::<D>(section, form, nu, policy),
+    }
+}
+
 /// [`calibrate`] with the stability check first: the bond stiffnesses of
 /// `elastic` and the warnings of [`check_poisson_ratio`] for the
 /// tangential `form` that will be used. [`BondModel::Classical`] ignores
@@ -205,10 +252,7 @@ where
     Dim<D>: Space<D>,
 {
     let k = calibrate::<D>(elastic, section, spacing, model)?;
-    let a = match model {
-        BondModel::Nlbm => check_poisson_ratio::<D>(section, form, elastic.poisson_ratio, policy)?,
-        BondModel::Classical => Assessment::default(),
-    };
+    let a = check_bonds_poisson_ratio::<D>(section, model, form, elastic.poisson_ratio, policy)?;
     Ok((k, a))
 }
 

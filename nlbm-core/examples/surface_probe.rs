@@ -16,6 +16,10 @@ use nlbm_core::strain::{compute_strain, BondState};
 use nlbm_core::surface::{BondFactors, FitParams, Method};
 use rand::{Rng, SeedableRng};
 
+#[path = "../benches/common/cputime.rs"]
+#[allow(dead_code)]
+mod cputime;
+
 const E: f64 = 200e9;
 
 fn elastic(nu: f64) -> Elastic {
@@ -64,8 +68,9 @@ where
         None => model,
         Some(m) => {
             let t = std::time::Instant::now();
-            let f = BondFactors::compute(&model.lattice, model.lattice.bonds(), &model.stiffness, m)
-                .expect("factors");
+            let f =
+                BondFactors::compute(&model.lattice, model.lattice.bonds(), &model.stiffness, m)
+                    .expect("factors");
             let r = f.range(&model.lattice);
             eprintln!(
                 "  {}: {} particles corrected, g_n {:.3}..{:.3}, g_t {:.3}..{:.3} ({:.2} s)",
@@ -238,6 +243,27 @@ where
     );
 }
 
+/// Process CPU time [s] of `reps` force evaluations of a random field.
+fn force_time<const D: usize>(model: &Model<D>, reps: usize) -> f64
+where
+    Dim<D>: Space<D>,
+{
+    let n = model.len();
+    let bonds = BondState::new(&model.lattice);
+    let mut rng = rand::rngs::StdRng::seed_from_u64(16);
+    let u: Vec<Vector<D>> = (0..n)
+        .map(|_| std::array::from_fn(|_| 1e-6 * rng.random_range(-1.0..1.0)))
+        .collect();
+    let mut eps = vec![[[0.0; D]; D]; n];
+    let mut f = vec![[0.0; D]; n];
+    model.internal_forces(&bonds, &u, &mut eps, &mut f);
+    let t0 = cputime::process_cpu_ns();
+    for _ in 0..reps {
+        model.internal_forces(&bonds, &u, &mut eps, &mut f);
+    }
+    (cputime::process_cpu_ns() - t0) as f64 * 1e-9
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let what = args.first().map(String::as_str).unwrap_or("bar");
@@ -292,7 +318,21 @@ fn main() {
                 println!("2D ps {n}x{} nu={nu} {name}:", n / 2);
                 energy(&model, if classical { 1.0 / 3.0 } else { nu }, 20);
             }
-            _ => eprintln!("usage: surface_probe bar|energy N NU [classical] [variational] [2d] [m=METHOD]"),
+            ("time", false) => {
+                let model = corrected(build::<3>([n, n / 2, n / 2], nu, bonds), m);
+                let reps = 20;
+                let t = force_time(&model, reps);
+                println!(
+                    "3D {n}x{}x{} {bonds:?} nu={nu} {name:>12}: {:.3} ms CPU per force evaluation, {:.2} M particle updates per CPU-second ({} particles, {} corrected)",
+                    n / 2,
+                    n / 2,
+                    1e3 * t / reps as f64,
+                    (model.len() * reps) as f64 / t * 1e-6,
+                    model.len(),
+                    model.surface().map_or(0, |s| s.corrected_particles())
+                );
+            }
+            _ => eprintln!("usage: surface_probe bar|energy|time N NU [classical] [variational] [2d] [m=METHOD]"),
         }
     }
 }

@@ -163,8 +163,9 @@ fn main() {
                     let first = nus.iter().copied().find(|&nu| {
                         spec_spectrum::<2>(kind, pe, nu, bonds, form, line_end).negative_modes > 0
                     });
-                    let at =
-                        |nu| spec_spectrum::<2>(kind, pe, nu, bonds, form, line_end).smallest_nonzero;
+                    let at = |nu| {
+                        spec_spectrum::<2>(kind, pe, nu, bonds, form, line_end).smallest_nonzero
+                    };
                     println!(
                         "2D {kind:>6} plane strain {:>16} {form:>12} {corr:>9}: first unstable {:>6}  min at 0.45 {:+.3e}, 0.49 {:+.3e}",
                         bonds.name(),
@@ -192,8 +193,14 @@ fn main() {
                 Section::PlaneStrain { thickness: A },
                 Section::PlaneStress { thickness: A },
             ] {
-                let r = bloch_with_bonds::<2>(s, nu, BondModel::NlbmDilatation, TangentialForm::Paper, &p)
-                    .unwrap();
+                let r = bloch_with_bonds::<2>(
+                    s,
+                    nu,
+                    BondModel::NlbmDilatation,
+                    TangentialForm::Paper,
+                    &p,
+                )
+                .unwrap();
                 println!("Bloch 2D nlbm-dilatation {r}");
             }
         }

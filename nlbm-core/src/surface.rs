@@ -216,7 +216,11 @@ where
 
     /// Builds the table from `(particle, bond, g_n, g_t)`, each physical bond
     /// listed once (from either end); factors of exactly 1 are not stored.
-    fn from_bonds(lattice: &Lattice<D>, method: Method, bonds: &[(usize, usize, f64, f64)]) -> Self {
+    fn from_bonds(
+        lattice: &Lattice<D>,
+        method: Method,
+        bonds: &[(usize, usize, f64, f64)],
+    ) -> Self {
         let nb = <Dim<D> as Space<D>>::STENCIL.len();
         let mut slot = vec![NONE; lattice.len()];
         let mut normal = Vec::new();
@@ -643,7 +647,12 @@ where
     let (rows, contrib, scale): (usize, Vec<[Vec<f64>; 2]>, f64) = match target {
         Target::Energy => {
             let c: Vec<[Vec<f64>; 2]> = (0..nb)
-                .map(|k| [pack_energy(&forms.energy[k][0]), pack_energy(&forms.energy[k][1])])
+                .map(|k| {
+                    [
+                        pack_energy(&forms.energy[k][0]),
+                        pack_energy(&forms.energy[k][1]),
+                    ]
+                })
                 .collect();
             let bulk = pack_energy(&forms.particle_energy(full, |_| (1.0, 1.0)));
             let s = bulk.iter().map(|x| x * x).sum::<f64>().sqrt();
@@ -843,7 +852,11 @@ where
         .enumerate()
         .map(|(b, &(i, k, _))| {
             let gn = 1.0 + x[b * parts];
-            let gt = if parts == 2 { 1.0 + x[b * parts + 1] } else { 1.0 };
+            let gt = if parts == 2 {
+                1.0 + x[b * parts + 1]
+            } else {
+                1.0
+            };
             (i, k, gn, gt)
         })
         .collect())

@@ -188,6 +188,35 @@ fn variational_stiffness_is_the_hessian_of_the_lattice_energy() {
 }
 
 #[test]
+fn corrected_dilatation_stiffness_is_the_hessian_of_its_energy() {
+    // the dense Hessian with surface factors and the particles' dilatation
+    // energy against the polarisation of sum_i V W_i (which holds both)
+    for (nu, bonds) in [(0.3, BondModel::Nlbm), (0.45, BondModel::NlbmDilatation)] {
+        let el = Elastic {
+            youngs_modulus: E,
+            poisson_ratio: nu,
+            density: 2700.0,
+        };
+        let spec = LatticeSpec::boxed(A, [4, 4, 3]);
+        let k = calibrate::<3>(&el, Section::Solid, A, bonds).unwrap();
+        let plain = Model::new(Lattice::new(&spec).unwrap(), k);
+        let b = crack(&plain, 0, 2.0 * A, 2.0 * A);
+        let f = nlbm_core::surface::BondFactors::compute(
+            &plain.lattice,
+            b.intact(),
+            &plain.stiffness,
+            nlbm_core::surface::Method::LineEnd,
+        )
+        .unwrap();
+        let m = plain.with_surface(f).unwrap();
+        let err = polarisation_error(&m, &b, TangentialForm::Variational, |u| {
+            lattice_energy(&m, &b, u)
+        });
+        assert!(err < 1e-11, "{bonds:?} nu {nu}: {err:e}");
+    }
+}
+
+#[test]
 fn paper_stiffness_is_minus_the_force_kernels_derivative() {
     // K u = -f_int(u) for a random displacement (the kernel is linear), with
     // a hole and broken bonds; and K is not symmetric while the energy forms
@@ -591,6 +620,105 @@ fn free_surfaces_destabilise_the_3d_and_plane_strain_lattice_at_high_nu() {
     assert!(pe(0.47).negative_modes > 0);
     let ps = finite(&plate, PS, 0.499, false, TangentialForm::Variational);
     check_rigid(&ps, "plane stress 0.499");
+}
+
+#[test]
+fn the_dilatation_variant_is_stable_on_free_lattices_up_to_nu_half() {
+    // Item 3 of issue 15. The NLBM needs ks < 0 above the Cauchy value
+    // (1/4): the normal bonds of a cubic lattice give lambda = mu, and a
+    // tangential term adds more to mu than to lambda. The negative ks is
+    // what free surfaces turn into negative eigenvalues (the test above).
+    // The variant replaces it by a dilatation term kv (tr eps_i)^2 / 2 of
+    // the non-local strain, kv = lambda - mu >= 0: every term of its energy
+    // is then a square with a positive coefficient, so no lattice can have
+    // a negative eigenvalue. Measured smallest nonzero lambda a^2/E at
+    // nu = 0.49 (no negative eigenvalue from 0.3 to 0.499 on any of them;
+    // `cargo run --release -p nlbm-core --example surface_stability`):
+    // cube 5^3 0.096, plate 10x10x2 0.0031, bar 12x3x3 0.0074, block with a
+    // hole 0.012, edge-cracked block 0.012; plane strain plate 0.036, with
+    // a hole 0.0085, cracked 0.0044; the same or larger with line-end
+    // factors. Where the NLBM's first negative eigenvalue appears (same
+    // probe): paper form 0.38-0.43 in 3D, 0.46-0.47 in plane strain;
+    // variational 0.39-0.45 and 0.46; with line-end factors 0.40-0.43 /
+    // 0.49 (paper) and 0.43-0.47 / 0.48-0.49 (variational).
+    let at = |spec: &LatticeSpec<3>, nu: f64, form| {
+        let el = Elastic {
+            youngs_modulus: E,
+            poisson_ratio: nu,
+            density: 2700.0,
+        };
+        let k = calibrate::<3>(&el, Section::Solid, A, BondModel::NlbmDilatation).unwrap();
+        let m = Model::new(Lattice::new(spec).unwrap(), k);
+        spectrum(
+            &m,
+            &BondState::new(&m.lattice),
+            form,
+            E,
+            &FiniteParams::default(),
+        )
+        .unwrap()
+    };
+    for spec in [
+        LatticeSpec::boxed(A, [5, 5, 5]),
+        LatticeSpec::boxed(A, [10, 10, 2]),
+        LatticeSpec::boxed(A, [12, 3, 3]),
+    ] {
+        for nu in [0.45, 0.49] {
+            for form in [TangentialForm::Paper, TangentialForm::Variational] {
+                let s = at(&spec, nu, form);
+                check_rigid(&s, &format!("{:?} nu {nu} {form}", spec.counts));
+            }
+        }
+    }
+    // the NLBM itself on the thin plate at 0.45: unstable (the control)
+    let plate = LatticeSpec::boxed(A, [10, 10, 2]);
+    let s = finite(
+        &plate,
+        Section::Solid,
+        0.45,
+        false,
+        TangentialForm::Variational,
+    );
+    assert!(s.negative_modes > 0, "{s:?}");
+    // plane strain with an edge crack
+    let el = Elastic {
+        youngs_modulus: E,
+        poisson_ratio: 0.49,
+        density: 2700.0,
+    };
+    let k = calibrate::<2>(&el, PE, A, BondModel::NlbmDilatation).unwrap();
+    let m = Model::new(Lattice::new(&spec2("plate")).unwrap(), k);
+    let b = crack(&m, 0, 6.0 * A, 6.0 * A);
+    let s = spectrum(&m, &b, TangentialForm::Paper, E, &FiniteParams::default()).unwrap();
+    check_rigid(&s, "plane strain cracked 0.49");
+    // and the infinite lattice: stable, the long waves the continuum's
+    for nu in [0.3, 0.45, 0.49] {
+        let r = bloch_with_bonds::<3>(
+            Section::Solid,
+            nu,
+            BondModel::NlbmDilatation,
+            TangentialForm::Paper,
+            &params(),
+        )
+        .unwrap();
+        assert_eq!(r.verdict, Verdict::Stable, "{r}");
+        // long-wave ratio at |q a| = pi 2^-12: the continuum's to O((q a)^2)
+        assert!(
+            (r.long_wave_ratio - r.continuum_ratio).abs() < 1e-5 * r.continuum_ratio,
+            "{r}"
+        );
+        for section in [PE, PS] {
+            let r = bloch_with_bonds::<2>(
+                section,
+                nu,
+                BondModel::NlbmDilatation,
+                TangentialForm::Paper,
+                &params(),
+            )
+            .unwrap();
+            assert_eq!(r.verdict, Verdict::Stable, "{r}");
+        }
+    }
 }
 
 #[test]

@@ -29,7 +29,15 @@ fn gradient_check<const D: usize>(spec: LatticeSpec<D>, nu: f64)
 where
     Dim<D>: Space<D>,
 {
-    let m = model(&spec, nu, section::<D>(), BondModel::Nlbm);
+    gradient_check_of(model(&spec, nu, section::<D>(), BondModel::Nlbm), false);
+}
+
+/// [`gradient_check`] of a given model; with `correct`, the line-end
+/// surface factors computed from the broken bond state are attached first.
+fn gradient_check_of<const D: usize>(m: Model<D>, correct: bool)
+where
+    Dim<D>: Space<D>,
+{
     let mut bonds = BondState::new(&m.lattice);
     let mut rng = rand::rngs::StdRng::seed_from_u64(7);
     for _ in 0..m.len() / 3 {
@@ -37,6 +45,18 @@ where
         let k = rng.random_range(0..Dim::<D>::STENCIL.len());
         bonds.break_bond(&m.lattice, i, k);
     }
+    let m = if correct {
+        let f = nlbm_core::surface::BondFactors::compute(
+            &m.lattice,
+            bonds.intact(),
+            &m.stiffness,
+            nlbm_core::surface::Method::LineEnd,
+        )
+        .unwrap();
+        m.with_surface(f).unwrap()
+    } else {
+        m
+    };
     let scale = 1e-4 * m.lattice.spacing();
     let u: Vec<Vector<D>> = (0..m.len())
         .map(|_| std::array::from_fn(|_| scale * rng.random_range(-1.0..1.0)))
@@ -87,6 +107,32 @@ fn forces_are_the_energy_gradient() {
             max: [0.035, 0.025, 1.0],
         }),
         0.3,
+    );
+}
+
+#[test]
+fn forces_with_surface_factors_and_dilatation_are_the_energy_gradient() {
+    // the same check with the line-end factors on every bond and, for the
+    // dilatation variant, the particles' kv (tr eps)^2 / 2 in the energy
+    let spec2 = || {
+        LatticeSpec::boxed(0.01, [7, 6]).remove(Shape::Box {
+            min: [0.025, 0.02],
+            max: [0.045, 0.04],
+        })
+    };
+    let spec3 = || {
+        LatticeSpec::boxed(0.01, [5, 4, 4]).remove(Shape::Box {
+            min: [0.015, 0.015, -1.0],
+            max: [0.035, 0.025, 1.0],
+        })
+    };
+    for (nu, bonds) in [(0.2, BondModel::Nlbm), (0.45, BondModel::NlbmDilatation)] {
+        gradient_check_of(model(&spec2(), nu, section::<2>(), bonds), true);
+        gradient_check_of(model(&spec3(), nu, section::<3>(), bonds), true);
+    }
+    gradient_check_of(
+        model(&spec3(), 0.49, section::<3>(), BondModel::NlbmDilatation),
+        false,
     );
 }
 

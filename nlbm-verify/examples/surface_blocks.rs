@@ -46,8 +46,9 @@ fn corrected(model: Model<3>, method: Option<Method>) -> Model<3> {
     match method {
         None => model,
         Some(m) => {
-            let f = BondFactors::compute(&model.lattice, model.lattice.bonds(), &model.stiffness, m)
-                .unwrap();
+            let f =
+                BondFactors::compute(&model.lattice, model.lattice.bonds(), &model.stiffness, m)
+                    .unwrap();
             model.with_surface(f).unwrap()
         }
     }
@@ -71,7 +72,12 @@ fn solve(model: &Model<3>, bc: &Boundary<3>, form: TangentialForm, tol: f64) -> 
     match statics::solve(model, bc, &mut s, &p) {
         Ok(i) => (
             s,
-            format!("{:?}+MG {} it {:.1} s", p.method, i.iterations, t.elapsed().as_secs_f64()),
+            format!(
+                "{:?}+MG {} it {:.1} s",
+                p.method,
+                i.iterations,
+                t.elapsed().as_secs_f64()
+            ),
         ),
         Err(e) => {
             let mut s = State::new(model);
@@ -89,7 +95,13 @@ fn solve(model: &Model<3>, bc: &Boundary<3>, form: TangentialForm, tol: f64) -> 
                 Ok(i) => format!("ADR {} steps", i.iterations),
                 Err(e2) => format!("ADR FAILED: {e2}"),
             };
-            (s, format!("static failed ({e}); {what} {:.1} s", t.elapsed().as_secs_f64()))
+            (
+                s,
+                format!(
+                    "static failed ({e}); {what} {:.1} s",
+                    t.elapsed().as_secs_f64()
+                ),
+            )
         }
     }
 }
@@ -125,7 +137,8 @@ fn main() {
                     let (model, bc) = scene.build().unwrap();
                     let model = corrected(model, m);
                     let (s, how) = solve(&model, &bc, form, 1e-8);
-                    let g = affine_gradient(&model.lattice, &s.u, &block::central_region()).unwrap();
+                    let g =
+                        affine_gradient(&model.lattice, &s.u, &block::central_region()).unwrap();
                     let nu_read = -(g[1][1] + g[2][2]) / (2.0 * g[0][0]);
                     println!(
                         "poisson {n} {} {form} {:>12} nu_in {nu:.3}: nu {nu_read:.5} (err {:+.5}), E/E0 {:.5}  [{how}]",
@@ -171,13 +184,22 @@ fn main() {
             let common: Vec<usize> = (0..fem.len())
                 .filter(|&k| runs.iter().all(|r| r.2[k].is_some()))
                 .collect();
-            println!("{} common centre-line points of {}", common.len(), fem.len());
+            println!(
+                "{} common centre-line points of {}",
+                common.len(),
+                fem.len()
+            );
             for (name, n, samples) in &runs {
                 let a: Vec<[f64; 3]> = common.iter().map(|&k| samples[k].unwrap()).collect();
                 let b: Vec<[f64; 3]> = common.iter().map(|&k| fem[k]).collect();
-                println!("hole {form} {name:>12} {n:>4} cells: err {:.4}", relative_l2(&a, &b));
+                println!(
+                    "hole {form} {name:>12} {n:>4} cells: err {:.4}",
+                    relative_l2(&a, &b)
+                );
             }
         }
-        _ => eprintln!("usage: surface_blocks poisson N NUS | hole CELLS [m=...] [form=variational]"),
+        _ => {
+            eprintln!("usage: surface_blocks poisson N NUS | hole CELLS [m=...] [form=variational]")
+        }
     }
 }

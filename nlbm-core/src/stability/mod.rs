@@ -131,7 +131,9 @@ use crate::material::MaterialError;
 use std::fmt;
 use thiserror::Error;
 
-pub use bloch::{bloch, bloch_with_bonds, sweep, table, threshold, BlochParams, BlochResult, Stencil};
+pub use bloch::{
+    bloch, bloch_with_bonds, sweep, table, threshold, BlochParams, BlochResult, Stencil,
+};
 pub use finite::{spectrum, FiniteParams, Spectrum};
 pub use operator::stiffness_matrix;
 pub use validity::{

@@ -8,9 +8,10 @@
 //! w = kn dl^2 / 2 + ks |t|^2 / 2          [J/m^6]
 //! ```
 //!
-//! ([`Model::bond_energy`]: stretch from the two particles' displacements,
-//! tangential part `t` from the **bond strain**, the mean of the two
-//! particles' least-squares strains) **exceeds** the critical bond energy
+//! ([`Model::bond_failure_energy`]: stretch from the two particles'
+//! displacements, tangential part `t` from the **bond strain**, the mean
+//! of the two particles' least-squares strains; without the factors of a
+//! surface correction, [`crate::surface`]) **exceeds** the critical bond energy
 //! `w0`: `w > w0` strictly, as in the paper. `w0` is given directly or from
 //! the fracture energy `Gc` by [`crate::material::critical_bond_energy`]
 //! (Eqs. 23, 24). The energy of a bond is the same seen from either end (to
@@ -41,7 +42,9 @@
 //!
 //! The total stored energy is `sum_i W_i V` with `W_i = 1/2 sum_k w_k V`,
 //! which counts each intact bond once with `w V^2` [J]. A bond broken at
-//! energy `w` therefore dissipates `w V^2` ([`BrokenBond::dissipated`]).
+//! energy `w` therefore dissipates `w V^2` ([`BrokenBond::dissipated`];
+//! with a surface correction `w` is what the bond stored, its factors
+//! included).
 //!
 //! Against Eq. 22 (`Gc A = w0 V^2 N_c`, `N_c = 10` in 3D and 6 in 2D per
 //! cell face of area `A`): a straight crack between two lattice planes cuts
@@ -54,6 +57,14 @@
 //! clean straight crack, not 1. (The test
 //! `a_straight_crack_dissipates_half_of_gc_a` in `tests/fracture.rs`
 //! measures it.)
+//!
+//! # Surface correction
+//!
+//! The factors of [`crate::surface`] are fixed when the model is built;
+//! a broken bond takes its factor with it and the others keep theirs, so
+//! the faces of a crack that grows are not corrected. A corrected bond
+//! breaks at the same strain as an uncorrected one (the criterion reads the
+//! energy without factors), and dissipates its factors' worth.
 
 use crate::error::InvalidParameter;
 use crate::force::Model;
@@ -143,7 +154,9 @@ pub struct BrokenBond {
     pub bond: usize,
     /// The other end.
     pub partner: usize,
-    /// Bond energy `w` when it broke [J/m^6].
+    /// Energy `w` the bond held when it broke [J/m^6]
+    /// ([`Model::bond_energy`]: with a surface correction, its factors
+    /// times the energy the criterion compared with `w0`).
     pub energy: f64,
     /// Bond stretch `dl` when it broke [m].
     pub stretch: f64,
@@ -203,14 +216,18 @@ where
                     if j < i {
                         continue; // examined from its lower end
                     }
-                    let w = model.bond_energy(&state.u, &state.strain, i, k);
+                    let w = model.bond_failure_energy(&state.u, &state.strain, i, k);
                     let dl = model.bond_stretch(&state.u, i, k);
                     if failure.breaks(w, dl) {
                         found.push(BrokenBond {
                             particle: i,
                             bond: k,
                             partner: j,
-                            energy: w,
+                            energy: if model.surface().is_some() {
+                                model.bond_energy(&state.u, &state.strain, i, k)
+                            } else {
+                                w
+                            },
                             stretch: dl,
                         });
                     }
@@ -240,7 +257,8 @@ where
     found
 }
 
-/// Largest energy `w` [J/m^6] of an intact bond (with its stretch `dl` [m])
+/// Largest criterion energy `w` [J/m^6] ([`Model::bond_failure_energy`])
+/// of an intact bond (with its stretch `dl` [m])
 /// for the state of the last force evaluation, counting only bonds the
 /// compression policy lets break and that are not marked unbreakable;
 /// `(0, 0)` when there is none.
@@ -266,7 +284,7 @@ where
             if compression == Compression::Holds && dl < 0.0 {
                 continue;
             }
-            let w = model.bond_energy(&state.u, &state.strain, i, k);
+            let w = model.bond_failure_energy(&state.u, &state.strain, i, k);
             if w > best.0 {
                 best = (w, dl);
             }

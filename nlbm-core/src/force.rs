@@ -343,6 +343,30 @@ where
         0.5 * gn * self.kn[k] * dl * dl + 0.5 * gt * self.stiffness.ks * dot(&t, &t)
     }
 
+    /// The energy [J/m^6] the failure criterion compares with `w0` for
+    /// bond `k` of particle `i`: `kn dl^2 / 2 + ks |t|^2 / 2` without the
+    /// surface-correction factors. A corrected bond stands for `g` bonds'
+    /// worth of material (the half cells at the ends of its line), and that
+    /// material breaks at the same strain as any other: with the factors in
+    /// the criterion, every corrected surface would be weaker than the bulk
+    /// (it would break at `1/sqrt(g)` of the strain). What the bond stores,
+    /// and takes with it when it breaks, is [`Model::bond_energy`]. Equal
+    /// to it without a correction.
+    pub fn bond_failure_energy(
+        &self,
+        u: &[Vector<D>],
+        eps: &[Tensor<D>],
+        i: usize,
+        k: usize,
+    ) -> f64 {
+        let j = self.lattice.partner(i, k);
+        let n = &self.lattice.normals()[k];
+        let du: Vector<D> = std::array::from_fn(|p| u[j][p] - u[i][p]);
+        let dl = dot(n, &du);
+        let t = tangential_part(&eps[i], &eps[j], n);
+        0.5 * self.kn[k] * dl * dl + 0.5 * self.stiffness.ks * dot(&t, &t)
+    }
+
     /// Stretch `dl = n . (u_j - u_i)` [m] of bond `k` of particle `i` for
     /// displacements `u` [m]; negative in compression. The same from both
     /// ends of the bond.

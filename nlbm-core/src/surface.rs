@@ -24,17 +24,29 @@
 //! ```
 //!
 //! the same at both ends of the bond (so pair forces stay opposite and the
-//! energy of a bond is the same seen from either end). [`BondFactors`] holds
-//! them for the particles that have any factor other than 1; every other
-//! particle takes the uncorrected kernel. The factors are computed once,
-//! from the intact bonds given ([`BondFactors::compute`]): the lattice after
-//! its removed shapes, and its pre-cracks when the caller passes a bond state
-//! that has them (a pre-crack is a free surface like any other). They are
-//! never recomputed: a bond that breaks later takes its factor with it, and
-//! its neighbours keep theirs, so a crack that grows during a run has
+//! energy of a bond is the same seen from either end); a dilatation term
+//! ([`crate::material::BondModel::NlbmDilatation`]) belongs to particles, not
+//! bonds, and takes none. [`BondFactors`] holds them for the particles that
+//! have any factor other than 1; every other particle takes the uncorrected
+//! kernel. Attach them with [`crate::force::Model::with_surface`].
+//!
+//! The factors are computed once, from the intact bonds given
+//! ([`BondFactors::compute`]). Pass the lattice's own bonds
+//! ([`Lattice::bonds`]): its outer faces and removed shapes are corrected,
+//! and pre-cracks are treated like the cracks that grow during a run, with
+//! uncorrected faces. (A bond state with its pre-cracks can be passed, which
+//! corrects their faces too; on the SEN plate that stiffened the notch tip:
+//! at the paper's rate the crack path strayed 2.0 spacings from the notch
+//! line, against 0.5 uncorrected and 1.5 with the lattice's factors, 24x72.)
+//! The factors are never recomputed: a bond that breaks takes its factor
+//! with it and its neighbours keep theirs, so a growing crack has
 //! uncorrected (slightly soft) faces, as the whole lattice had without the
-//! correction; recomputing would change the stiffness of intact bonds in the
-//! middle of a run and spoil the energy bookkeeping of [`crate::failure`].
+//! correction; recomputing would change the stiffness of intact bonds in
+//! the middle of a run and spoil the energy bookkeeping of
+//! [`crate::failure`]. A corrected bond breaks at the same strain as any
+//! other: the criterion reads its energy without the factors
+//! ([`crate::force::Model::bond_failure_energy`]), the factors count in what
+//! it stores and dissipates.
 //!
 //! # Methods ([`Method`])
 //!
@@ -66,6 +78,45 @@
 //! (each column scaled to unit norm), and are solved by conjugate
 //! gradients on the normal equations, sequentially in a fixed order (the
 //! factors do not depend on the thread count).
+//!
+//! # Which method: measured (issue 15)
+//!
+//! [`Method::LineEnd`] is the one to use: it meets every target of the
+//! issue, has no parameter, is local and costs nothing to compute. The
+//! others are kept to reproduce the comparison. Measured with the paper's
+//! form (`cargo run --release -p nlbm-core --example surface_probe`, `nlbm-verify`
+//! example `surface_blocks`):
+//!
+//! | | none | volume | energy-probe | line-end | force-fit | energy-fit |
+//! |---|---|---|---|---|---|---|
+//! | 3D bar 40x20x20, nu 0.2: E/E0, nu | 0.9658, 0.2031 | 1.0269, 0.2085 | 1.0063, 0.2052 | 0.9973, 0.2005 | 1.0038, 0.2000 | fails |
+//! | 3D bar 40x20x20, nu 0.3: E/E0, nu | 0.9607, 0.3069 | 1.0196, 0.3131 | 1.0013, 0.3087 | 0.9947, 0.3008 | 1.0140, 0.3016 | fails |
+//! | classical 40x20x20: nu (1/4) | 0.2549 | 0.2607 | 0.2568 | 0.2507 | 0.2550 | fails |
+//! | body energy, random strains, 40x20x20: rms error | 7.3 % | | 1.2 % | 0.26 % | 4.2 % | |
+//! | hole, 40 cells: error against FEM | 6.75 % | | 3.29 % | 1.85 % | 1.19 % | |
+//! | Poisson block 50 cells, nu 0..0.3: worst nu error | 0.0056 | | 0.0071 | 0.0007 | 0.0013 | |
+//!
+//! The energy fit is ill-posed where a face is normal to a strain
+//! component: a particle of the face must store the bulk's energy with
+//! half its bonds along that normal, which doubles them, which over-stiffens
+//! the next particle, and so on; the fitted factors (-24 .. 30 at the
+//! default regularisation) make an indefinite lattice. The force fit
+//! depends on its regularisation (nu = 0.2, 20x10x10: E/E0 1.008, 0.988,
+//! 0.936 at 1e-4, 1e-2, 1). Line-end's whole-body energy error is second
+//! order (1.04 % at 20x10x10, 0.26 % at 40x20x20): along every direction
+//! each particle then owns exactly one bond's worth, except particles that
+//! are alone on their line in some direction (corners and edges of the
+//! diagonal directions). What it leaves is a force dipole between the two
+//! outermost layers of a face (the patch test fails there by up to 1.9
+//! `|sigma| / 2R`), which moves the surface layers but not the bulk.
+//!
+//! Cost: the corrected particles take a dense path of the force kernel;
+//! at 50x25x25 line-end corrects 10,964 of 31,250 particles and a force
+//! evaluation takes 5.3 ms against 3.6 ms (one thread, process CPU time,
+//! loaded machine), at 100x50x50 46,864 of 250,000 and 39.6 ms against 28.5
+//! ms.
+//!
+//! # Homogeneous strain only
 //!
 //! Only homogeneous strain enters the factors. A particle whose intact bonds
 //! do not span space reads a projected strain ([`crate::strain`]), which the

@@ -383,3 +383,51 @@ fn line_end_factors_give_every_line_its_cells() {
         max: [0.025, 0.015, 0.03],
     }));
 }
+
+#[test]
+fn a_corrected_bond_breaks_at_the_same_strain_and_dissipates_its_factor() {
+    // The failure criterion reads the energy without the factors: under a
+    // homogeneous strain the corrected plate's overloaded bonds are the
+    // uncorrected plate's, one for one, and each reports what it stored,
+    // its factor times the criterion's energy (line-end: g_n = g_t).
+    let plain = model(
+        &LatticeSpec::boxed(0.01, [8, 6]),
+        0.2,
+        section::<2>(),
+        BondModel::Nlbm,
+    );
+    let corrected = line_end(plain.clone());
+    let mut state = State::new(&plain);
+    let e = [[1e-3, 2e-4], [2e-4, -3e-4]];
+    for i in 0..plain.len() {
+        let x = plain.lattice.position(i);
+        state.u[i] = std::array::from_fn(|p| (0..2).map(|q| e[p][q] * x[q]).sum());
+    }
+    state.update_fields(&plain);
+    // w0 between the energies of an axis bond (x) and a diagonal one
+    // (stencil bond 4, (1, -1)) of an interior particle
+    let w: Vec<f64> = [0, 4]
+        .iter()
+        .map(|&k| plain.bond_energy(&state.u, &state.strain, 20, k))
+        .collect();
+    assert!((w[0] - w[1]).abs() > 0.1 * w[0], "{w:?}");
+    let failure = Failure::new(0.5 * (w[0] + w[1])).unwrap();
+    let a = nlbm_core::failure::overloaded(&plain, &state, &failure);
+    let b = nlbm_core::failure::overloaded(&corrected, &state, &failure);
+    assert!(!a.is_empty());
+    assert_eq!(a.len(), b.len());
+    let mut scaled = 0;
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!(
+            (x.particle, x.bond, x.stretch),
+            (y.particle, y.bond, y.stretch)
+        );
+        let (gn, _) = corrected.bond_factors(y.particle, y.bond);
+        assert!(
+            (y.energy - gn * x.energy).abs() <= 1e-14 * y.energy,
+            "{x:?} {y:?}"
+        );
+        scaled += usize::from(gn != 1.0);
+    }
+    assert!(scaled > 0, "some overloaded bonds carry a factor");
+}

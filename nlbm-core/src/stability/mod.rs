@@ -119,6 +119,33 @@
 //!   radius 1.6 a on a cell corner, 2-4 layers) even at nu = 0, where the
 //!   variational form is stable: non-symmetric boundary rows. Its
 //!   finite-lattice eigenvalues are complex, so undamped dynamics flutters.
+//!
+//! # Toward nu = 1/2 (issue 15)
+//!
+//! The normal bonds of the cubic (square) lattice give a Cauchy solid,
+//! `lambda = mu` (nu = 1/4; plane stress 1/3), and a tangential term of
+//! positive `ks` adds more to `mu` than to `lambda`: above the Cauchy value
+//! the NLBM needs `ks < 0`, and the finite-lattice instabilities above are
+//! that negative term at free surfaces. The surface correction of
+//! [`crate::surface`] moves the thresholds little (first negative
+//! eigenvalue with line-end factors: paper form 0.40-0.43 in 3D, 0.49 in
+//! plane strain; variational 0.43-0.47 and 0.48-0.49; small cubes, plates,
+//! bars, holes and cracks). Within the NLBM's bonds there is no cure: a
+//! tangential term of either sign is a square times `ks`.
+//!
+//! [`crate::material::BondModel::NlbmDilatation`] replaces the negative
+//! `ks` by a dilatation term `kv (tr eps_i)^2 / 2` of the non-local strain
+//! with `kv = lambda - mu >= 0`, on the classical lattice's normal bonds
+//! (for `nu` above the Cauchy value; the NLBM below it). Its energy is a
+//! sum of squares with positive coefficients, so no lattice can have a
+//! negative eigenvalue; measured: no negative eigenvalue from 0.3 to 0.499
+//! on any small free lattice (3D and plane strain, with and without holes,
+//! cracks and surface factors), smallest nonzero `lambda a^2 / E` 0.003 to
+//! 0.1 at 0.49, and a stable Bloch analysis whose long waves are the
+//! continuum's (`tests/stability.rs`; `cargo run --release -p nlbm-core
+//! --example surface_stability`). Its paper and variational kernels are
+//! the same operator (no tangential bond; the dilatation force is the
+//! energy gradient in both).
 
 pub mod bloch;
 pub mod finite;

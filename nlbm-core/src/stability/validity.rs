@@ -12,6 +12,7 @@
 //! | plane stress | paper | -1 < nu < 0.5 | unstable below nu = -0.8777 | none found up to 0.499 |
 //! | plane stress | variational | -1 < nu < 0.5 | stable on the whole range | none found up to 0.499 |
 //! | plane stress | pairwise | -1 < nu < 0.5 | stable | nu > 1/3; its long-wave moduli are off by `\|1 - 3 nu\| / 2` everywhere |
+//! | every section | any, with [`BondModel::NlbmDilatation`] above the Cauchy value (1/4; plane stress 1/3) | as the NLBM | stable | none found up to 0.499 ([`check_bonds_poisson_ratio`]) |
 //!
 //! Outside the calibration's range [`check_poisson_ratio`] returns the
 //! calibration's error; outside the infinite-lattice stable region an

@@ -8,11 +8,11 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // a probe: a failure is a message
 
-use nlbm_core::analysis::affine_gradient;
+use nlbm_core::material::hooke_stress;
 use nlbm_core::prelude::*;
 use nlbm_core::solver::statics::{self, Method as Krylov, Preconditioner, StaticParams};
 use nlbm_core::stability::TangentialForm;
-use nlbm_core::strain::{compute_strain, BondState};
+use nlbm_core::strain::BondState;
 use nlbm_core::surface::{BondFactors, FitParams, Method};
 use rand::{Rng, SeedableRng};
 
@@ -20,15 +20,10 @@ use rand::{Rng, SeedableRng};
 #[allow(dead_code)]
 mod cputime;
 
-const E: f64 = 200e9;
-
-fn elastic(nu: f64) -> Elastic {
-    Elastic {
-        youngs_modulus: E,
-        poisson_ratio: nu,
-        density: 7850.0,
-    }
-}
+// the integration tests' bar, material and energy check
+#[path = "../tests/common/mod.rs"]
+mod common;
+use common::{affine, body_energy_error, elastic, random_strain, E};
 
 fn methods(args: &[String]) -> Vec<Option<Method>> {
     let mut p = FitParams::default();
@@ -91,82 +86,38 @@ fn build<const D: usize>(counts: [usize; D], nu: f64, bonds: BondModel) -> Model
 where
     Dim<D>: Space<D>,
 {
-    let a = 0.02;
-    let lat = Lattice::new(&LatticeSpec::boxed(a, counts)).unwrap();
-    let section = if D == 3 {
-        Section::Solid
-    } else {
-        Section::PlaneStress { thickness: a }
-    };
-    let k = calibrate::<D>(&elastic(nu), section, a, bonds).unwrap();
-    Model::new(lat, k)
+    common::model(
+        &LatticeSpec::boxed(0.02, counts),
+        nu,
+        common::section::<D>(),
+        bonds,
+    )
 }
 
-/// Uniaxial tension: traction on x_max, roller on x_min, pins; moduli from
-/// the affine fit over the central half (as nlbm-core/tests/common).
+/// The bar of the integration tests (`common::uniaxial`), solved
+/// statically: `(E, nu, iterations)`.
 fn uniaxial<const D: usize>(model: &Model<D>, form: TangentialForm) -> (f64, f64, usize)
 where
     Dim<D>: Space<D>,
 {
-    let sigma = 200e6;
-    let lat = &model.lattice;
-    let a = lat.spacing();
-    let ext: [f64; D] = std::array::from_fn(|d| lat.counts()[d] as f64 * a);
-    let mut bc = Boundary::new(lat);
-    bc.fix(lat, &Selection::Face(Face::min(0)), &[0]).unwrap();
-    let mut t = [0.0; D];
-    t[0] = sigma;
-    bc.traction(lat, Face::max(0), t).unwrap();
-    let mid: [f64; D] = std::array::from_fn(|d| if d == 0 { 0.0 } else { ext[d] / 2.0 });
-    let lateral: Vec<usize> = (1..D).collect();
-    bc.fix(lat, &Selection::Nearest(mid), &lateral).unwrap();
-    if D == 3 {
-        let mut p = mid;
-        p[2] = ext[2];
-        bc.fix(lat, &Selection::Nearest(p), &[1]).unwrap();
-    }
-    let mut state = State::new(model);
-    let params = StaticParams {
-        form,
-        method: Krylov::BiCgStab,
-        preconditioner: Preconditioner::Multigrid,
-        tolerance: 1e-10,
-        max_iterations: 500,
-        ..StaticParams::default()
-    };
-    let info = match statics::solve(model, &bc, &mut state, &params) {
-        Ok(i) => i,
-        Err(e) => {
-            println!("    solve failed: {e}");
-            return (f64::NAN, f64::NAN, 0);
+    let a = common::uniaxial_with(model, |m, bc, state| {
+        let params = StaticParams {
+            form,
+            method: Krylov::BiCgStab,
+            preconditioner: Preconditioner::Multigrid,
+            tolerance: 1e-10,
+            max_iterations: 500,
+            ..StaticParams::default()
+        };
+        match statics::solve(m, bc, state, &params) {
+            Ok(i) => i.iterations,
+            Err(e) => {
+                println!("    solve failed: {e}");
+                0
+            }
         }
-    };
-    let region = Selection::Box {
-        min: std::array::from_fn(|d| 0.25 * ext[d]),
-        max: std::array::from_fn(|d| 0.75 * ext[d]),
-    };
-    let g = affine_gradient(lat, &state.u, &region).unwrap();
-    let exx = g[0][0];
-    let lat_strain: f64 = (1..D).map(|d| g[d][d]).sum::<f64>() / (D - 1) as f64;
-    (sigma / exx, -lat_strain / exx, info.iterations)
-}
-
-fn hooke<const D: usize>(eps: &Tensor<D>, nu: f64, plane_stress: bool) -> (f64, Tensor<D>) {
-    let mu = E / (2.0 * (1.0 + nu));
-    let lambda = if plane_stress {
-        E * nu / (1.0 - nu * nu)
-    } else {
-        E * nu / ((1.0 + nu) * (1.0 - 2.0 * nu))
-    };
-    let tr: f64 = (0..D).map(|d| eps[d][d]).sum();
-    let s: Tensor<D> = std::array::from_fn(|p| {
-        std::array::from_fn(|q| 2.0 * mu * eps[p][q] + if p == q { lambda * tr } else { 0.0 })
     });
-    let w: f64 = (0..D)
-        .flat_map(|p| (0..D).map(move |q| (p, q)))
-        .map(|(p, q)| 0.5 * s[p][q] * eps[p][q])
-        .sum();
-    (w, s)
+    (a.youngs, a.poisson, a.iterations)
 }
 
 /// Whole-body energy under random homogeneous strains against
@@ -175,45 +126,20 @@ fn energy<const D: usize>(model: &Model<D>, nu: f64, samples: usize)
 where
     Dim<D>: Space<D>,
 {
+    let (rms, worst) = body_energy_error(model, nu, samples);
     let lat = &model.lattice;
     let bonds = BondState::new(lat);
     let n = model.len();
     let a = lat.spacing();
-    let vol = n as f64 * model.stiffness.cell_volume;
     let mut rng = rand::rngs::StdRng::seed_from_u64(15);
-    let mut worst: f64 = 0.0;
-    let mut sum2 = 0.0;
     let mut worst_f: f64 = 0.0;
     let mut sum_f2 = 0.0;
-    let mut nf = 0usize;
-    let plane_stress = D == 2;
     for _ in 0..samples {
-        let e: Tensor<D> = {
-            let mut m = [[0.0; D]; D];
-            for p in 0..D {
-                for q in p..D {
-                    let x = 1e-3 * rng.random_range(-1.0..1.0);
-                    m[p][q] = x;
-                    m[q][p] = x;
-                }
-            }
-            m
-        };
-        let u: Vec<Vector<D>> = (0..n)
-            .map(|i| {
-                let x = lat.position(i);
-                std::array::from_fn(|p| (0..D).map(|q| e[p][q] * x[q]).sum())
-            })
-            .collect();
-        let mut eps = vec![[[0.0; D]; D]; n];
-        compute_strain(lat, &bonds, &u, &mut eps);
-        let got = model.stored_energy(&bonds, &u, &eps);
-        let (w, s) = hooke(&e, nu, plane_stress);
-        let want = w * vol;
-        let rel = got / want - 1.0;
-        worst = worst.max(rel.abs());
-        sum2 += rel * rel;
+        let e = random_strain::<D>(&mut rng);
+        let u = affine(lat, &e);
+        let s = hooke_stress(&elastic(nu), common::section::<D>(), &e);
         // force patch test: internal force + sigma N / a on exposed faces
+        let mut eps = vec![[[0.0; D]; D]; n];
         let mut f = vec![[0.0; D]; n];
         model.internal_forces(&bonds, &u, &mut eps, &mut f);
         let scale: f64 = (0..D).map(|p| s[p][0] * s[p][0]).sum::<f64>().sqrt() / a;
@@ -231,19 +157,14 @@ where
             let m = (0..D).map(|p| r[p] * r[p]).sum::<f64>().sqrt() / scale;
             worst_f = worst_f.max(m);
             sum_f2 += m * m;
-            nf += 1;
         }
     }
     println!(
-        "    energy / (W V_cells) - 1: rms {:.3e}, worst {:.3e}; force patch test misfit / (|sigma|/a): rms {:.3e}, worst {:.3e}",
-        (sum2 / samples as f64).sqrt(),
-        worst,
-        (sum_f2 / nf as f64).sqrt(),
-        worst_f
+        "    energy / (W V_cells) - 1: rms {rms:.3e}, worst {worst:.3e}; force patch test misfit / (|sigma|/a): rms {:.3e}, worst {worst_f:.3e}",
+        (sum_f2 / (n * samples) as f64).sqrt(),
     );
 }
 
-/// Process CPU time [s] of `reps` force evaluations of a random field.
 fn force_time<const D: usize>(model: &Model<D>, reps: usize) -> f64
 where
     Dim<D>: Space<D>,

@@ -99,6 +99,18 @@ impl BondModel {
     }
 }
 
+/// The Poisson's ratio of the lattice with normal bonds only (the Cauchy
+/// relation `lambda = mu` of its cubic or square stencil): 1/4 in 3D and
+/// plane strain, 1/3 in plane stress. The NLBM's `ks` vanishes there, the
+/// classical lattice has it whatever the material asks, and
+/// [`BondModel::NlbmDilatation`] switches to its dilatation term above it.
+pub fn cauchy_poisson_ratio(section: Section) -> f64 {
+    match section {
+        Section::PlaneStress { .. } => 1.0 / 3.0,
+        _ => 0.25,
+    }
+}
+
 /// Calibrated bond constants of a regular lattice of spacing `2R`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BondStiffness {
@@ -189,24 +201,21 @@ where
     let e = elastic.youngs_modulus;
     let r = spacing / 2.0;
     // the section's thickness, checked, and the range of nu
-    let (h, lo, lo_reason, cauchy) = match (D, section) {
+    let (h, lo, lo_reason) = match (D, section) {
         (3, Section::Solid) => (
             1.0,
             -0.5,
             "in 3D kn2 = E(1+2nu)/(192 R^5 (1+nu)(1-2nu)) must be > 0",
-            0.25,
         ),
         (2, Section::PlaneStress { thickness }) => (
             InvalidParameter::positive("thickness", thickness, "m")?,
             -1.0,
             "plane-stress stiffnesses carry 1/(1 - nu^2)",
-            1.0 / 3.0,
         ),
         (2, Section::PlaneStrain { thickness }) => (
             InvalidParameter::positive("thickness", thickness, "m")?,
             -1.0,
             "plane-strain stiffnesses carry 1/(1 + nu)",
-            0.25,
         ),
         (3, s) => {
             return Err(MaterialError::SectionMismatch {
@@ -223,6 +232,7 @@ where
             })
         }
     };
+    let cauchy = cauchy_poisson_ratio(section);
     let nu = match model {
         BondModel::Nlbm | BondModel::NlbmDilatation => {
             check_nu(elastic.poisson_ratio, lo, lo_reason)?

@@ -475,40 +475,13 @@ where
     /// factors `g(k) = (g_n, g_t)` (`M x M`, row-major) [J/m^3].
     pub(crate) fn particle_energy(&self, mask: u32, g: impl Fn(usize) -> (f64, f64)) -> Vec<f64> {
         let m = self.components();
-        let mut q = vec![0.0; m * m];
-        let mut mk = mask;
-        while mk != 0 {
-            let k = mk.trailing_zeros() as usize;
-            mk &= mk - 1;
-            let (gn, gt) = g(k);
-            for (x, (a, b)) in q
-                .iter_mut()
-                .zip(self.energy[k][0].iter().zip(&self.energy[k][1]))
-            {
-                *x += gn * a + gt * b;
-            }
-        }
-        q
+        weighted_sum(&self.energy, m * m, mask, g)
     }
 
     /// The force-density map of a particle (`D x M`) [N/m^3], as
     /// [`BondForms::particle_energy`].
     pub(crate) fn particle_force(&self, mask: u32, g: impl Fn(usize) -> (f64, f64)) -> Vec<f64> {
-        let m = self.components();
-        let mut f = vec![0.0; D * m];
-        let mut mk = mask;
-        while mk != 0 {
-            let k = mk.trailing_zeros() as usize;
-            mk &= mk - 1;
-            let (gn, gt) = g(k);
-            for (x, (a, b)) in f
-                .iter_mut()
-                .zip(self.force[k][0].iter().zip(&self.force[k][1]))
-            {
-                *x += gn * a + gt * b;
-            }
-        }
-        f
+        weighted_sum(&self.force, D * self.components(), mask, g)
     }
 
     /// The force-density map [N/m^3] the exposed cell faces of a particle
@@ -546,6 +519,27 @@ where
         }
         out
     }
+}
+
+/// `sum_k (g_n table[k][0] + g_t table[k][1])` over the bonds `k` of `mask`,
+/// every entry of length `len`.
+fn weighted_sum(
+    table: &[[Vec<f64>; 2]],
+    len: usize,
+    mask: u32,
+    g: impl Fn(usize) -> (f64, f64),
+) -> Vec<f64> {
+    let mut out = vec![0.0; len];
+    let mut mk = mask;
+    while mk != 0 {
+        let k = mk.trailing_zeros() as usize;
+        mk &= mk - 1;
+        let (gn, gt) = g(k);
+        for (x, (a, b)) in out.iter_mut().zip(table[k][0].iter().zip(&table[k][1])) {
+            *x += gn * a + gt * b;
+        }
+    }
+    out
 }
 
 /// `(particle, bond, g_n, g_t)` of every bond, listed once from its end of

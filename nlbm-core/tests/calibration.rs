@@ -10,7 +10,7 @@
 mod common;
 use common::*;
 use nlbm_core::prelude::*;
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 
 const NUS: [f64; 6] = [-0.4, 0.0, 0.2, 0.25, 0.3, 0.45];
 
@@ -37,18 +37,8 @@ fn check_bonds<const D: usize>(
     let centre = m.lattice.particle_at([2; D]).unwrap();
     let mut state = State::new(&m);
     for trial in 0..200 {
-        let mut eps = [[0.0; D]; D];
-        for p in 0..D {
-            for q in p..D {
-                let v = rng.random_range(-1e-3..1e-3);
-                eps[p][q] = v;
-                eps[q][p] = v;
-            }
-        }
-        for i in 0..m.len() {
-            let x = m.lattice.position(i);
-            state.u[i] = std::array::from_fn(|p| (0..D).map(|q| eps[p][q] * x[q]).sum());
-        }
+        let eps = random_strain::<D>(rng);
+        state.u = affine(&m.lattice, &eps);
         state.update_fields(&m);
         let w = m.energy_density(&state.bonds, &state.u, &state.strain, centre);
         let want = hooke_energy(&eps, nu, section);

@@ -149,45 +149,6 @@ fn the_corrected_dilatation_variant_reads_its_moduli_toward_a_half() {
     assert!(rel(a.poisson, 0.45) < 0.01, "nu read {}", a.poisson);
 }
 
-/// `sum_i W_i V` of the whole body for `u = eps x`, against `1/2 eps:C:eps`
-/// times the cells' volume: `(rms, worst)` of the relative error over
-/// `samples` random strains.
-fn body_energy_error<const D: usize>(m: &Model<D>, nu: f64, samples: usize) -> (f64, f64)
-where
-    Dim<D>: Space<D>,
-{
-    let lat = &m.lattice;
-    let bonds = BondState::new(lat);
-    let n = m.len();
-    let volume = n as f64 * m.stiffness.cell_volume;
-    let mut rng = rand::rngs::StdRng::seed_from_u64(15);
-    let (mut s2, mut worst) = (0.0f64, 0.0f64);
-    for _ in 0..samples {
-        let mut e = [[0.0; D]; D];
-        for p in 0..D {
-            for q in p..D {
-                let v = rng.random_range(-1e-3..1e-3);
-                e[p][q] = v;
-                e[q][p] = v;
-            }
-        }
-        let u: Vec<Vector<D>> = (0..n)
-            .map(|i| {
-                let x = lat.position(i);
-                std::array::from_fn(|p| (0..D).map(|q| e[p][q] * x[q]).sum())
-            })
-            .collect();
-        let mut eps = vec![[[0.0; D]; D]; n];
-        compute_strain(lat, &bonds, &u, &mut eps);
-        let got = m.stored_energy(&bonds, &u, &eps);
-        let want = hooke_energy(&e, nu, section::<D>()) * volume;
-        let r = got / want - 1.0;
-        s2 += r * r;
-        worst = worst.max(r.abs());
-    }
-    ((s2 / samples as f64).sqrt(), worst)
-}
-
 #[test]
 fn the_corrected_body_stores_the_continuum_energy() {
     // The figure of merit: the whole body, corners and edges

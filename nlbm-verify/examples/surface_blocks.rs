@@ -8,7 +8,8 @@
 //! cargo run --release -p nlbm-verify --example surface_blocks -- poisson 50 0,0.1,0.2,0.3,0.4,0.45
 //! cargo run --release -p nlbm-verify --example surface_blocks -- hole 16,24,32,40,48,64
 //! ```
-//! Options: `m=none,line-end,...` (methods), `form=variational` (CG + MG
+//! Options: `m=none,line-end,...` (methods), `tol=1e-4` (hole: Krylov
+//! tolerance, default 1e-6), `form=variational` (CG + MG
 //! instead of BiCGSTAB + MG), `bonds=nlbm-dilatation`.
 
 #![allow(clippy::unwrap_used)] // an example: a failed run is reported by the panic
@@ -155,6 +156,10 @@ fn main() {
                 .get(1)
                 .map(|s| s.split(',').map(|x| x.parse().unwrap()).collect())
                 .unwrap_or_else(|| vec![16, 24, 32, 40, 48, 64]);
+            let tol: f64 = args
+                .iter()
+                .find_map(|a| a.strip_prefix("tol="))
+                .map_or(1e-6, |t| t.parse().unwrap());
             let fem_x = point_field("block-hole/centerline_x_clamped.csv").unwrap();
             let fem_y = point_field("block-hole/centerline_y_clamped.csv").unwrap();
             let fem: Vec<[f64; 3]> = fem_x.u.iter().chain(fem_y.u.iter()).copied().collect();
@@ -170,7 +175,7 @@ fn main() {
                     };
                     let (model, bc) = scene.build().unwrap();
                     let model = corrected(model, m);
-                    let (s, how) = solve(&model, &bc, form, 1e-6);
+                    let (s, how) = solve(&model, &bc, form, tol);
                     let samples: Vec<Option<[f64; 3]>> = fem_x
                         .points
                         .iter()
@@ -178,7 +183,7 @@ fn main() {
                         .map(|p| interpolate(&model.lattice, &s.u, p))
                         .collect();
                     eprintln!("  {} {n}: {how}", m.map_or("none", |m| m.name()));
-                    runs.push((m.map_or("none", |m| m.name()), n, samples));
+                    runs.push((m.map_or("none", |m| m.name()), n, samples, how));
                 }
             }
             let common: Vec<usize> = (0..fem.len())
@@ -189,12 +194,24 @@ fn main() {
                 common.len(),
                 fem.len()
             );
-            for (name, n, samples) in &runs {
+            let mut curves: Vec<(&str, Vec<f64>, Vec<f64>)> = Vec::new();
+            for (name, n, samples, how) in &runs {
                 let a: Vec<[f64; 3]> = common.iter().map(|&k| samples[k].unwrap()).collect();
                 let b: Vec<[f64; 3]> = common.iter().map(|&k| fem[k]).collect();
+                let e = relative_l2(&a, &b);
+                println!("hole {form} {name:>12} {n:>4} cells: err {e:.4}  [{how}]");
+                match curves.iter_mut().find(|c| c.0 == *name) {
+                    Some(c) => {
+                        c.1.push(block::SIZE[0] / *n as f64);
+                        c.2.push(e);
+                    }
+                    None => curves.push((name, vec![block::SIZE[0] / *n as f64], vec![e])),
+                }
+            }
+            for (name, h, e) in &curves {
                 println!(
-                    "hole {form} {name:>12} {n:>4} cells: err {:.4}",
-                    relative_l2(&a, &b)
+                    "{name}: observed order {:.2} (least-squares slope of log error on log spacing)",
+                    nlbm_verify::compare::observed_order(h, e)
                 );
             }
         }

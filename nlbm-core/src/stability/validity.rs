@@ -94,14 +94,29 @@ fn bloch_bounds(
     }
 }
 
-/// `section` with a unit thickness (a 2D check must not fail on the
-/// thickness it does not use).
-fn unit_section(section: Section) -> Section {
-    match section {
+/// Whether `bonds` can be calibrated at `nu` in `section` (its error names
+/// `nu` and the bound); a unit thickness, so that a 2D check does not fail
+/// on the thickness it does not use.
+fn check_calibration<const D: usize>(
+    section: Section,
+    bonds: BondModel,
+    nu: f64,
+) -> Result<(), StabilityError>
+where
+    Dim<D>: Space<D>,
+{
+    let unit = Elastic {
+        youngs_modulus: 1.0,
+        poisson_ratio: nu,
+        density: 1.0,
+    };
+    let section = match section {
         Section::Solid => Section::Solid,
         Section::PlaneStress { .. } => Section::PlaneStress { thickness: 1.0 },
         Section::PlaneStrain { .. } => Section::PlaneStrain { thickness: 1.0 },
-    }
+    };
+    calibrate::<D>(&unit, section, 1.0, bonds)?;
+    Ok(())
 }
 
 /// Classifies Poisson's ratio `nu` for a `D`-dimensional lattice with
@@ -121,12 +136,7 @@ pub fn check_poisson_ratio<const D: usize>(
 where
     Dim<D>: Space<D>,
 {
-    let unit = Elastic {
-        youngs_modulus: 1.0,
-        poisson_ratio: nu,
-        density: 1.0,
-    };
-    calibrate::<D>(&unit, unit_section(section), 1.0, BondModel::Nlbm)?;
+    check_calibration::<D>(section, BondModel::Nlbm, nu)?;
     let mut out = Assessment::default();
     let (lo, hi, why) = bloch_bounds(section, form);
     let below = lo.is_some_and(|l| nu < l);
@@ -213,21 +223,12 @@ pub fn check_bonds_poisson_ratio<const D: usize>(
 where
     Dim<D>: Space<D>,
 {
-    let cauchy = match section {
-        Section::PlaneStress { .. } => 1.0 / 3.0,
-        _ => 0.25,
-    };
+    let cauchy = crate::material::cauchy_poisson_ratio(section);
     match bonds {
         BondModel::Classical => Ok(Assessment::default()),
         BondModel::Nlbm => check_poisson_ratio::<D>(section, form, nu, policy),
         BondModel::NlbmDilatation if nu > cauchy => {
-            // the calibration's range (its error names nu and the bound)
-            let unit = Elastic {
-                youngs_modulus: 1.0,
-                poisson_ratio: nu,
-                density: 1.0,
-            };
-            calibrate::<D>(&unit, unit_section(section), 1.0, bonds)?;
+            check_calibration::<D>(section, bonds, nu)?;
             Ok(Assessment::default())
         }
         BondModel::NlbmDilatation => check_poisson_ratio::<D>(section, form, nu, policy),
@@ -299,6 +300,44 @@ mod tests {
         assert_eq!(w.warnings.len(), 1);
         // the section must fit the dimension
         assert!(check_poisson_ratio::<2>(Section::Solid, Paper, 0.2, Policy::Reject).is_err());
+    }
+
+    #[test]
+    fn the_dilatation_variant_is_checked_as_the_nlbm_below_the_cauchy_value_only() {
+        use TangentialForm::*;
+        let check3 = |bonds, nu| {
+            check_bonds_poisson_ratio::<3>(Section::Solid, bonds, Paper, nu, Policy::Reject)
+        };
+        // above 1/4: stable on every body (tests/stability.rs), no warning
+        // where the NLBM warns
+        assert!(check3(BondModel::NlbmDilatation, 0.45).unwrap().is_clean());
+        assert!(!check3(BondModel::Nlbm, 0.45).unwrap().is_clean());
+        assert!(check3(BondModel::NlbmDilatation, 0.499).unwrap().is_clean());
+        // the calibration's range still holds
+        let e = check3(BondModel::NlbmDilatation, 0.5).unwrap_err();
+        assert!(e.to_string().contains("poisson_ratio"), "{e}");
+        // below the Cauchy value it is the NLBM: the paper form's plane
+        // stress bound applies
+        let e = check_bonds_poisson_ratio::<2>(
+            PS,
+            BondModel::NlbmDilatation,
+            Paper,
+            -0.9,
+            Policy::Reject,
+        );
+        assert!(e.unwrap_err().to_string().contains("-0.8777"));
+        // the pairwise form's 3D bound is the NLBM's ks < 0: the variant has none
+        assert!(check_bonds_poisson_ratio::<3>(
+            Section::Solid,
+            BondModel::NlbmDilatation,
+            Pairwise,
+            0.4,
+            Policy::Reject
+        )
+        .unwrap()
+        .is_clean());
+        // the classical lattice ignores nu
+        assert!(check3(BondModel::Classical, 0.49).unwrap().is_clean());
     }
 
     #[test]

@@ -4,6 +4,8 @@
 
 use nlbm_core::analysis::affine_gradient;
 use nlbm_core::prelude::*;
+use nlbm_core::strain::{compute_strain, BondState};
+use rand::Rng;
 
 pub const E: f64 = 200e9; // Pa, the paper's steel
 pub const RHO: f64 = 7850.0; // kg/m^3
@@ -126,4 +128,57 @@ where
 
 pub fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
+}
+
+/// A random symmetric strain, components uniform in `(-1e-3, 1e-3)` [-].
+pub fn random_strain<const D: usize>(rng: &mut impl Rng) -> Tensor<D> {
+    let mut e = [[0.0; D]; D];
+    for p in 0..D {
+        for q in p..D {
+            let v = rng.random_range(-1e-3..1e-3);
+            e[p][q] = v;
+            e[q][p] = v;
+        }
+    }
+    e
+}
+
+/// The affine displacement `u = e x` [m] of every particle.
+pub fn affine<const D: usize>(lattice: &Lattice<D>, e: &Tensor<D>) -> Vec<Vector<D>>
+where
+    Dim<D>: Space<D>,
+{
+    (0..lattice.len())
+        .map(|i| {
+            let x = lattice.position(i);
+            std::array::from_fn(|p| (0..D).map(|q| e[p][q] * x[q]).sum())
+        })
+        .collect()
+}
+
+/// `sum_i W_i V` of the whole body for `u = e x` [J], against `1/2
+/// e:C:e` times the cells' volume: `(rms, worst)` of the relative error
+/// over `samples` random strains (seeded: the same strains every call).
+pub fn body_energy_error<const D: usize>(m: &Model<D>, nu: f64, samples: usize) -> (f64, f64)
+where
+    Dim<D>: Space<D>,
+{
+    use rand::SeedableRng;
+    let lat = &m.lattice;
+    let bonds = BondState::new(lat);
+    let volume = m.len() as f64 * m.stiffness.cell_volume;
+    let mut rng = rand::rngs::StdRng::seed_from_u64(15);
+    let (mut s2, mut worst) = (0.0f64, 0.0f64);
+    for _ in 0..samples {
+        let e = random_strain::<D>(&mut rng);
+        let u = affine(lat, &e);
+        let mut eps = vec![[[0.0; D]; D]; m.len()];
+        compute_strain(lat, &bonds, &u, &mut eps);
+        let got = m.stored_energy(&bonds, &u, &eps);
+        let want = hooke_energy(&e, nu, section::<D>()) * volume;
+        let r = got / want - 1.0;
+        s2 += r * r;
+        worst = worst.max(r.abs());
+    }
+    ((s2 / samples as f64).sqrt(), worst)
 }

@@ -7,14 +7,73 @@
 //! faces uncorrected), and kept while bonds break.
 //!
 //! `cargo run --release -p nlbm-verify --example surface_fracture -- quick [qs]`
+//! (SEN plate), `-- quick beam` (the Jenq-Shah beam's main run, the same
+//! way, factors of the lattice).
 
 #![allow(clippy::unwrap_used)] // an example: a failed run is reported by the panic
 
+use nlbm_cases::jenq_shah::{self as js, BeamScene};
 use nlbm_cases::sen::{self, SenScene};
 use nlbm_cases::Fidelity;
 use nlbm_core::prelude::*;
 use nlbm_core::surface::{BondFactors, Method};
 use std::time::Instant;
+
+/// The line-end factors of the lattice's own bonds (the notch's faces
+/// uncorrected, like a crack grown later).
+fn corrected<const D: usize>(model: &Model<D>) -> Model<D>
+where
+    Dim<D>: Space<D>,
+{
+    let f = BondFactors::compute(
+        &model.lattice,
+        model.lattice.bonds(),
+        &model.stiffness,
+        Method::LineEnd,
+    )
+    .unwrap();
+    model.clone().with_surface(f).unwrap()
+}
+
+/// The `jenq-shah-beam` case's main run (the paper's rate) both ways.
+fn beam(fidelity: Fidelity) {
+    let scene = BeamScene::at(fidelity);
+    for correct in [false, true] {
+        let mut b = scene.build().unwrap();
+        let model = if correct {
+            corrected(&b.model)
+        } else {
+            b.model.clone()
+        };
+        let params = LoadingParams {
+            scheme: Scheme::StepPerIncrement,
+            increments: nlbm_cases::scene::builtin::JENQ_SHAH_MAX_INCREMENTS,
+            adr: AdrParams::default(),
+            drop_fraction: js::DROP_FRACTION,
+            record_every: nlbm_cases::scene::builtin::JENQ_SHAH_RECORD_EVERY,
+            snapshots: Vec::new(),
+        };
+        let t = Instant::now();
+        let r = loading::run(&model, &mut b.bc, &mut b.state, &b.failure, &params).unwrap();
+        let damage: Vec<f64> = (0..model.len())
+            .map(|i| b.state.damage(&model, i))
+            .collect();
+        let path = js::BeamPath::measure(&model.lattice, &damage, b.notch_x, b.load_x);
+        let [nx, ny, nz] = scene.cells();
+        println!(
+            "beam {nx}x{ny}x{nz} {}: ligament cracked {:.3}, failure angle {:.1} deg, load zone damaged {}, \
+             peak load {:.4} kN, {} increments, stop {:?}, {:.1} s",
+            if correct { "line-end" } else { "none" },
+            path.ligament_fraction(),
+            path.failure_angle(),
+            path.load_zone_damaged,
+            1e-3 * r.peak_reaction,
+            r.increments,
+            r.stop,
+            t.elapsed().as_secs_f64()
+        );
+    }
+}
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -23,6 +82,10 @@ fn main() {
         Some("paper") => Fidelity::Paper,
         _ => Fidelity::Quick,
     };
+    if args.iter().any(|a| a == "beam") {
+        beam(fidelity);
+        return;
+    }
     // `qs`: the case's quasi-static reference (5 um per increment, relaxed
     // after every increment and breakage) instead of the paper's rate
     let qs = args.iter().any(|a| a == "qs");

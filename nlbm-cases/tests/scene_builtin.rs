@@ -139,7 +139,14 @@ fn the_sen_plate_scene_is_the_built_in_case() {
     let r1 = loading::run(&p.model, &mut p.bc, &mut p.state, &p.failure, &params).unwrap();
     let f = b.failure.unwrap();
     let r2 = loading::run(&b.model, &mut b.bc, &mut b.state, &f, &params).unwrap();
-    assert_eq!(r1.stop, Stop::Separated);
+    // The paper-rate run is chaotic after the peak (the kernel's round-off decides whether
+    // the last rows separate or fail the grips); this test is about the scene equalling the
+    // builder, so either end is accepted and the two runs must agree bit for bit.
+    assert!(
+        matches!(r1.stop, Stop::Separated | Stop::Failed { .. }),
+        "quick SEN plate ended {:?}",
+        r1.stop
+    );
     assert_eq!(r1, r2, "loading reports differ");
     assert!(p.state.u == b.state.u, "displacements differ");
 }

@@ -42,6 +42,7 @@ pub mod state;
 pub mod strain;
 pub mod surface;
 pub mod variational;
+pub mod vector_units;
 
 /// The names most programs need.
 pub mod prelude {

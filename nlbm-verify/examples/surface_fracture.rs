@@ -52,6 +52,7 @@ fn beam(fidelity: Fidelity) {
             drop_fraction: js::DROP_FRACTION,
             record_every: nlbm_cases::scene::builtin::JENQ_SHAH_RECORD_EVERY,
             snapshots: Vec::new(),
+            events: Default::default(),
         };
         let t = Instant::now();
         let r = loading::run(&model, &mut b.bc, &mut b.state, &b.failure, &params).unwrap();
@@ -130,6 +131,7 @@ fn main() {
             drop_fraction: sen::DROP_FRACTION,
             record_every: 1,
             snapshots: Vec::new(),
+            events: Default::default(),
         };
         let t = Instant::now();
         let r = loading::run(

@@ -100,24 +100,28 @@ fn the_dilatation_variant_matches_hooke_in_every_section() {
             &mut rng,
         );
     }
-    // below the Cauchy value it is the NLBM itself, constant for constant
-    let e = elastic(0.2);
+    // below the Cauchy value it is the NLBM itself, constant for constant;
+    // the inputs are hidden from the optimiser, which may otherwise fold
+    // `powi` of a known spacing at compile time in one call and not in the
+    // other (a last-bit difference of the folding, not of the model)
+    let e = std::hint::black_box(elastic(0.2));
+    let spacing = std::hint::black_box(0.02);
     for (a, b) in [
         (
-            calibrate::<3>(&e, Section::Solid, 0.02, BondModel::Nlbm),
-            calibrate::<3>(&e, Section::Solid, 0.02, BondModel::NlbmDilatation),
+            calibrate::<3>(&e, Section::Solid, spacing, BondModel::Nlbm),
+            calibrate::<3>(&e, Section::Solid, spacing, BondModel::NlbmDilatation),
         ),
         (
             calibrate::<2>(
-                &elastic(0.3),
+                &std::hint::black_box(elastic(0.3)),
                 Section::PlaneStress { thickness: 0.01 },
-                0.02,
+                spacing,
                 BondModel::Nlbm,
             ),
             calibrate::<2>(
-                &elastic(0.3),
+                &std::hint::black_box(elastic(0.3)),
                 Section::PlaneStress { thickness: 0.01 },
-                0.02,
+                spacing,
                 BondModel::NlbmDilatation,
             ),
         ),

@@ -227,6 +227,7 @@ impl Scene {
             l.section,
             a,
             l.bonds,
+            None,
             TangentialForm::Paper,
             Policy::Reject,
         )

@@ -12,7 +12,9 @@
 //! | plane stress | paper | -1 < nu < 0.5 | unstable below nu = -0.8777 | none found up to 0.499 |
 //! | plane stress | variational | -1 < nu < 0.5 | stable on the whole range | none found up to 0.499 |
 //! | plane stress | pairwise | -1 < nu < 0.5 | stable | nu > 1/3; its long-wave moduli are off by `\|1 - 3 nu\| / 2` everywhere |
-//! | every section | any, with [`BondModel::NlbmDilatation`] above the Cauchy value (1/4; plane stress 1/3) | as the NLBM | stable | none found up to 0.499 ([`check_bonds_poisson_ratio`]) |
+//! | 3D | paper / variational, line-end surface correction | -0.5 < nu < 0.5 | as uncorrected | nu >= 0.40 / 0.43 (thin plates) |
+//! | plane strain | paper / variational, line-end surface correction | -1 < nu < 0.5 | as uncorrected | nu >= 0.49 / 0.48 |
+//! | every section | any, with [`BondModel::NlbmDilatation`] above the Cauchy value (1/4; plane stress 1/3), with or without line-end factors | as the NLBM | stable | none found up to 0.499 ([`check_bonds_poisson_ratio`]) |
 //!
 //! Outside the calibration's range [`check_poisson_ratio`] returns the
 //! calibration's error; outside the infinite-lattice stable region an
@@ -28,6 +30,7 @@
 use super::{StabilityError, TangentialForm};
 use crate::material::{calibrate, BondModel, BondStiffness, Elastic, Section};
 use crate::space::{Dim, Space};
+use crate::surface::Method;
 
 /// Paper form, plane stress: unstable below this nu (Bloch, short waves).
 pub const PAPER_PLANE_STRESS_LOWER: f64 = -0.8777;
@@ -41,6 +44,15 @@ pub const FINITE_3D_UPPER: f64 = 0.39;
 /// Plane strain, paper and variational forms: finite free lattices were
 /// found unstable from this nu.
 pub const FINITE_PLANE_STRAIN_UPPER: f64 = 0.455;
+/// 3D with the line-end surface correction ([`crate::surface`]): the
+/// lowest nu at which a small free lattice (cube, thin plate, bar, hole,
+/// crack) had a negative eigenvalue, `[paper, variational]` (thin plates
+/// both; `cargo run --release -p nlbm-core --example surface_stability`).
+pub const FINITE_3D_UPPER_LINE_END: [f64; 2] = [0.40, 0.43];
+/// Plane strain with the line-end surface correction, as
+/// [`FINITE_3D_UPPER_LINE_END`] (plates, holes, cracks; the variational
+/// form's first is the crack).
+pub const FINITE_PLANE_STRAIN_UPPER_LINE_END: [f64; 2] = [0.49, 0.48];
 
 /// What to do with a nu outside the infinite-lattice stable region.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -136,6 +148,24 @@ pub fn check_poisson_ratio<const D: usize>(
 where
     Dim<D>: Space<D>,
 {
+    assess::<D>(section, form, None, nu, policy)
+}
+
+/// [`check_poisson_ratio`] for the NLBM with the surface correction
+/// `surface`: the finite-lattice warnings are those measured with its
+/// factors (line-end), or, for a method whose lattices were not analysed,
+/// the uncorrected ones with a warning that says so. The infinite lattice
+/// has no surface: its bounds are the same.
+fn assess<const D: usize>(
+    section: Section,
+    form: TangentialForm,
+    surface: Option<Method>,
+    nu: f64,
+    policy: Policy,
+) -> Result<Assessment, StabilityError>
+where
+    Dim<D>: Space<D>,
+{
     check_calibration::<D>(section, BondModel::Nlbm, nu)?;
     let mut out = Assessment::default();
     let (lo, hi, why) = bloch_bounds(section, form);
@@ -160,7 +190,39 @@ where
         }
     }
     use TangentialForm::*;
+    let line_end = surface == Some(Method::LineEnd);
+    if let Some(m) = surface.filter(|_| !line_end) {
+        out.warnings.push(format!(
+            "the stability of finite lattices with the {} surface correction was not \
+             analysed: the warnings are those of the uncorrected lattice",
+            m.name()
+        ));
+    }
+    let corrected_bound = |bounds: [f64; 2]| if form == Paper { bounds[0] } else { bounds[1] };
     match (section, form) {
+        (Section::Solid, Paper | Variational)
+            if line_end && nu >= corrected_bound(FINITE_3D_UPPER_LINE_END) =>
+        {
+            out.warnings.push(format!(
+                "nu = {nu} >= {}: free surfaces destabilise finite 3D lattices of the {form} \
+                 form with the line-end surface correction (measured from nu = {} on thin \
+                 plates); expect divergence on small or thin bodies, or use bonds = \
+                 \"nlbm-dilatation\", stable up to 0.499",
+                corrected_bound(FINITE_3D_UPPER_LINE_END),
+                corrected_bound(FINITE_3D_UPPER_LINE_END),
+            ))
+        }
+        (Section::PlaneStrain { .. }, Paper | Variational)
+            if line_end && nu >= corrected_bound(FINITE_PLANE_STRAIN_UPPER_LINE_END) =>
+        {
+            out.warnings.push(format!(
+                "nu = {nu} >= {}: free surfaces destabilise finite plane-strain lattices of the \
+                 {form} form with the line-end surface correction; use bonds = \
+                 \"nlbm-dilatation\", stable up to 0.499",
+                corrected_bound(FINITE_PLANE_STRAIN_UPPER_LINE_END),
+            ))
+        }
+        (Section::Solid | Section::PlaneStrain { .. }, Paper | Variational) if line_end => {}
         (Section::Solid, Paper | Variational) if nu > FINITE_3D_UPPER => {
             out.warnings.push(format!(
             "nu = {nu} > {FINITE_3D_UPPER}: free surfaces destabilise finite 3D lattices of the \
@@ -202,13 +264,17 @@ where
     Ok(out)
 }
 
-/// [`check_poisson_ratio`] for the lattice of `bonds`:
-/// [`BondModel::Nlbm`] as there; [`BondModel::Classical`] ignores `nu`
-/// (nothing to check); [`BondModel::NlbmDilatation`] is the NLBM up to
-/// the lattice's Cauchy value (1/4 in 3D and plane strain, 1/3 in plane
-/// stress) and checked as it there, and above it a lattice whose energy
-/// is a sum of squares with positive coefficients: stable on every body
-/// (measured: `tests/stability.rs`), so nothing to warn about.
+/// [`check_poisson_ratio`] for the lattice of `bonds` with the surface
+/// correction `surface` (`None`: uncorrected): [`BondModel::Nlbm`] as
+/// there, with the finite-lattice bounds measured with the correction
+/// (line-end: [`FINITE_3D_UPPER_LINE_END`],
+/// [`FINITE_PLANE_STRAIN_UPPER_LINE_END`]); [`BondModel::Classical`]
+/// ignores `nu` (nothing to check); [`BondModel::NlbmDilatation`] is the
+/// NLBM up to the lattice's Cauchy value (1/4 in 3D and plane strain, 1/3
+/// in plane stress) and checked as it there, and above it a lattice whose
+/// energy is a sum of squares with positive coefficients: stable on every
+/// body, with and without line-end factors (measured: `tests/stability.rs`),
+/// so nothing to warn about.
 ///
 /// # Errors
 /// As [`check_poisson_ratio`] (the calibration's range for every model but
@@ -216,6 +282,7 @@ where
 pub fn check_bonds_poisson_ratio<const D: usize>(
     section: Section,
     bonds: BondModel,
+    surface: Option<Method>,
     form: TangentialForm,
     nu: f64,
     policy: Policy,
@@ -226,19 +293,20 @@ where
     let cauchy = crate::material::cauchy_poisson_ratio(section);
     match bonds {
         BondModel::Classical => Ok(Assessment::default()),
-        BondModel::Nlbm => check_poisson_ratio::<D>(section, form, nu, policy),
+        BondModel::Nlbm => assess::<D>(section, form, surface, nu, policy),
         BondModel::NlbmDilatation if nu > cauchy => {
             check_calibration::<D>(section, bonds, nu)?;
             Ok(Assessment::default())
         }
-        BondModel::NlbmDilatation => check_poisson_ratio::<D>(section, form, nu, policy),
+        BondModel::NlbmDilatation => assess::<D>(section, form, surface, nu, policy),
     }
 }
 
 /// [`calibrate`] with the stability check first: the bond stiffnesses of
-/// `elastic` and the warnings of [`check_poisson_ratio`] for the
-/// tangential `form` that will be used. [`BondModel::Classical`] ignores
-/// `nu` and is not checked against it.
+/// `elastic` and the warnings of [`check_bonds_poisson_ratio`] for the
+/// bonds `model`, the surface correction `surface` (`None`: uncorrected)
+/// and the tangential `form` that will be used. [`BondModel::Classical`]
+/// ignores `nu` and is not checked against it.
 ///
 /// # Errors
 /// As [`check_poisson_ratio`] and [`calibrate`].
@@ -247,6 +315,7 @@ pub fn calibrate_checked<const D: usize>(
     section: Section,
     spacing: f64,
     model: BondModel,
+    surface: Option<Method>,
     form: TangentialForm,
     policy: Policy,
 ) -> Result<(BondStiffness, Assessment), StabilityError>
@@ -254,7 +323,14 @@ where
     Dim<D>: Space<D>,
 {
     let k = calibrate::<D>(elastic, section, spacing, model)?;
-    let a = check_bonds_poisson_ratio::<D>(section, model, form, elastic.poisson_ratio, policy)?;
+    let a = check_bonds_poisson_ratio::<D>(
+        section,
+        model,
+        surface,
+        form,
+        elastic.poisson_ratio,
+        policy,
+    )?;
     Ok((k, a))
 }
 
@@ -303,10 +379,61 @@ mod tests {
     }
 
     #[test]
+    fn the_finite_lattice_warnings_follow_the_surface_correction() {
+        use TangentialForm::*;
+        const PE: Section = Section::PlaneStrain { thickness: 1e-3 };
+        let le = Some(Method::LineEnd);
+        let solid = |surface, form, nu| {
+            check_bonds_poisson_ratio::<3>(
+                Section::Solid,
+                BondModel::Nlbm,
+                surface,
+                form,
+                nu,
+                Policy::Reject,
+            )
+            .unwrap()
+        };
+        let strain = |surface, form, nu| {
+            check_bonds_poisson_ratio::<2>(PE, BondModel::Nlbm, surface, form, nu, Policy::Reject)
+                .unwrap()
+        };
+        // the measured thresholds (surface_stability): uncorrected 0.39 in
+        // 3D for both forms; line-end 0.40 (paper), 0.43 (variational)
+        assert!(!solid(None, Variational, 0.42).is_clean());
+        assert!(solid(le, Variational, 0.42).is_clean());
+        assert!(!solid(le, Variational, 0.43).is_clean());
+        assert!(solid(le, Paper, 0.395).is_clean());
+        let w = solid(le, Paper, 0.40);
+        assert!(w.warnings[0].contains("line-end"), "{w:?}");
+        // plane strain: uncorrected 0.455; line-end 0.49 (paper), 0.48
+        assert!(!strain(None, Paper, 0.47).is_clean());
+        assert!(strain(le, Paper, 0.485).is_clean());
+        assert!(!strain(le, Paper, 0.49).is_clean());
+        assert!(!strain(le, Variational, 0.48).is_clean());
+        // a correction whose lattices were not analysed: the uncorrected
+        // warnings, and one that says so
+        let w = solid(Some(Method::Volume), Paper, 0.42);
+        assert_eq!(w.warnings.len(), 2, "{w:?}");
+        assert!(w.warnings[0].contains("volume"), "{w:?}");
+        // the variant above the Cauchy value has nothing to warn about with
+        // or without the correction
+        let d = check_bonds_poisson_ratio::<3>(
+            Section::Solid,
+            BondModel::NlbmDilatation,
+            le,
+            Paper,
+            0.49,
+            Policy::Reject,
+        );
+        assert!(d.unwrap().is_clean());
+    }
+
+    #[test]
     fn the_dilatation_variant_is_checked_as_the_nlbm_below_the_cauchy_value_only() {
         use TangentialForm::*;
         let check3 = |bonds, nu| {
-            check_bonds_poisson_ratio::<3>(Section::Solid, bonds, Paper, nu, Policy::Reject)
+            check_bonds_poisson_ratio::<3>(Section::Solid, bonds, None, Paper, nu, Policy::Reject)
         };
         // above 1/4: stable on every body (tests/stability.rs), no warning
         // where the NLBM warns
@@ -321,6 +448,7 @@ mod tests {
         let e = check_bonds_poisson_ratio::<2>(
             PS,
             BondModel::NlbmDilatation,
+            None,
             Paper,
             -0.9,
             Policy::Reject,
@@ -330,6 +458,7 @@ mod tests {
         assert!(check_bonds_poisson_ratio::<3>(
             Section::Solid,
             BondModel::NlbmDilatation,
+            None,
             Pairwise,
             0.4,
             Policy::Reject

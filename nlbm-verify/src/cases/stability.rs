@@ -236,6 +236,7 @@ where
         section,
         spec.spacing,
         BondModel::Nlbm,
+        None,
         TangentialForm::Paper,
         Policy::Warn,
     )
@@ -448,6 +449,7 @@ where
         section,
         a,
         BondModel::Nlbm,
+        None,
         TangentialForm::Paper,
         Policy::Warn,
     )

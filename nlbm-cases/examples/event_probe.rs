@@ -35,7 +35,7 @@ fn main() {
                 &p.model,
                 &mut p.bc,
                 &mut p.state,
-                &p.failure,
+                p.failure.as_ref().expect("the SEN plate fractures"),
                 f,
                 1.0,
             )
@@ -58,12 +58,19 @@ fn main() {
         }
     }
     let t = Instant::now();
-    let r = run(&p.model, &mut p.bc, &mut p.state, &p.failure, &params).expect("run");
+    let r = run(
+        &p.model,
+        &mut p.bc,
+        &mut p.state,
+        p.failure.as_ref().expect("the SEN plate fractures"),
+        &params,
+    )
+    .expect("run");
     let secs = t.elapsed().as_secs_f64();
     let damage: Vec<f64> = (0..p.model.len())
         .map(|i| p.state.damage(&p.model, i))
         .collect();
-    let path = CrackPath::measure(&p.model.lattice, &damage, p.notch_length);
+    let path = CrackPath::measure(&p.model.lattice, &damage, scene.notch_length());
     println!(
         "cells {cells} scheme {scheme:?} tol {tol:e} group {group} rate {:e} preload offset {offset:e}: stop {} | rows {} increments {} steps {} | {secs:.2} s | peak {:.6e} N | dissipated {:.6e} J | broken {} | path dev {:.2} lig {:.2} grip {}",
         scene.rate,

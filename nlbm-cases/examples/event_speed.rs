@@ -124,7 +124,7 @@ fn main() {
                 &p.model,
                 &mut p.bc,
                 &mut p.state,
-                &p.failure,
+                p.failure.as_ref().unwrap(),
                 &events(sen::DROP_FRACTION),
             )
             .unwrap();
@@ -152,7 +152,7 @@ fn main() {
                 &p.model,
                 &mut p.bc,
                 &mut p.state,
-                &p.failure,
+                p.failure.as_ref().unwrap(),
                 &events(nlbm_cases::aa_plate::DROP_FRACTION),
             )
             .unwrap();
@@ -178,7 +178,7 @@ fn main() {
                 &b.model,
                 &mut b.bc,
                 &mut b.state,
-                &b.failure,
+                b.failure.as_ref().unwrap(),
                 &events(js::DROP_FRACTION),
             )
             .unwrap();
@@ -207,7 +207,14 @@ fn main() {
                 drop_fraction: sen::DROP_FRACTION,
                 ..LoadingParams::default()
             };
-            let r = loading::run(&p.model, &mut p.bc, &mut p.state, &p.failure, &qs).unwrap();
+            let r = loading::run(
+                &p.model,
+                &mut p.bc,
+                &mut p.state,
+                p.failure.as_ref().unwrap(),
+                &qs,
+            )
+            .unwrap();
             let (wq, cq) = (t0.elapsed().as_secs_f64(), cpu_seconds() - c0);
             let (t1, c1) = (Instant::now(), cpu_seconds());
             let mut e = scene.build().unwrap();
@@ -215,7 +222,7 @@ fn main() {
                 &e.model,
                 &mut e.bc,
                 &mut e.state,
-                &e.failure,
+                e.failure.as_ref().unwrap(),
                 &events(sen::DROP_FRACTION),
             )
             .unwrap();

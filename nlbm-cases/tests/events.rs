@@ -7,8 +7,8 @@
 
 use nlbm_cases::jenq_shah::{self as js, BeamScene};
 use nlbm_cases::preload::elastic_start;
-use nlbm_cases::sen::{self, CrackPath, SenPlate, SenScene};
-use nlbm_cases::Fidelity;
+use nlbm_cases::sen::{self, CrackPath, SenScene};
+use nlbm_cases::{Fidelity, Specimen};
 use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::LoadingReport;
 use std::time::Instant;
@@ -22,18 +22,29 @@ fn events() -> LoadingParams {
     }
 }
 
-fn path_of(p: &SenPlate) -> CrackPath {
+fn path_of(p: &Specimen<2>, notch: f64) -> CrackPath {
     let damage: Vec<f64> = (0..p.model.len())
         .map(|i| p.state.damage(&p.model, i))
         .collect();
-    CrackPath::measure(&p.model.lattice, &damage, p.notch_length)
+    CrackPath::measure(&p.model.lattice, &damage, notch)
 }
 
 fn run_events(scene: SenScene, params: &LoadingParams) -> (LoadingReport<2>, CrackPath, f64) {
     let mut p = scene.build().unwrap();
     let t = Instant::now();
-    let r = loading::run(&p.model, &mut p.bc, &mut p.state, &p.failure, params).unwrap();
-    (r, path_of(&p), t.elapsed().as_secs_f64())
+    let r = loading::run(
+        &p.model,
+        &mut p.bc,
+        &mut p.state,
+        p.failure.as_ref().unwrap(),
+        params,
+    )
+    .unwrap();
+    (
+        r,
+        path_of(&p, scene.notch_length()),
+        t.elapsed().as_secs_f64(),
+    )
 }
 
 /// Reaction [N] of an event history at applied displacement `delta` [m]:
@@ -73,16 +84,31 @@ fn the_event_scheme_matches_the_quasi_static_relaxation_on_the_quick_sen_plate()
 
     let t = Instant::now();
     let mut qs = scene.build().unwrap();
-    let pre = elastic_start(&qs.model, &mut qs.bc, &mut qs.state, &qs.failure, 0.95, 1.0).unwrap();
+    let pre = elastic_start(
+        &qs.model,
+        &mut qs.bc,
+        &mut qs.state,
+        qs.failure.as_ref().unwrap(),
+        0.95,
+        1.0,
+    )
+    .unwrap();
     let qparams = LoadingParams {
         scheme: Scheme::QuasiStatic,
         increments: 100_000,
         drop_fraction: sen::DROP_FRACTION,
         ..LoadingParams::default()
     };
-    let rq = loading::run(&qs.model, &mut qs.bc, &mut qs.state, &qs.failure, &qparams).unwrap();
+    let rq = loading::run(
+        &qs.model,
+        &mut qs.bc,
+        &mut qs.state,
+        qs.failure.as_ref().unwrap(),
+        &qparams,
+    )
+    .unwrap();
     let tq = t.elapsed().as_secs_f64();
-    let pq = path_of(&qs);
+    let pq = path_of(&qs, scene.notch_length());
     println!(
         "events: {} events, {} iterations, {te:.2} s, {}, peak {:.5e} N, dissipated {:.5e} J, \
          {} broken, path deviation {:.2}",
@@ -233,8 +259,15 @@ fn the_paper_scheme_approaches_the_event_solution_as_the_rate_falls_sen() {
             drop_fraction: sen::DROP_FRACTION,
             ..LoadingParams::default()
         };
-        let r = loading::run(&p.model, &mut p.bc, &mut p.state, &p.failure, &params).unwrap();
-        let path = path_of(&p);
+        let r = loading::run(
+            &p.model,
+            &mut p.bc,
+            &mut p.state,
+            p.failure.as_ref().unwrap(),
+            &params,
+        )
+        .unwrap();
+        let path = path_of(&p, s.notch_length());
         let ratio = r.peak_reaction / re.peak_reaction;
         println!(
             "rate 1/{div}: peak {:.4e} N = {ratio:.3} x the event solver's, path deviation {:.2} \
@@ -263,7 +296,14 @@ fn the_paper_scheme_approaches_the_event_solution_as_the_rate_falls_beam() {
     let mut b = scene.build().unwrap();
     let mut p = events();
     p.drop_fraction = js::DROP_FRACTION;
-    let re = loading::run(&b.model, &mut b.bc, &mut b.state, &b.failure, &p).unwrap();
+    let re = loading::run(
+        &b.model,
+        &mut b.bc,
+        &mut b.state,
+        b.failure.as_ref().unwrap(),
+        &p,
+    )
+    .unwrap();
     let mut gaps = Vec::new();
     for div in [1.0, 4.0] {
         let s = BeamScene {
@@ -279,7 +319,14 @@ fn the_paper_scheme_approaches_the_event_solution_as_the_rate_falls_beam() {
             ..LoadingParams::default()
         };
         let t = Instant::now();
-        let r = loading::run(&b.model, &mut b.bc, &mut b.state, &b.failure, &params).unwrap();
+        let r = loading::run(
+            &b.model,
+            &mut b.bc,
+            &mut b.state,
+            b.failure.as_ref().unwrap(),
+            &params,
+        )
+        .unwrap();
         let ratio = r.peak_reaction / re.peak_reaction;
         println!(
             "beam rate 1/{div}: peak {:.4e} N = {ratio:.3} x the event solver's {:.4e} N, {} \

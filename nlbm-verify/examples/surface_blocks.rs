@@ -135,7 +135,7 @@ fn main() {
                         hole: None,
                         bonds,
                     };
-                    let (model, bc) = scene.build().unwrap();
+                    let nlbm_cases::Specimen { model, bc, .. } = scene.build().unwrap();
                     let model = corrected(model, m);
                     let (s, how) = solve(&model, &bc, form, 1e-8);
                     let g =
@@ -173,7 +173,7 @@ fn main() {
                         hole: Some(Hole::Square),
                         bonds,
                     };
-                    let (model, bc) = scene.build().unwrap();
+                    let nlbm_cases::Specimen { model, bc, .. } = scene.build().unwrap();
                     let model = corrected(model, m);
                     let (s, how) = solve(&model, &bc, form, tol);
                     let samples: Vec<Option<[f64; 3]>> = fem_x

@@ -45,21 +45,15 @@ fn beam(fidelity: Fidelity) {
         } else {
             b.model.clone()
         };
-        let params = LoadingParams {
-            scheme: Scheme::StepPerIncrement,
-            increments: nlbm_cases::scene::builtin::JENQ_SHAH_MAX_INCREMENTS,
-            adr: AdrParams::default(),
-            drop_fraction: js::DROP_FRACTION,
-            record_every: nlbm_cases::scene::builtin::JENQ_SHAH_RECORD_EVERY,
-            snapshots: Vec::new(),
-            events: Default::default(),
-        };
+        // the case's own schedule (the scene's [loading])
+        let params = b.loading.clone().unwrap();
         let t = Instant::now();
-        let r = loading::run(&model, &mut b.bc, &mut b.state, &b.failure, &params).unwrap();
+        let failure = b.failure.unwrap();
+        let r = loading::run(&model, &mut b.bc, &mut b.state, &failure, &params).unwrap();
         let damage: Vec<f64> = (0..model.len())
             .map(|i| b.state.damage(&model, i))
             .collect();
-        let path = js::BeamPath::measure(&model.lattice, &damage, b.notch_x, b.load_x);
+        let path = js::BeamPath::measure(&model.lattice, &damage, scene.notch_x(), scene.load_x());
         let [nx, ny, nz] = scene.cells();
         println!(
             "beam {nx}x{ny}x{nz} {}: ligament cracked {:.3}, failure angle {:.1} deg, load zone damaged {}, \
@@ -116,29 +110,18 @@ fn main() {
         } else {
             plate.model.clone()
         };
-        let params = LoadingParams {
-            scheme: if qs {
-                Scheme::QuasiStatic
-            } else {
-                Scheme::StepPerIncrement
-            },
-            increments: nlbm_cases::scene::builtin::SEN_MAX_INCREMENTS,
-            adr: AdrParams {
-                tolerance: nlbm_cases::scene::builtin::SEN_TOLERANCE,
-                max_steps: 200_000,
-                ..AdrParams::default()
-            },
-            drop_fraction: sen::DROP_FRACTION,
-            record_every: 1,
-            snapshots: Vec::new(),
-            events: Default::default(),
-        };
+        // the case's own schedule (the scene's [loading]), quasi-static
+        // with `qs`
+        let mut params = plate.loading.clone().unwrap();
+        if qs {
+            params.scheme = Scheme::QuasiStatic;
+        }
         let t = Instant::now();
         let r = loading::run(
             &model,
             &mut plate.bc,
             &mut plate.state,
-            &plate.failure,
+            &plate.failure.unwrap(),
             &params,
         )
         .unwrap();
@@ -146,7 +129,7 @@ fn main() {
         let damage: Vec<f64> = (0..model.len())
             .map(|i| plate.state.damage(&model, i))
             .collect();
-        let path = sen::CrackPath::measure(&model.lattice, &damage, plate.notch_length);
+        let path = sen::CrackPath::measure(&model.lattice, &damage, scene.notch_length());
         let peak_force = 0.5 * r.peak_reaction;
         let nominal = peak_force / (sen::WIDTH * sen::THICKNESS);
         let area = path.length() * sen::THICKNESS;

@@ -3,13 +3,14 @@
 
 use crate::cases;
 use crate::compare::Check;
+use crate::error::Error;
 use crate::io::{write_atomic, Table};
 use crate::plot::Figure;
 use crate::results::{commit, machine, CaseResult, Results, RunRecord, SCHEMA_VERSION};
 use crate::vtk::{write_series, write_vtu, Frame};
 use indicatif::{ProgressBar, ProgressStyle};
-use nlbm_cases::solver::{Solved, Solver};
-use nlbm_cases::{Choice, Fidelity};
+use nlbm_cases::solver::{Hooks, Solved, Solver, SolverError};
+use nlbm_cases::{Choice, Fidelity, Specimen};
 use nlbm_core::material::{Elastic, Section};
 use nlbm_core::prelude::*;
 use std::io::IsTerminal;
@@ -102,122 +103,52 @@ impl<'a> Context<'a> {
         }
     }
 
-    /// Relaxes `state` with ADR, recording the run under `label`.
+    /// Runs `solver` on `specimen` ([`Solver::run`]), timed and recorded
+    /// under `label` with its steps, last residual and status: the one way
+    /// a case runs a specimen.
     ///
     /// # Errors
-    /// The solver's error (also recorded in the run list).
-    pub fn relax<const D: usize>(
+    /// [`SolverError`]: the run gave no result (also recorded in the run
+    /// list). A loading run that ends with [`Stop::SolverFailed`] is a
+    /// result, not an error.
+    pub fn run<const D: usize>(
         &mut self,
         label: &str,
-        model: &Model<D>,
-        bc: &Boundary<D>,
-        state: &mut State<D>,
-        params: &AdrParams,
-    ) -> Result<AdrInfo, SolveError>
-    where
-        Dim<D>: Space<D>,
-    {
-        self.progress.say(format!(
-            "{}: {label} ({} particles) ...",
-            self.case,
-            model.len()
-        ));
-        let t = Instant::now();
-        let r = adr::solve(model, bc, state, params);
-        let secs = t.elapsed().as_secs_f64();
-        let (iterations, residual, status) = match &r {
-            Ok(i) => (i.iterations, Some(i.residual), "converged".to_string()),
-            Err(
-                e @ SolveError::NoConvergence {
-                    steps, residual, ..
-                },
-            ) => (*steps, Some(*residual), e.to_string()),
-            Err(e @ SolveError::Diverged { step, .. }) => (*step, None, e.to_string()),
-            Err(e) => (0, None, e.to_string()),
-        };
-        self.record(label, model, secs, iterations, residual, status);
-        r
-    }
-
-    /// Solves an elastic `state` with `solver` (ADR or a static solve),
-    /// recording the run under `label`.
-    ///
-    /// # Errors
-    /// The solver's error (also recorded in the run list).
-    pub fn solve<const D: usize>(
-        &mut self,
-        label: &str,
-        model: &Model<D>,
-        bc: &Boundary<D>,
-        state: &mut State<D>,
+        specimen: &mut Specimen<D>,
         solver: &Solver,
-    ) -> Result<Solved, SolveError>
+    ) -> Result<Solved<D>, SolverError>
     where
         Dim<D>: Space<D>,
     {
-        if let Solver::Relaxation(p) = solver {
-            return self.relax(label, model, bc, state, p).map(|i| Solved {
-                iterations: i.iterations,
-                residual: i.residual,
-            });
-        }
         self.progress.say(format!(
             "{}: {label} ({} particles) ...",
             self.case,
-            model.len()
+            specimen.model.len()
         ));
         let t = Instant::now();
-        let r = solver.solve(model, bc, state);
+        let solved = solver.run(specimen, None, &mut Hooks::default());
         let secs = t.elapsed().as_secs_f64();
-        let (iterations, residual, status) = match &r {
-            Ok(i) => (i.iterations, Some(i.residual), "converged".to_string()),
-            Err(
-                e @ SolveError::NoConvergence {
-                    steps, residual, ..
-                },
-            ) => (*steps, Some(*residual), e.to_string()),
-            Err(e) => (0, None, e.to_string()),
-        };
-        self.record(label, model, secs, iterations, residual, status);
-        r
+        let (iterations, residual, status) = effort(&solved);
+        self.record(label, &specimen.model, secs, iterations, residual, status);
+        solved.into_result()
     }
 
-    /// Loads `state` to failure ([`loading::run`]), recording the run under
-    /// `label` with its ADR steps, last residual and stop.
+    /// Loads `specimen` to failure with `params` ([`Context::run`] of a
+    /// [`Solver::Loading`]) and returns the loading report.
     ///
     /// # Errors
-    /// The driver's input error (also recorded in the run list). A run that
-    /// ends with [`Stop::SolverFailed`] is returned, not an error.
+    /// As [`Context::run`].
     pub fn load<const D: usize>(
         &mut self,
         label: &str,
-        model: &Model<D>,
-        bc: &mut Boundary<D>,
-        state: &mut State<D>,
-        failure: &Failure,
+        specimen: &mut Specimen<D>,
         params: &LoadingParams,
-    ) -> Result<loading::LoadingReport<D>, loading::LoadingError>
+    ) -> Result<loading::LoadingReport<D>, SolverError>
     where
         Dim<D>: Space<D>,
     {
-        self.progress.say(format!(
-            "{}: {label} ({} particles) ...",
-            self.case,
-            model.len()
-        ));
-        let t = Instant::now();
-        let r = loading::run(model, bc, state, failure, params);
-        let secs = t.elapsed().as_secs_f64();
-        let (iterations, residual, status) = match &r {
-            Ok(rep) => (
-                rep.steps,
-                rep.history.last().map(|h| h.residual),
-                rep.stop.to_string(),
-            ),
-            Err(e) => (0, None, format!("error: {e}")),
-        };
-        self.record(label, model, secs, iterations, residual, status);
-        r
+        self.run(label, specimen, &Solver::Loading(params.clone()))?
+            .into_report()
     }
 
     /// Reports a finished run and adds it to the run list.
@@ -272,7 +203,7 @@ impl<'a> Context<'a> {
     ///
     /// # Errors
     /// I/O errors.
-    pub fn table(&mut self, t: &Table) -> Result<(), String> {
+    pub fn table(&mut self, t: &Table) -> Result<(), Error> {
         let rel = format!("{}/{}.csv", self.case, t.name);
         // a row of the wrong length would shift every later column under
         // the wrong header: refuse the table rather than write it
@@ -282,12 +213,13 @@ impl<'a> Context<'a> {
             .enumerate()
             .find(|(_, r)| r.len() != t.columns.len())
         {
-            return Err(format!(
-                "{rel}: row {k} holds {} values for {} columns ({}); not written",
-                r.len(),
-                t.columns.len(),
-                t.columns.join(",")
-            ));
+            return Err(Error::RowLength {
+                table: rel,
+                row: k,
+                values: r.len(),
+                columns: t.columns.len(),
+                names: t.columns.join(","),
+            });
         }
         write_atomic(&self.out.join(&rel), t.to_csv().as_bytes())?;
         self.result.tables.push(rel);
@@ -310,7 +242,7 @@ impl<'a> Context<'a> {
         state: &State<D>,
         elastic: &Elastic,
         section: Section,
-    ) -> Result<(), String>
+    ) -> Result<(), Error>
     where
         Dim<D>: Space<D>,
     {
@@ -331,7 +263,7 @@ impl<'a> Context<'a> {
         stem: &str,
         model: &Model<D>,
         report: &loading::LoadingReport<D>,
-    ) -> Result<(), String>
+    ) -> Result<(), Error>
     where
         Dim<D>: Space<D>,
     {
@@ -343,18 +275,19 @@ impl<'a> Context<'a> {
                     .history
                     .iter()
                     .find(|h| h.increment == s.increment)
-                    .ok_or_else(|| {
-                        format!(
-                            "series {stem}: no history row for the snapshot at increment {}",
+                    .ok_or_else(|| Error::Series {
+                        stem: stem.to_string(),
+                        problem: format!(
+                            "no history row for the snapshot at increment {}",
                             s.increment
-                        )
+                        ),
                     })?;
                 Ok(Frame {
                     applied: h.displacement,
                     snapshot: s,
                 })
             })
-            .collect::<Result<Vec<_>, String>>()?;
+            .collect::<Result<Vec<_>, Error>>()?;
         let dir = self.out.join(&self.case);
         write_series(&dir, stem, model, &frames)?;
         self.result.vtk.push(format!("{}/{stem}.pvd", self.case));
@@ -364,6 +297,30 @@ impl<'a> Context<'a> {
     /// The case's name.
     pub fn case(&self) -> &str {
         &self.case
+    }
+}
+
+/// What a run record says of a run: its steps, its last residual (when
+/// finite) and its status (`converged`, the loading run's stop, or why it
+/// gave no result).
+fn effort<const D: usize>(s: &Solved<D>) -> (usize, Option<f64>, String) {
+    let finite = |r: f64| r.is_finite().then_some(r);
+    match (&s.error, &s.loading) {
+        (Some(SolverError::Loading(e)), _) => (0, None, format!("error: {e}")),
+        (
+            Some(
+                e @ SolverError::Solve(SolveError::NoConvergence {
+                    steps, residual, ..
+                }),
+            ),
+            _,
+        ) => (*steps, Some(*residual), e.to_string()),
+        (Some(e @ SolverError::Solve(SolveError::Diverged { step, .. })), _) => {
+            (*step, None, e.to_string())
+        }
+        (Some(e), _) => (0, None, e.to_string()),
+        (None, Some(r)) => (r.steps, finite(s.residual), r.stop.to_string()),
+        (None, None) => (s.iterations, finite(s.residual), "converged".to_string()),
     }
 }
 
@@ -386,15 +343,15 @@ pub struct VerifyOptions {
 /// # Errors
 /// An unknown case name, or an I/O error writing the results. A case whose
 /// run fails is not an error here: its checks fail and say why.
-pub fn verify(opts: &VerifyOptions, progress: &Progress) -> Result<Results, String> {
+pub fn verify(opts: &VerifyOptions, progress: &Progress) -> Result<Results, Error> {
     let all = cases::all();
     for c in &opts.cases {
         if !all.iter().any(|k| k.name() == c) {
             let names: Vec<&str> = all.iter().map(|k| k.name()).collect();
-            return Err(format!(
-                "unknown case `{c}`: expected one of {}",
-                names.join(", ")
-            ));
+            return Err(Error::UnknownCase {
+                name: c.clone(),
+                known: names.join(", "),
+            });
         }
     }
     let t0 = Instant::now();
@@ -418,49 +375,77 @@ pub fn verify(opts: &VerifyOptions, progress: &Progress) -> Result<Results, Stri
                 "-",
                 "-",
                 "an I/O or reference error stops the case",
-                e,
+                e.to_string(),
             ));
         }
         ctx.result.wall_seconds = t.elapsed().as_secs_f64();
         results.push(ctx.result);
     }
     if opts.update {
-        let path = opts.out.join("results.json");
-        if let Ok(text) = std::fs::read_to_string(&path) {
-            let old: Results =
-                serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-            if old.fidelity != opts.fidelity.name() {
-                return Err(format!(
-                    "--update: {} holds a {} run, not {}",
-                    path.display(),
-                    old.fidelity,
-                    opts.fidelity.name()
-                ));
+        results = kept_with(&opts.out, opts.fidelity, results, &all)?;
+    }
+    let wall = if opts.update {
+        results.iter().map(|c| c.wall_seconds).sum()
+    } else {
+        t0.elapsed().as_secs_f64()
+    };
+    let r = stamped(results, opts.fidelity, wall);
+    let path = opts.out.join("results.json");
+    let json = serde_json::to_string_pretty(&r).map_err(|source| Error::Json {
+        path: path.display().to_string(),
+        source,
+    })?;
+    write_atomic(&path, json.as_bytes())?;
+    Ok(r)
+}
+
+/// `--update`: the cases run now, with the other cases of `out`'s
+/// `results.json` (same fidelity) kept, in the registry's order.
+fn kept_with(
+    out: &Path,
+    fidelity: Fidelity,
+    results: Vec<CaseResult>,
+    all: &[Box<dyn cases::VerifyCase>],
+) -> Result<Vec<CaseResult>, Error> {
+    let path = out.join("results.json");
+    let Ok(text) = std::fs::read_to_string(&path) else {
+        return Ok(results);
+    };
+    let old: Results = serde_json::from_str(&text).map_err(|source| Error::Json {
+        path: path.display().to_string(),
+        source,
+    })?;
+    if old.fidelity != fidelity.name() {
+        return Err(Error::UpdateFidelity {
+            path: path.display().to_string(),
+            found: old.fidelity,
+            wanted: fidelity.name().to_string(),
+        });
+    }
+    let mut merged = Vec::new();
+    for case in all {
+        if let Some(c) = results.iter().find(|c| c.name == case.name()) {
+            merged.push(c.clone());
+        } else if let Some(c) = old.cases.iter().find(|c| c.name == case.name()) {
+            let mut c = c.clone();
+            // a case kept from a file written before machines were
+            // recorded per case ran on that file's machine
+            if c.machine.is_empty() {
+                c.machine.clone_from(&old.machine);
             }
-            // keep report order: the registry's
-            let mut merged = Vec::new();
-            for case in &all {
-                if let Some(c) = results.iter().find(|c| c.name == case.name()) {
-                    merged.push(c.clone());
-                } else if let Some(c) = old.cases.iter().find(|c| c.name == case.name()) {
-                    let mut c = c.clone();
-                    // a case kept from a file written before machines were
-                    // recorded per case ran on that file's machine
-                    if c.machine.is_empty() {
-                        c.machine.clone_from(&old.machine);
-                    }
-                    merged.push(c);
-                }
-            }
-            results = merged;
+            merged.push(c);
         }
     }
-    let passed = results.iter().all(|c| c.checks.iter().all(|k| k.passed));
-    // a report updated case by case: its time is the sum of its cases', its
-    // commit and machine every commit and machine that ran one of them
+    Ok(merged)
+}
+
+/// The results of `cases`, stamped: a report updated case by case names
+/// every commit and machine that ran one of its cases.
+fn stamped(cases: Vec<CaseResult>, fidelity: Fidelity, wall_seconds: f64) -> Results {
+    let passed = cases.iter().all(|c| c.checks.iter().all(|k| k.passed));
     let mut commits: Vec<String> = Vec::new();
     let mut machines: Vec<String> = Vec::new();
-    for c in &results {
+    for c in &cases {
         if !commits.contains(&c.commit) {
             commits.push(c.commit.clone());
         }
@@ -468,30 +453,22 @@ pub fn verify(opts: &VerifyOptions, progress: &Progress) -> Result<Results, Stri
             machines.push(c.machine.clone());
         }
     }
-    let wall = if opts.update {
-        results.iter().map(|c| c.wall_seconds).sum()
-    } else {
-        t0.elapsed().as_secs_f64()
-    };
-    let r = Results {
+    Results {
         schema_version: SCHEMA_VERSION,
         commit: if commits.is_empty() {
             commit()
         } else {
             commits.join(", ")
         },
-        fidelity: opts.fidelity.name().into(),
+        fidelity: fidelity.name().into(),
         threads: rayon::current_num_threads(),
         machine: if machines.is_empty() {
             machine()
         } else {
             machines.join("; ")
         },
-        cases: results,
+        cases,
         passed,
-        wall_seconds: wall,
-    };
-    let json = serde_json::to_string_pretty(&r).map_err(|e| e.to_string())?;
-    write_atomic(&opts.out.join("results.json"), json.as_bytes())?;
-    Ok(r)
+        wall_seconds,
+    }
 }

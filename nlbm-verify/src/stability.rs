@@ -1,17 +1,72 @@
 //! The stability tool behind `nlbm stability` and the `stability` case:
 //! Bloch-wave analysis of the infinite lattice ([`nlbm_core::stability`])
-//! for a dimension, plane mode, tangential form and Poisson's ratio, with
-//! the input checked by [`nlbm_core::stability::check_poisson_ratio`].
+//! for a dimension, plane mode, bond model, surface correction, tangential
+//! form and Poisson's ratio, with the input checked by
+//! [`nlbm_core::stability::check_bonds_poisson_ratio`] for the lattice asked
+//! for ([`LatticeChoice`]: the finite-lattice warnings depend on the bonds
+//! and on the surface correction, the infinite lattice on the bonds only).
 
+use crate::error::Error;
 use crate::io::{write_atomic, Table};
 use crate::plot::{draw, Figure, Series, Style};
-use nlbm_core::material::Section;
+use nlbm_cases::scene::{name_of, BONDS, SURFACES};
+use nlbm_core::material::{BondModel, Section};
 use nlbm_core::stability::{
-    bloch, check_poisson_ratio, Assessment, BlochParams, Policy, StabilityError, TangentialForm,
-    Verdict,
+    bloch_with_bonds, check_bonds_poisson_ratio, Assessment, BlochParams, Policy, StabilityError,
+    TangentialForm, Verdict,
 };
+use nlbm_core::surface::Method as SurfaceMethod;
 use std::f64::consts::PI;
 use std::path::Path;
+
+/// A command line `nlbm stability` cannot run (exit 2).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum UsageError {
+    /// A plane mode with a 3D lattice.
+    #[error(
+        "--plane {0} is not allowed with --dim 3: a plane mode (stress|strain) applies to --dim \
+         2 only"
+    )]
+    PlaneIn3d(String),
+    /// An unknown plane mode.
+    #[error("--plane {0} is not allowed: expected stress or strain")]
+    Plane(String),
+    /// A 2D lattice without its plane mode.
+    #[error("--dim 2 needs --plane stress or --plane strain")]
+    NoPlane,
+    /// A dimension other than 2 or 3.
+    #[error("--dim {0} is not allowed: expected 2 or 3")]
+    Dim(usize),
+    /// An unknown tangential form.
+    #[error("--form {0} is not allowed: expected paper, variational or pairwise")]
+    Form(String),
+    /// An unknown bond model.
+    #[error("--bonds {0} is not allowed: expected nlbm, classical or nlbm-dilatation")]
+    Bonds(String),
+    /// An unknown surface correction.
+    #[error("--surface {0} is not allowed: expected none or line-end")]
+    Surface(String),
+    /// A sweep that is not `FROM:TO:STEP` with `STEP > 0`, `TO > FROM`.
+    #[error("--sweep {spec} is not allowed: {why}")]
+    Sweep {
+        /// The sweep as given.
+        spec: String,
+        /// What is wrong.
+        why: String,
+    },
+    /// Options that do not go together, or one missing.
+    #[error("{0}")]
+    Options(&'static str),
+    /// A Poisson's ratio outside the calibration's range.
+    #[error("--nu {nu}: {source}")]
+    Nu {
+        /// The value given.
+        nu: f64,
+        /// Why it is refused.
+        #[source]
+        source: StabilityError,
+    },
+}
 
 /// Thickness of the 2D sections analysed [m]: `K` does not depend on it
 /// (module docs of `nlbm_core::stability`).
@@ -22,24 +77,19 @@ const THICKNESS: f64 = 1e-3;
 ///
 /// # Errors
 /// A message naming the flag, the value and what is allowed.
-pub fn section(dim: usize, plane: Option<&str>) -> Result<Section, String> {
+pub fn section(dim: usize, plane: Option<&str>) -> Result<Section, UsageError> {
     match (dim, plane) {
         (3, None) => Ok(Section::Solid),
-        (3, Some(p)) => Err(format!(
-            "--plane {p} is not allowed with --dim 3: a plane mode (stress|strain) applies to \
-             --dim 2 only"
-        )),
+        (3, Some(p)) => Err(UsageError::PlaneIn3d(p.to_string())),
         (2, Some("stress")) => Ok(Section::PlaneStress {
             thickness: THICKNESS,
         }),
         (2, Some("strain")) => Ok(Section::PlaneStrain {
             thickness: THICKNESS,
         }),
-        (2, Some(p)) => Err(format!(
-            "--plane {p} is not allowed: expected stress or strain"
-        )),
-        (2, None) => Err("--dim 2 needs --plane stress or --plane strain".into()),
-        (d, _) => Err(format!("--dim {d} is not allowed: expected 2 or 3")),
+        (2, Some(p)) => Err(UsageError::Plane(p.to_string())),
+        (2, None) => Err(UsageError::NoPlane),
+        (d, _) => Err(UsageError::Dim(d)),
     }
 }
 
@@ -47,13 +97,100 @@ pub fn section(dim: usize, plane: Option<&str>) -> Result<Section, String> {
 ///
 /// # Errors
 /// A message listing the valid names.
-pub fn form(s: &str) -> Result<TangentialForm, String> {
+pub fn form(s: &str) -> Result<TangentialForm, UsageError> {
     TangentialForm::ALL
         .into_iter()
         .find(|f| f.name() == s)
-        .ok_or_else(|| {
-            format!("--form {s} is not allowed: expected paper, variational or pairwise")
-        })
+        .ok_or_else(|| UsageError::Form(s.to_string()))
+}
+
+/// The lattice a stability question is about, as a scene's `[lattice]`
+/// gives it: the bonds and the surface correction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LatticeChoice {
+    /// `[lattice] bonds`.
+    pub bonds: BondModel,
+    /// `[lattice] surface` (`None`: uncorrected).
+    pub surface: Option<SurfaceMethod>,
+}
+
+impl Default for LatticeChoice {
+    /// The paper's lattice: NLBM bonds, no surface correction.
+    fn default() -> Self {
+        Self {
+            bonds: BondModel::Nlbm,
+            surface: None,
+        }
+    }
+}
+
+impl LatticeChoice {
+    /// The lattice of `--bonds` and `--surface` (scene names; absent: the
+    /// default's).
+    ///
+    /// # Errors
+    /// A message naming the flag, the value and the names allowed.
+    pub fn parse(bonds: Option<&str>, surface: Option<&str>) -> Result<Self, UsageError> {
+        let mut c = Self::default();
+        if let Some(b) = bonds {
+            c.bonds = BONDS
+                .iter()
+                .find(|(n, _)| *n == b)
+                .map(|(_, v)| *v)
+                .ok_or_else(|| UsageError::Bonds(b.to_string()))?;
+        }
+        if let Some(f) = surface {
+            c.surface = SURFACES
+                .iter()
+                .find(|(n, _)| *n == f)
+                .map(|(_, v)| *v)
+                .ok_or_else(|| UsageError::Surface(f.to_string()))?;
+        }
+        Ok(c)
+    }
+
+    /// `""` for the default lattice, else `", <bonds> bonds, <surface>
+    /// surface correction"` (the parts that differ), for the report line.
+    pub fn describe(&self) -> String {
+        let mut s = String::new();
+        if self.bonds != BondModel::Nlbm {
+            s.push_str(&format!(", {} bonds", name_of(&BONDS, &self.bonds)));
+        }
+        if self.surface.is_some() {
+            s.push_str(&format!(", {} surface correction", name_of(&SURFACES, &self.surface)));
+        }
+        s
+    }
+
+    /// The classification of `nu` for this lattice ([`Policy::Warn`]).
+    ///
+    /// # Errors
+    /// The calibration's range error.
+    pub fn check(
+        &self,
+        section: Section,
+        form: TangentialForm,
+        nu: f64,
+    ) -> Result<Assessment, StabilityError> {
+        match section {
+            Section::Solid => check_bonds_poisson_ratio::<3>(
+                section,
+                self.bonds,
+                self.surface,
+                form,
+                nu,
+                Policy::Warn,
+            ),
+            _ => check_bonds_poisson_ratio::<2>(
+                section,
+                self.bonds,
+                self.surface,
+                form,
+                nu,
+                Policy::Warn,
+            ),
+        }
+    }
 }
 
 /// Parses `FROM:TO:STEP` into the values `FROM, FROM + STEP, ...` up to
@@ -61,9 +198,12 @@ pub fn form(s: &str) -> Result<TangentialForm, String> {
 ///
 /// # Errors
 /// A message naming `--sweep` and what is wrong.
-pub fn sweep_values(spec: &str) -> Result<Vec<f64>, String> {
+pub fn sweep_values(spec: &str) -> Result<Vec<f64>, UsageError> {
     let parts: Vec<&str> = spec.split(':').collect();
-    let bad = |why: &str| format!("--sweep {spec} is not allowed: {why}");
+    let bad = |why: &str| UsageError::Sweep {
+        spec: spec.to_string(),
+        why: why.to_string(),
+    };
     if parts.len() != 3 {
         return Err(bad("expected FROM:TO:STEP, e.g. -0.4:0.45:0.05"));
     }
@@ -99,7 +239,7 @@ pub struct Point {
     pub q_over_pi: Vec<f64>,
     /// Stable, marginal or unstable.
     pub verdict: Verdict,
-    /// What [`check_poisson_ratio`] says (with [`Policy::Warn`]).
+    /// What [`check_bonds_poisson_ratio`] says (with [`Policy::Warn`]).
     pub assessment: Assessment,
 }
 
@@ -112,20 +252,21 @@ pub struct Point {
 /// The calibration's range error, or a failed eigen-analysis.
 pub fn analyse(
     section: Section,
+    lattice: &LatticeChoice,
     form: TangentialForm,
     nu: f64,
     params: &BlochParams,
 ) -> Result<Point, StabilityError> {
-    let (assessment, r) = match section {
+    let assessment = lattice.check(section, form, nu)?;
+    let b = lattice.bonds;
+    let r = match section {
         Section::Solid => {
-            let a = check_poisson_ratio::<3>(section, form, nu, Policy::Warn)?;
-            let r = bloch::<3>(section, nu, form, params)?;
-            (a, (r.min_ratio, r.q_min.to_vec(), r.verdict))
+            let r = bloch_with_bonds::<3>(section, nu, b, form, params)?;
+            (r.min_ratio, r.q_min.to_vec(), r.verdict)
         }
         _ => {
-            let a = check_poisson_ratio::<2>(section, form, nu, Policy::Warn)?;
-            let r = bloch::<2>(section, nu, form, params)?;
-            (a, (r.min_ratio, r.q_min.to_vec(), r.verdict))
+            let r = bloch_with_bonds::<2>(section, nu, b, form, params)?;
+            (r.min_ratio, r.q_min.to_vec(), r.verdict)
         }
     };
     Ok(Point {
@@ -147,14 +288,16 @@ pub fn stem(section: Section) -> &'static str {
     }
 }
 
-/// The sweep of `form` over `nus` as a table `<stem>_<form>`: `nu`,
-/// `min_ratio`, `qa_<axis>_over_pi`, `stable` (1 stable, 0 marginal, -1
-/// unstable), `zero` (the stability bound, for plots).
+/// The sweep of `form` over `nus` as a table `<stem>_<form>` (then
+/// `_<bonds>` for bonds other than the NLBM's): `nu`, `min_ratio`,
+/// `qa_<axis>_over_pi`, `stable` (1 stable, 0 marginal, -1 unstable),
+/// `zero` (the stability bound, for plots).
 ///
 /// # Errors
 /// As [`analyse`], for the first value that fails.
 pub fn sweep_table(
     section: Section,
+    lattice: &LatticeChoice,
     form: TangentialForm,
     nus: &[f64],
     params: &BlochParams,
@@ -167,10 +310,14 @@ pub fn sweep_table(
     let mut cols = vec!["nu", "min_ratio"];
     cols.extend_from_slice(axes);
     cols.extend_from_slice(&["stable", "zero"]);
-    let mut t = Table::new(&format!("{}_{}", stem(section), form.name()), &cols);
+    let bonds = match lattice.bonds {
+        BondModel::Nlbm => String::new(),
+        b => format!("_{}", name_of(&BONDS, &b).replace('-', "_")),
+    };
+    let mut t = Table::new(&format!("{}_{}{bonds}", stem(section), form.name()), &cols);
     let mut points = Vec::new();
     for &nu in nus {
-        let p = analyse(section, form, nu, params)?;
+        let p = analyse(section, lattice, form, nu, params)?;
         let mut row = vec![p.nu, p.min_ratio];
         row.extend_from_slice(&p.q_over_pi);
         row.push(verdict_code(p.verdict));
@@ -230,15 +377,16 @@ pub fn ratio_figure(file: &str, title: &str, tables: &[(String, String)]) -> Fig
 /// An analysis or I/O error, as a message.
 pub fn write_sweep(
     section: Section,
+    lattice: &LatticeChoice,
     forms: &[TangentialForm],
     nus: &[f64],
     out: &Path,
     params: &BlochParams,
-) -> Result<(Vec<String>, Vec<Point>), String> {
+) -> Result<(Vec<String>, Vec<Point>), Error> {
     let mut files = Vec::new();
     let mut all = Vec::new();
     for &f in forms {
-        let (t, points) = sweep_table(section, f, nus, params).map_err(|e| e.to_string())?;
+        let (t, points) = sweep_table(section, lattice, f, nus, params)?;
         let csv = format!("{}.csv", t.name);
         write_atomic(&out.join(&csv), t.to_csv().as_bytes())?;
         let fig = ratio_figure(

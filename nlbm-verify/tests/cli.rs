@@ -247,3 +247,34 @@ fn an_updated_report_keeps_the_machine_of_each_case() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn stability_reports_the_range_of_the_lattice_asked_for() {
+    // issue 15: the finite-lattice warning follows `--surface` and
+    // `--bonds` (nlbm_core::stability::validity: 3D variational form
+    // uncorrected from 0.39, with line-end factors from 0.43; the
+    // dilatation variant none up to 0.499)
+    let (code, text) = nlbm(&["stability", "--dim", "3", "--nu", "0.42", "--form", "variational"]);
+    assert_eq!(code, 0, "{text}");
+    assert!(text.contains("warning:"), "{text}");
+    let (code, text) = nlbm(&[
+        "stability", "--dim", "3", "--nu", "0.42", "--form", "variational", "--surface", "line-end",
+    ]);
+    assert_eq!(code, 0, "{text}");
+    assert!(text.contains("line-end surface correction"), "{text}");
+    assert!(!text.contains("warning:"), "{text}");
+    // the variant at 0.49: its own Bloch analysis, stable, nothing to warn
+    let (code, text) = nlbm(&[
+        "stability", "--dim", "2", "--plane", "strain", "--nu", "0.49", "--bonds", "nlbm-dilatation",
+    ]);
+    assert_eq!(code, 0, "{text}");
+    assert!(text.contains("nlbm-dilatation bonds") && text.contains("STABLE"), "{text}");
+    assert!(!text.contains("warning:"), "{text}");
+    // names not known: usage errors naming the flag and the names allowed
+    let (code, text) = nlbm(&["stability", "--dim", "3", "--nu", "0.2", "--surface", "lineend"]);
+    assert_eq!(code, 2, "{text}");
+    assert!(text.contains("--surface lineend is not allowed: expected none or line-end"), "{text}");
+    let (code, text) = nlbm(&["stability", "--dim", "3", "--nu", "0.2", "--bonds", "x"]);
+    assert_eq!(code, 2, "{text}");
+    assert!(text.contains("--bonds x"), "{text}");
+}

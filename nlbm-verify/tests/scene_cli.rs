@@ -1526,3 +1526,59 @@ fn error_static_solver_in_a_loading_scene() {
         "the static solver neither breaks bonds nor follows a load history",
     );
 }
+
+#[test]
+fn a_plate_with_the_line_end_surface_correction_reads_its_modulus() {
+    // `[lattice] surface = "line-end"` (issue 15): the plate of the modulus
+    // test at 1 mm, whose free edges bias it (E -1.47 %, nu -8.1e-4
+    // uncorrected, measured above), read with the line-end factors.
+    // Measured: E off by MEASURED_E, nu by MEASURED_NU. Gates: |E err| <=
+    // 0.5 % (a third of the uncorrected bias) and |nu - 0.3| <= 1e-3.
+    let d = tmp("surface-plate");
+    let scene = d.join("plate.toml");
+    std::fs::write(
+        &scene,
+        plate_with("thickness = 1.0e-3\n", "thickness = 1.0e-3\nsurface = \"line-end\"\n"),
+    )
+    .unwrap();
+    let out = d.join("out");
+    let o = run(&scene, &out);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = summary(&out);
+    assert_eq!(s["physics"]["surface_correction"], "line-end");
+    // the particles of the two outermost layers of every face (and their
+    // bond partners across the corners) carry factors: 40 x 20 has 800 - 36
+    // x 16 = 224 particles within two layers of an edge
+    let corrected = s["physics"]["corrected_particles"].as_u64().unwrap();
+    assert!(corrected > 0 && corrected < 800, "{corrected} corrected");
+    let (e, nu) = modulus(&read_csv(&out.join("particles.csv")).1);
+    let err = e / 70e9 - 1.0;
+    eprintln!("line-end plate: E error {err:e}, nu = {nu}, {corrected} corrected particles");
+    assert!(err.abs() <= 0.005, "E = {e:e} Pa");
+    assert!((nu - 0.3).abs() <= 1e-3, "nu = {nu}");
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn error_unknown_surface_correction_and_bonds() {
+    rejects(
+        "surface",
+        &plate_with(
+            "thickness = 1.0e-3\n",
+            "thickness = 1.0e-3\nsurface = \"line_end\"\n",
+        ),
+        8,
+        "lattice.surface",
+        "(did you mean \"line-end\"?)",
+    );
+    rejects(
+        "bonds",
+        &plate_with(
+            "thickness = 1.0e-3\n",
+            "thickness = 1.0e-3\nbonds = \"dilatation\"\n",
+        ),
+        8,
+        "lattice.bonds",
+        "\"nlbm-dilatation\"",
+    );
+}

@@ -1,7 +1,8 @@
 //! Gates of the surface correction (issue 15) on the block cases at quick
-//! size, the block builders of `nlbm_cases::block` with the line-end factors
-//! of `nlbm_core::surface` attached: the block with a hole against FEM at
-//! 40 cells and the Poisson block's measured nu at 50 cells.
+//! size, the block scenes of `nlbm_cases::block` with `[lattice] surface =
+//! "line-end"` (the line-end factors of `nlbm_core::surface`): the block
+//! with a hole against FEM at 40 cells and the Poisson block's measured nu
+//! at 50 cells.
 //!
 //! Measured when the gates were set (`cargo run --release -p nlbm-verify
 //! --example surface_blocks -- hole 16,24,32,40,48,64` and `-- poisson 50
@@ -25,15 +26,21 @@ use nlbm_core::analysis::affine_gradient;
 use nlbm_core::prelude::*;
 use nlbm_core::solver::statics::{self, Method as Krylov, Preconditioner, StaticParams};
 use nlbm_core::stability::TangentialForm;
-use nlbm_core::surface::{BondFactors, Method};
+use nlbm_cases::Specimen;
+use nlbm_core::surface::Method;
 use nlbm_verify::compare::relative_l2;
 use nlbm_verify::reference::point_field;
 use nlbm_verify::sample::interpolate;
 
-fn line_end(m: Model<3>) -> Model<3> {
-    let f =
-        BondFactors::compute(&m.lattice, m.lattice.bonds(), &m.stiffness, Method::LineEnd).unwrap();
-    m.with_surface(f).unwrap()
+/// The block of `scene` with `[lattice] surface = "line-end"`: the scene
+/// option that `nlbm run` reads, which attaches the line-end factors of the
+/// lattice's bonds.
+fn line_end(scene: &BlockScene) -> Specimen<3> {
+    let mut s = scene.scene().unwrap();
+    s.lattice.surface = Some(Method::LineEnd);
+    let sp = s.specimen::<3>().unwrap();
+    assert!(sp.model.surface().is_some(), "the scene attaches the factors");
+    sp
 }
 
 fn solve(m: &Model<3>, bc: &Boundary<3>, form: TangentialForm, tol: f64) -> State<3> {
@@ -77,7 +84,7 @@ fn the_corrected_block_with_a_hole_halves_its_error_at_40_cells() {
     let fem: Vec<[f64; 3]> = fem_x.u.iter().chain(&fem_y.u).copied().collect();
     let mut common = vec![true; points.len()];
     for n in block::hole_cells(nlbm_cases::Fidelity::Quick) {
-        let (m, _) = hole_scene(*n).build().unwrap();
+        let m = hole_scene(*n).build().unwrap().model;
         let zero = vec![[0.0; 3]; m.len()];
         for (k, p) in points.iter().enumerate() {
             common[k] &= interpolate(&m.lattice, &zero, p).is_some();
@@ -90,9 +97,9 @@ fn the_corrected_block_with_a_hole_halves_its_error_at_40_cells() {
             .unzip();
         relative_l2(&a, &b)
     };
-    let (m, bc) = hole_scene(40).build().unwrap();
+    let Specimen { model: m, bc, .. } = hole_scene(40).build().unwrap();
     let plain = err(&m, &solve(&m, &bc, TangentialForm::Paper, 1e-6));
-    let m = line_end(m);
+    let Specimen { model: m, bc, .. } = line_end(&hole_scene(40));
     let corrected = err(&m, &solve(&m, &bc, TangentialForm::Paper, 1e-6));
     println!("hole 40 cells: uncorrected {plain:.4}, line-end {corrected:.4}");
     // the uncorrected value is the case's (a change of the measure would
@@ -121,8 +128,7 @@ fn the_corrected_poisson_block_reads_nu_within_0003_up_to_045() {
             hole: None,
             bonds,
         };
-        let (m, bc) = scene.build().unwrap();
-        let m = line_end(m);
+        let Specimen { model: m, bc, .. } = line_end(&scene);
         // the variant's stiffness is symmetric: CG on the variational kernel
         // (the same operator as the paper's kernel, ks = 0)
         let form = if bonds == BondModel::Nlbm {

@@ -3,7 +3,8 @@
 //! loading schedule and outputs), in SI units.
 //!
 //! [`Scene::parse`] reads and checks the file; [`Scene::build`] builds the
-//! nlbm-core objects through their public constructors. Every error is a
+//! nlbm-core objects through their public constructors; [`Scene::to_toml`]
+//! writes a scene (a case builder's) as the text that reads back to it. Every error is a
 //! [`SceneError`] whose message reads
 //! `FILE:LINE: key `x`: value ..., allowed ...`.
 //!
@@ -17,7 +18,12 @@
 //! origin = [0.0, 0.0]        # lower corner [m] (default 0)
 //! plane = "stress"           # 2D only: "stress" or "strain"
 //! thickness = 1.0e-3         # 2D only [m]
-//! bonds = "nlbm"             # "nlbm" (default) or "classical" (normal bonds only)
+//! bonds = "nlbm"             # "nlbm" (default), "classical" (normal bonds only) or
+//!                            # "nlbm-dilatation" (above nu = 1/4, plane stress 1/3: normal bonds and a
+//!                            # dilatation term instead of ks < 0; stable on free bodies up to 0.499)
+//! surface = "none"           # free-surface correction: "none" (default) or "line-end" (per-bond
+//!                            # factors from the lattice after [[remove]]; pre-cracks and bonds broken
+//!                            # later leave uncorrected faces: nlbm_core::surface)
 //!
 //! [material]
 //! youngs_modulus = 70e9      # E [Pa]
@@ -90,17 +96,69 @@ mod build;
 pub mod builtin;
 mod error;
 mod read;
+mod write;
 
-pub use build::{memory_estimate, Built, BuiltScene, PRELOAD_UNIT_INCREMENTS};
+pub use build::{memory_estimate, BuiltScene, Specimen, PRELOAD_UNIT_INCREMENTS};
 pub use error::{Loc, Problem, SceneError};
+pub use write::typed;
 
 use nlbm_core::failure::Compression;
 use nlbm_core::material::{BondModel, Elastic, Section};
 use nlbm_core::solver::adr::AdrParams;
-use nlbm_core::solver::loading::Scheme;
-use nlbm_core::solver::statics::StaticParams;
+use nlbm_core::solver::loading::{LoadingParams, Scheme};
+use nlbm_core::solver::statics::{Method, Preconditioner, StaticParams};
+use nlbm_core::stability::TangentialForm;
+use nlbm_core::surface::Method as SurfaceMethod;
 use std::collections::BTreeMap;
 use std::path::Path;
+
+/// The loading schemes by their scene name (`[loading] scheme`): the one
+/// place a scheme of [`nlbm_core::solver::loading`] gets its name; the
+/// reader, the writer and the run summary read it from here.
+pub const SCHEMES: [(&str, Scheme); 2] = [
+    ("quasi_static", Scheme::QuasiStatic),
+    ("step_per_increment", Scheme::StepPerIncrement),
+];
+/// The static solver's methods by their scene name (`[solver] krylov`).
+pub const KRYLOV: [(&str, Method); 3] = [
+    ("bicgstab", Method::BiCgStab),
+    ("cg", Method::Cg),
+    ("direct", Method::Direct),
+];
+/// The static solver's preconditioners by their scene name
+/// (`[solver] preconditioner`).
+pub const PRECONDITIONERS: [(&str, Preconditioner); 3] = [
+    ("multigrid", Preconditioner::Multigrid),
+    ("jacobi", Preconditioner::Jacobi),
+    ("none", Preconditioner::Identity),
+];
+/// The tangential forms a static solve takes, by their scene name
+/// (`[solver] form`).
+pub const FORMS: [(&str, TangentialForm); 2] = [
+    ("paper", TangentialForm::Paper),
+    ("variational", TangentialForm::Variational),
+];
+
+/// The bond models by their scene name (`[lattice] bonds`).
+pub const BONDS: [(&str, BondModel); 3] = [
+    ("nlbm", BondModel::Nlbm),
+    ("classical", BondModel::Classical),
+    ("nlbm-dilatation", BondModel::NlbmDilatation),
+];
+/// The surface corrections by their scene name (`[lattice] surface`):
+/// none, or the line-end factors (the one measured to meet issue 15's
+/// targets; the other methods of [`nlbm_core::surface`] are for studies).
+pub const SURFACES: [(&str, Option<SurfaceMethod>); 2] =
+    [("none", None), ("line-end", Some(SurfaceMethod::LineEnd))];
+
+/// The scene name of `value` in one of the tables above (`?` when it has
+/// none: a value no scene file can hold).
+pub fn name_of<T: PartialEq>(table: &[(&'static str, T)], value: &T) -> &'static str {
+    table
+        .iter()
+        .find(|(_, v)| v == value)
+        .map_or("?", |(n, _)| n)
+}
 
 /// The lattice of a scene.
 #[derive(Debug, Clone, PartialEq)]
@@ -115,8 +173,12 @@ pub struct LatticeDef {
     pub origin: Vec<f64>,
     /// 3D solid, or the 2D plane mode with its thickness.
     pub section: Section,
-    /// NLBM or the classical lattice.
+    /// NLBM, the classical lattice or the dilatation variant.
     pub bonds: BondModel,
+    /// The free-surface correction (`None`: every bond at its calibrated
+    /// stiffness), computed from the lattice's bonds after the removed
+    /// shapes.
+    pub surface: Option<SurfaceMethod>,
 }
 
 /// How bonds fail.
@@ -137,6 +199,23 @@ pub struct MaterialDef {
     pub failure: Option<FailureDef>,
     /// Whether compressed bonds may break.
     pub compression: Compression,
+}
+
+impl MaterialDef {
+    /// A brittle material of Young's modulus `e` [Pa], Poisson's ratio
+    /// `nu` [-], density `rho` [kg/m^3] and fracture energy `gc` [J/m^2]
+    /// (Gc), whose compressed bonds hold.
+    pub fn brittle(e: f64, nu: f64, rho: f64, gc: f64) -> Self {
+        Self {
+            elastic: Elastic {
+                youngs_modulus: e,
+                poisson_ratio: nu,
+                density: rho,
+            },
+            failure: Some(FailureDef::FractureEnergy(gc)),
+            compression: Compression::Holds,
+        }
+    }
 }
 
 /// A removed shape [m].
@@ -233,6 +312,27 @@ pub struct BoundaryDef {
     pub body_force: Option<Vec<f64>>,
 }
 
+impl BoundaryDef {
+    /// Components `fix` of `select` held at zero.
+    pub fn fixed(select: SelectDef, fix: &[usize]) -> Self {
+        Self {
+            select,
+            fix: fix.to_vec(),
+            prescribe: Vec::new(),
+            traction: None,
+            body_force: None,
+        }
+    }
+
+    /// `(component, rate [m/increment])` of `select` prescribed from zero.
+    pub fn driven(select: SelectDef, rates: &[(usize, f64)]) -> Self {
+        Self {
+            prescribe: rates.iter().map(|&(c, r)| (c, 0.0, r)).collect(),
+            ..Self::fixed(select, &[])
+        }
+    }
+}
+
 /// The `[loading]` schedule.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LoadingDef {
@@ -247,6 +347,37 @@ pub struct LoadingDef {
     /// Start from the elastic state at this fraction of the first-break
     /// load [-] ([`crate::preload`]); `None`: start at rest.
     pub preload_fraction: Option<f64>,
+}
+
+impl LoadingDef {
+    /// The loading run this table describes, relaxed with `adr` (the
+    /// scene's `[solver]`): the one place a `[loading]` table becomes the
+    /// core's [`LoadingParams`] ([`LoadingDef::of`] is the way back).
+    pub fn params(&self, adr: &AdrParams) -> LoadingParams {
+        LoadingParams {
+            scheme: self.scheme,
+            increments: self.increments,
+            adr: adr.clone(),
+            drop_fraction: self.drop_fraction,
+            record_every: self.record_every,
+            snapshots: Vec::new(),
+            ..LoadingParams::default()
+        }
+    }
+
+    /// The `[loading]` table of the loading run `p`, starting at rest or
+    /// from the elastic state at `preload_fraction` of the first-break
+    /// load (the fields a scene cannot hold, such as the snapshots, are
+    /// left out).
+    pub fn of(p: &LoadingParams, preload_fraction: Option<f64>) -> Self {
+        Self {
+            scheme: p.scheme,
+            increments: p.increments,
+            drop_fraction: p.drop_fraction,
+            record_every: p.record_every,
+            preload_fraction,
+        }
+    }
 }
 
 /// A field of `particles.csv`.
@@ -279,13 +410,37 @@ pub struct OutputDef {
     pub series_every: usize,
 }
 
-/// A scene, read and checked.
+impl Default for OutputDef {
+    /// Every field, a `.vtu` file, no checkpoints by count, no series.
+    fn default() -> Self {
+        Self {
+            fields: vec![
+                Field::Displacement,
+                Field::Damage,
+                Field::Strain,
+                Field::Stress,
+            ],
+            vtk: true,
+            checkpoint_every: 0,
+            checkpoint_minutes: None,
+            series_every: 0,
+        }
+    }
+}
+
+/// A scene, read and checked, or described in code by a case builder.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scene {
     /// The file name as given (for messages).
     pub file: String,
-    /// The scene text as read (a run keeps a copy beside its results).
+    /// The scene text as read (a run keeps a copy beside its results);
+    /// empty for a scene described in code, whose text is
+    /// [`Scene::to_toml`].
     pub source: String,
+    /// Comments the writer puts above a table, by key path (`""`: the
+    /// head of the file, `"lattice"`, `"crack[0]"`, `"boundary[2]"`, ...);
+    /// one line per `\n`. Not read from files.
+    pub comments: BTreeMap<String, String>,
     /// `[lattice]`.
     pub lattice: LatticeDef,
     /// `[material]`.
@@ -311,7 +466,69 @@ pub struct Scene {
     lines: BTreeMap<String, usize>,
 }
 
+/// The description of a scene: every table, without the file name, the
+/// text and the comments ([`Scene::description`]).
+pub type Description<'a> = (
+    &'a LatticeDef,
+    &'a MaterialDef,
+    &'a [ShapeDef],
+    &'a [CrackDef],
+    &'a [BoundaryDef],
+    &'a [SelectDef],
+    &'a AdrParams,
+    &'a Option<StaticParams>,
+    &'a Option<LoadingDef>,
+    &'a OutputDef,
+);
+
 impl Scene {
+    /// A scene described in code (a case builder), named `file` in
+    /// messages: the lattice and the material, nothing removed, cracked,
+    /// supported or loaded yet, relaxed with the default [`AdrParams`],
+    /// the default output. The builder fills in the rest.
+    pub fn new(file: &str, lattice: LatticeDef, material: MaterialDef) -> Self {
+        Self {
+            file: file.to_string(),
+            source: String::new(),
+            comments: BTreeMap::new(),
+            lattice,
+            material,
+            remove: Vec::new(),
+            cracks: Vec::new(),
+            boundary: Vec::new(),
+            unbreakable: Vec::new(),
+            solver: AdrParams::default(),
+            statics: None,
+            loading: None,
+            output: OutputDef::default(),
+            lines: BTreeMap::new(),
+        }
+    }
+
+    /// What the scene describes, for comparing two scenes (a scene and
+    /// its file read back): every table, not the file name, the text or
+    /// the comments.
+    pub fn description(&self) -> Description<'_> {
+        (
+            &self.lattice,
+            &self.material,
+            &self.remove,
+            &self.cracks,
+            &self.boundary,
+            &self.unbreakable,
+            &self.solver,
+            &self.statics,
+            &self.loading,
+            &self.output,
+        )
+    }
+
+    /// Sets the comment above the table at key path `key` (module docs of
+    /// [`Scene::comments`]).
+    pub fn comment(&mut self, key: &str, text: impl Into<String>) {
+        self.comments.insert(key.to_string(), text.into());
+    }
+
     /// Reads and checks a scene file.
     ///
     /// # Errors

@@ -131,20 +131,15 @@ impl LatticeChoice {
     /// # Errors
     /// A message naming the flag, the value and the names allowed.
     pub fn parse(bonds: Option<&str>, surface: Option<&str>) -> Result<Self, UsageError> {
+        fn named<T: Copy>(table: &[(&str, T)], name: &str) -> Option<T> {
+            table.iter().find(|(n, _)| *n == name).map(|(_, v)| *v)
+        }
         let mut c = Self::default();
         if let Some(b) = bonds {
-            c.bonds = BONDS
-                .iter()
-                .find(|(n, _)| *n == b)
-                .map(|(_, v)| *v)
-                .ok_or_else(|| UsageError::Bonds(b.to_string()))?;
+            c.bonds = named(&BONDS, b).ok_or_else(|| UsageError::Bonds(b.to_string()))?;
         }
         if let Some(f) = surface {
-            c.surface = SURFACES
-                .iter()
-                .find(|(n, _)| *n == f)
-                .map(|(_, v)| *v)
-                .ok_or_else(|| UsageError::Surface(f.to_string()))?;
+            c.surface = named(&SURFACES, f).ok_or_else(|| UsageError::Surface(f.to_string()))?;
         }
         Ok(c)
     }
@@ -172,23 +167,10 @@ impl LatticeChoice {
         form: TangentialForm,
         nu: f64,
     ) -> Result<Assessment, StabilityError> {
+        let (b, f, w) = (self.bonds, self.surface, Policy::Warn);
         match section {
-            Section::Solid => check_bonds_poisson_ratio::<3>(
-                section,
-                self.bonds,
-                self.surface,
-                form,
-                nu,
-                Policy::Warn,
-            ),
-            _ => check_bonds_poisson_ratio::<2>(
-                section,
-                self.bonds,
-                self.surface,
-                form,
-                nu,
-                Policy::Warn,
-            ),
+            Section::Solid => check_bonds_poisson_ratio::<3>(section, b, f, form, nu, w),
+            _ => check_bonds_poisson_ratio::<2>(section, b, f, form, nu, w),
         }
     }
 }

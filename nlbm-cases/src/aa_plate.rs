@@ -345,6 +345,7 @@ impl AaScene {
                     thickness: THICKNESS,
                 },
                 bonds: BondModel::Nlbm,
+                surface: None,
             },
             MaterialDef::brittle(YOUNGS_MODULUS, POISSON_RATIO, DENSITY, FRACTURE_ENERGY),
         );

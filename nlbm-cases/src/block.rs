@@ -162,6 +162,7 @@ impl BlockScene {
                 origin: vec![0.0; 3],
                 section: Section::Solid,
                 bonds: self.bonds,
+                surface: None,
             },
             MaterialDef {
                 elastic: Elastic {

@@ -266,6 +266,7 @@ impl BeamScene {
                 origin: vec![0.0; 3],
                 section: Section::Solid,
                 bonds: BondModel::Nlbm,
+                surface: None,
             },
             MaterialDef::brittle(YOUNGS_MODULUS, POISSON_RATIO, DENSITY, FRACTURE_ENERGY),
         );

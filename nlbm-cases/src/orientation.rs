@@ -104,6 +104,7 @@ impl OrientationScene {
                     thickness: sen::THICKNESS,
                 },
                 bonds: BondModel::Nlbm,
+                surface: None,
             },
             MaterialDef::brittle(
                 sen::YOUNGS_MODULUS,

@@ -228,6 +228,7 @@ impl SenScene {
                     thickness: THICKNESS,
                 },
                 bonds: BondModel::Nlbm,
+                surface: None,
             },
             MaterialDef::brittle(YOUNGS_MODULUS, POISSON_RATIO, DENSITY, fracture_energy()),
         );

@@ -8,9 +8,10 @@
 //! w = kn dl^2 / 2 + ks |t|^2 / 2          [J/m^6]
 //! ```
 //!
-//! ([`Model::bond_energy`]: stretch from the two particles' displacements,
-//! tangential part `t` from the **bond strain**, the mean of the two
-//! particles' least-squares strains) **exceeds** the critical bond energy
+//! ([`Model::bond_failure_energy`]: stretch from the two particles'
+//! displacements, tangential part `t` from the **bond strain**, the mean
+//! of the two particles' least-squares strains; without the factors of a
+//! surface correction, [`crate::surface`]) **exceeds** the critical bond energy
 //! `w0`: `w > w0` strictly, as in the paper. `w0` is given directly or from
 //! the fracture energy `Gc` by [`crate::material::critical_bond_energy`]
 //! (Eqs. 23, 24). The energy of a bond is the same seen from either end (to
@@ -41,7 +42,9 @@
 //!
 //! The total stored energy is `sum_i W_i V` with `W_i = 1/2 sum_k w_k V`,
 //! which counts each intact bond once with `w V^2` [J]. A bond broken at
-//! energy `w` therefore dissipates `w V^2` ([`BrokenBond::dissipated`]).
+//! energy `w` therefore dissipates `w V^2` ([`BrokenBond::dissipated`];
+//! with a surface correction `w` is what the bond stored, its factors
+//! included).
 //!
 //! Against Eq. 22 (`Gc A = w0 V^2 N_c`, `N_c = 10` in 3D and 6 in 2D per
 //! cell face of area `A`): a straight crack between two lattice planes cuts
@@ -54,6 +57,14 @@
 //! clean straight crack, not 1. (The test
 //! `a_straight_crack_dissipates_half_of_gc_a` in `tests/fracture.rs`
 //! measures it.)
+//!
+//! # Surface correction
+//!
+//! The factors of [`crate::surface`] are fixed when the model is built;
+//! a broken bond takes its factor with it and the others keep theirs, so
+//! the faces of a crack that grows are not corrected. A corrected bond
+//! breaks at the same strain as an uncorrected one (the criterion reads the
+//! energy without factors), and dissipates its factors' worth.
 
 use crate::error::InvalidParameter;
 use crate::force::{Model, Screen};
@@ -144,7 +155,9 @@ pub struct BrokenBond {
     pub bond: usize,
     /// The other end.
     pub partner: usize,
-    /// Bond energy `w` when it broke [J/m^6].
+    /// Energy `w` the bond held when it broke [J/m^6]
+    /// ([`Model::bond_energy`]: with a surface correction, its factors
+    /// times the energy the criterion compared with `w0`).
     pub energy: f64,
     /// Bond stretch `dl` when it broke [m].
     pub stretch: f64,
@@ -234,14 +247,19 @@ pub(crate) fn examine<const D: usize>(
         if j < i {
             continue; // examined from its lower end
         }
-        let w = model.bond_energy(u, eps, i, k);
+        let w = model.bond_failure_energy(u, eps, i, k);
         let dl = model.bond_stretch(u, i, k);
         if failure.breaks(w, dl) {
             found.push(BrokenBond {
                 particle: i,
                 bond: k,
                 partner: j,
-                energy: w,
+                // what it stored: with a correction, its factors count
+                energy: if model.surface().is_some() {
+                    model.bond_energy(u, eps, i, k)
+                } else {
+                    w
+                },
                 stretch: dl,
             });
         }
@@ -273,7 +291,7 @@ impl FusedCheck {
     /// `max_class kn dl_max^2 / 2 + ks (|eps_i| + |eps_j|_max)^2 / 8`
     /// (`|eps_j|_max` the largest norm of the body, then, where that bound
     /// reaches `w0`, the largest among the partners) and computes the exact
-    /// energies ([`Model::bond_energy`]) only where the bound still
+    /// criterion energies ([`Model::bond_failure_energy`]) only where the bound still
     /// reaches `w0`. A fracturing step then costs little more than an
     /// elastic one (`benches/fracture_step.rs`).
     pub fn internal_forces<const D: usize>(
@@ -289,10 +307,10 @@ impl FusedCheck {
         Dim<D>: Space<D>,
     {
         self.norms.resize(model.len(), 0.0);
-        let max_norm = if model.has_tangential() {
+        let max_norm = if model.uses_strain() {
             compute_strain_and_norms(&model.lattice, bonds, u, eps, &mut self.norms)
         } else {
-            // no tangential force, no strain in the energy
+            // no strain in the forces or in the criterion
             self.norms.iter_mut().for_each(|x| *x = 0.0);
             0.0
         };
@@ -332,7 +350,8 @@ where
     }
 }
 
-/// Largest energy `w` [J/m^6] of an intact bond (with its stretch `dl` [m])
+/// Largest criterion energy `w` [J/m^6] ([`Model::bond_failure_energy`])
+/// of an intact bond (with its stretch `dl` [m])
 /// for the state of the last force evaluation, counting only bonds the
 /// compression policy lets break and that are not marked unbreakable;
 /// `(0, 0)` when there is none.
@@ -358,7 +377,7 @@ where
             if compression == Compression::Holds && dl < 0.0 {
                 continue;
             }
-            let w = model.bond_energy(&state.u, &state.strain, i, k);
+            let w = model.bond_failure_energy(&state.u, &state.strain, i, k);
             if w > best.0 {
                 best = (w, dl);
             }

@@ -11,10 +11,20 @@ use nlbm_core::failure::{overloaded, FusedCheck};
 use nlbm_core::prelude::*;
 use nlbm_core::vector_units::{self, Isa};
 
+/// Which model the kernels run: the paper's, with the line-end surface
+/// correction (issue 15: its corrected particles take the dense path), or
+/// the dilatation variant at nu = 0.45 (every particle takes it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Kind {
+    Plain,
+    Corrected,
+    Dilatation,
+}
+
 /// A block with a hole, every 5th particle missing one bond (partial
 /// masks, including rank-deficient ones at the hole), under a rough field
 /// on top of a 1 mm translation and a stretch along x of 1e-3.
-fn setup<const D: usize>(n: usize) -> (Model<D>, State<D>)
+fn setup<const D: usize>(n: usize, kind: Kind) -> (Model<D>, State<D>)
 where
     Dim<D>: Space<D>,
 {
@@ -24,7 +34,26 @@ where
         center: centre,
         radius: 0.2 * n as f64 * spacing,
     });
-    let m = common::model(&spec, 0.2, common::section::<D>(), BondModel::Nlbm);
+    let m = match kind {
+        Kind::Plain => common::model(&spec, 0.2, common::section::<D>(), BondModel::Nlbm),
+        Kind::Corrected => {
+            let m = common::model(&spec, 0.2, common::section::<D>(), BondModel::Nlbm);
+            let g = nlbm_core::surface::BondFactors::compute(
+                &m.lattice,
+                m.lattice.bonds(),
+                &m.stiffness,
+                nlbm_core::surface::Method::LineEnd,
+            )
+            .unwrap();
+            m.with_surface(g).unwrap()
+        }
+        Kind::Dilatation => common::model(
+            &spec,
+            0.45,
+            common::section::<D>(),
+            BondModel::NlbmDilatation,
+        ),
+    };
     let mut state = State::new(&m);
     let nb = Dim::<D>::STENCIL.len();
     for i in (0..m.len()).step_by(5) {
@@ -48,11 +77,11 @@ fn bits<const N: usize>(x: &[[f64; N]]) -> Vec<u64> {
     x.iter().flatten().map(|v| v.to_bits()).collect()
 }
 
-fn vector_and_baseline_agree<const D: usize>(n: usize)
+fn vector_and_baseline_agree<const D: usize>(n: usize, kind: Kind)
 where
     Dim<D>: Space<D>,
 {
-    let (m, state) = setup::<D>(n);
+    let (m, state) = setup::<D>(n, kind);
     let run = |isa| {
         vector_units::set_isa(isa);
         let mut eps = vec![[[0.0; D]; D]; m.len()];
@@ -83,15 +112,17 @@ where
 
 #[test]
 fn the_vector_units_give_the_baseline_result_bit_for_bit() {
-    vector_and_baseline_agree::<2>(24);
-    vector_and_baseline_agree::<3>(10);
+    for kind in [Kind::Plain, Kind::Corrected, Kind::Dilatation] {
+        vector_and_baseline_agree::<2>(24, kind);
+        vector_and_baseline_agree::<3>(10, kind);
+    }
 }
 
-fn fused_check_is_the_separate_check<const D: usize>(n: usize, compression: Compression)
+fn fused_check_is_the_separate_check<const D: usize>(n: usize, compression: Compression, kind: Kind)
 where
     Dim<D>: Space<D>,
 {
-    let (m, mut state) = setup::<D>(n);
+    let (m, mut state) = setup::<D>(n, kind);
     state.update_fields(&m);
     // the critical energy at the 90th percentile of the bond energies, so
     // that about a tenth of the bonds break and most particles are screened
@@ -99,7 +130,7 @@ where
     for i in 0..m.len() {
         for k in 0..Dim::<D>::STENCIL.len() {
             if state.bonds.is_intact(i, k) {
-                energies.push(m.bond_energy(&state.u, &state.strain, i, k));
+                energies.push(m.bond_failure_energy(&state.u, &state.strain, i, k));
             }
         }
     }
@@ -116,7 +147,7 @@ where
         FusedCheck::new().internal_forces(&m, &state.bonds, &state.u, &mut eps, &mut f, &failure);
     // the same bonds in the same order with the same energies and stretches,
     // and the forces and strains of internal_forces, exactly
-    assert_eq!(got, want, "{D}D, {compression:?}");
+    assert_eq!(got, want, "{D}D, {compression:?}, {kind:?}");
     assert!(
         want.len() > energies.len() / 40,
         "{D}D: {} bonds break",
@@ -142,7 +173,20 @@ where
 #[test]
 fn the_fused_breakage_check_finds_exactly_what_the_separate_one_does() {
     for c in [Compression::Holds, Compression::Breaks] {
-        fused_check_is_the_separate_check::<2>(30, c);
-        fused_check_is_the_separate_check::<3>(12, c);
+        fused_check_is_the_separate_check::<2>(30, c, Kind::Plain);
+        fused_check_is_the_separate_check::<3>(12, c, Kind::Plain);
+    }
+}
+
+#[test]
+fn the_fused_check_is_exact_with_a_surface_correction_and_the_dilatation_term() {
+    // the dense path of the force kernel gathers the stretches the fused
+    // check's bound reads; the bound is on the criterion energy, which has
+    // no factors, so the same bonds must be found as by the separate check
+    for kind in [Kind::Corrected, Kind::Dilatation] {
+        for c in [Compression::Holds, Compression::Breaks] {
+            fused_check_is_the_separate_check::<2>(30, c, kind);
+            fused_check_is_the_separate_check::<3>(12, c, kind);
+        }
     }
 }

@@ -21,11 +21,11 @@
 use clap::{Parser, Subcommand};
 use nlbm_cases::Fidelity;
 use nlbm_core::material::Section;
-use nlbm_core::stability::{check_poisson_ratio, BlochParams, Policy, TangentialForm, Verdict};
+use nlbm_core::stability::{BlochParams, TangentialForm, Verdict};
 use nlbm_verify::error::Error;
 use nlbm_verify::report::render;
 use nlbm_verify::run::{verify, Progress, VerifyOptions};
-use nlbm_verify::stability::{self as stab, UsageError};
+use nlbm_verify::stability::{self as stab, LatticeChoice, UsageError};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -81,6 +81,14 @@ enum Command {
         /// [default: paper; for --sweep all three].
         #[arg(long = "form")]
         forms: Vec<String>,
+        /// Bonds, as a scene's `[lattice] bonds`: nlbm, classical or
+        /// nlbm-dilatation [default: nlbm].
+        #[arg(long)]
+        bonds: Option<String>,
+        /// Free-surface correction, as a scene's `[lattice] surface`: none
+        /// or line-end [default: none]; changes the finite-lattice warnings.
+        #[arg(long)]
+        surface: Option<String>,
         /// FROM:TO:STEP of Poisson's ratio: write a table and a plot per form.
         #[arg(long, allow_hyphen_values = true)]
         sweep: Option<String>,
@@ -200,9 +208,19 @@ fn main() -> ExitCode {
             plane,
             nu,
             forms,
+            bonds,
+            surface,
             sweep,
             out,
-        } => match stability_command(dim, plane.as_deref(), nu, &forms, sweep.as_deref(), out) {
+        } => match stability_command(
+            dim,
+            plane.as_deref(),
+            nu,
+            &forms,
+            (bonds.as_deref(), surface.as_deref()),
+            sweep.as_deref(),
+            out,
+        ) {
             Ok(code) => code,
             Err(e) => {
                 eprintln!("nlbm stability: {e}");
@@ -350,10 +368,12 @@ fn stability_command(
     plane: Option<&str>,
     nu: Option<f64>,
     forms: &[String],
+    (bonds, surface): (Option<&str>, Option<&str>),
     sweep: Option<&str>,
     out: Option<PathBuf>,
 ) -> Result<ExitCode, Error> {
     let section = stab::section(dim, plane)?;
+    let lattice = LatticeChoice::parse(bonds, surface)?;
     let mut fs = forms
         .iter()
         .map(|f| stab::form(f))
@@ -375,7 +395,7 @@ fn stability_command(
             if fs.is_empty() {
                 fs = TangentialForm::ALL.to_vec();
             }
-            sweep_command(section, &fs, &nus, &out, &params)
+            sweep_command(section, &lattice, &fs, &nus, &out, &params)
         }
         (Some(v), None) => {
             if out.is_some() {
@@ -384,7 +404,7 @@ fn stability_command(
             if fs.is_empty() {
                 fs = vec![TangentialForm::Paper];
             }
-            point_command(dim, section, &fs, v, &params)
+            point_command(dim, section, &lattice, &fs, v, &params)
         }
     }
 }
@@ -393,6 +413,7 @@ fn stability_command(
 /// then the table and the plot per form.
 fn sweep_command(
     section: Section,
+    lattice: &LatticeChoice,
     fs: &[TangentialForm],
     nus: &[f64],
     out: &std::path::Path,
@@ -400,10 +421,10 @@ fn sweep_command(
 ) -> Result<ExitCode, Error> {
     for &f in fs {
         for &v in nus {
-            check(section, f, v)?;
+            check(section, lattice, f, v)?;
         }
     }
-    let (files, points) = stab::write_sweep(section, fs, nus, out, params)?;
+    let (files, points) = stab::write_sweep(section, lattice, fs, nus, out, params)?;
     for p in &points {
         println!(
             "{:<12} nu = {:>8.4}  min ratio = {:>11.4e}  {}",
@@ -424,23 +445,25 @@ fn sweep_command(
 fn point_command(
     dim: usize,
     section: Section,
+    lattice: &LatticeChoice,
     fs: &[TangentialForm],
     v: f64,
     params: &BlochParams,
 ) -> Result<ExitCode, Error> {
     for &f in fs {
-        check(section, f, v)?;
+        check(section, lattice, f, v)?;
     }
     let mut stable = true;
     for &f in fs {
-        let p = stab::analyse(section, f, v, params)?;
+        let p = stab::analyse(section, lattice, f, v, params)?;
         let q: Vec<String> = p.q_over_pi.iter().map(|x| format!("{x:.3}")).collect();
         println!(
-            "{}D {}, {} form, nu = {v}: min lambda_min(K(q)) / (E |q a|^2) = {:.6e} at \
+            "{}D {}, {} form{}, nu = {v}: min lambda_min(K(q)) / (E |q a|^2) = {:.6e} at \
              q a = ({}) pi: {}",
             dim,
             section.name(),
             f.name(),
+            lattice.describe(),
             p.min_ratio,
             q.join(", "),
             match p.verdict {
@@ -462,11 +485,14 @@ fn point_command(
 }
 
 /// The calibration's range, as a usage error naming `--nu`.
-fn check(section: Section, f: TangentialForm, v: f64) -> Result<(), UsageError> {
-    let r = match section {
-        Section::Solid => check_poisson_ratio::<3>(section, f, v, Policy::Warn),
-        _ => check_poisson_ratio::<2>(section, f, v, Policy::Warn),
-    };
-    r.map(|_| ())
+fn check(
+    section: Section,
+    lattice: &LatticeChoice,
+    f: TangentialForm,
+    v: f64,
+) -> Result<(), UsageError> {
+    lattice
+        .check(section, f, v)
+        .map(|_| ())
         .map_err(|source| UsageError::Nu { nu: v, source })
 }

@@ -848,6 +848,7 @@ where
         ("support_reaction", "N"),
         ("physics.thickness", "m"),
         ("physics.critical_energy", "J/m^6"),
+        ("physics.dilatation_modulus", "Pa"),
     ]
     .iter()
     .chain(history)
@@ -878,6 +879,9 @@ where
             "section": b.section.name(),
             "thickness": if D == 2 { json!(b.section.thickness()) } else { Value::Null },
             "tangential_bonds": b.model.has_tangential(),
+            "dilatation_modulus": b.model.stiffness.kv,
+            "surface_correction": b.model.surface().map_or("none", |f| f.method().name()),
+            "corrected_particles": b.model.surface().map_or(0, |f| f.corrected_particles()),
             "fracture": b.failure.is_some(),
             "critical_energy": b.failure.map(|f| f.critical_energy),
             "loaded": b.loading.is_some(),

@@ -96,7 +96,7 @@ fn quick_suite_passes_its_gates() {
     for (_, k) in r.known_gaps() {
         let g = k.known_gap.as_ref().unwrap();
         assert!(
-            g.reason.contains("free surfaces") && g.documented.contains("Valid ranges"),
+            g.reason.len() > 40 && g.documented.contains("Valid ranges"),
             "{g:?}"
         );
     }

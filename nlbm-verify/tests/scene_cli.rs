@@ -1640,6 +1640,49 @@ fn an_event_driven_scene_runs_like_the_library_and_resumes_bit_identically() {
 }
 
 #[test]
+fn a_plate_with_the_line_end_surface_correction_reads_its_modulus() {
+    // `[lattice] surface = "line-end"` (issue 15): the plate of the modulus
+    // test at 1 mm, whose free edges bias it (E -1.47 %, nu -8.1e-4
+    // uncorrected, measured above), read with the line-end factors.
+    // Measured: E off by -0.197 % (uncorrected -1.47 %), nu = 0.30111
+    // (+1.1e-3; the correction turns nu's small bias over, as in
+    // nlbm-core tests/surface.rs, 2D 40x20: 0.29919 -> 0.30111), 224
+    // corrected particles. Gates: |E err| <= 0.5 % (a third of the
+    // uncorrected bias) and |nu - 0.3| <= 1.5e-3 (the measured 1.1e-3 and
+    // the fit's scatter, well within the 1 % of the issue's bar target).
+    let d = tmp("surface-plate");
+    let scene = d.join("plate.toml");
+    std::fs::write(
+        &scene,
+        plate_with(
+            "thickness = 1.0e-3\n",
+            "thickness = 1.0e-3\nsurface = \"line-end\"\n",
+        ),
+    )
+    .unwrap();
+    let out = d.join("out");
+    let o = run(&scene, &out);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let s = summary(&out);
+    assert_eq!(s["physics"]["surface_correction"], "line-end");
+    // the particles within two layers of an edge carry factors: 40 x 20
+    // has 800 - 36 x 16 = 224 of them (measured 224)
+    let corrected = s["physics"]["corrected_particles"].as_u64().unwrap();
+    assert_eq!(corrected, 224);
+    let (e, nu) = modulus(&read_csv(&out.join("particles.csv")).1);
+    let err = e / 70e9 - 1.0;
+    eprintln!("line-end plate: E error {err:e}, nu = {nu}, {corrected} corrected particles");
+    assert!(err.abs() <= 0.005, "E = {e:e} Pa");
+    assert!((nu - 0.3).abs() <= 1.5e-3, "nu = {nu}");
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
 fn error_event_driven_keys() {
     // every bad key is appended: its line is the file's last
     let text = sen_events("");
@@ -1694,5 +1737,29 @@ fn error_event_driven_keys() {
         n,
         "loading.group_tolerance",
         "scheme = \"event_driven\"",
+    );
+}
+
+#[test]
+fn error_unknown_surface_correction_and_bonds() {
+    rejects(
+        "surface",
+        &plate_with(
+            "thickness = 1.0e-3\n",
+            "thickness = 1.0e-3\nsurface = \"line_end\"\n",
+        ),
+        8,
+        "lattice.surface",
+        "(did you mean \"line-end\"?)",
+    );
+    rejects(
+        "bonds",
+        &plate_with(
+            "thickness = 1.0e-3\n",
+            "thickness = 1.0e-3\nbonds = \"dilatation\"\n",
+        ),
+        8,
+        "lattice.bonds",
+        "\"nlbm-dilatation\"",
     );
 }

@@ -15,6 +15,7 @@ use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::LoadingParams;
 use nlbm_core::solver::statics::StaticParams;
 use nlbm_core::stability::{calibrate_checked, Assessment, Policy, StabilityError, TangentialForm};
+use nlbm_core::surface::BondFactors;
 
 /// Load of the unit solve of an elastic start, in increments [-] (any
 /// positive value: the problem is linear).
@@ -229,7 +230,7 @@ impl Scene {
             other => self.model_error("lattice", other),
         })?;
         let (k, assessment) = self.calibration::<D>()?;
-        let model = Model::new(lattice, k);
+        let model = self.corrected(Model::new(lattice, k))?;
         let lat = &model.lattice;
         let mut bc = Boundary::new(lat);
         for (i, b) in self.boundary.iter().enumerate() {
@@ -332,6 +333,25 @@ impl Scene {
         Ok(spec)
     }
 
+    /// `model` with the surface correction of `[lattice] surface`: the
+    /// factors of the lattice's own bonds (its faces and removed shapes;
+    /// pre-cracks, cut afterwards, keep uncorrected faces like the cracks
+    /// that grow later: `nlbm_core::surface`).
+    fn corrected<const D: usize>(&self, model: Model<D>) -> Result<Model<D>, SceneError>
+    where
+        Dim<D>: Space<D>,
+    {
+        let Some(method) = self.lattice.surface else {
+            return Ok(model);
+        };
+        let lat = &model.lattice;
+        let factors = BondFactors::compute(lat, lat.bonds(), &model.stiffness, method)
+            .map_err(|e| self.model_error("lattice.surface", e))?;
+        model
+            .with_surface(factors)
+            .map_err(|e| self.model_error("lattice.surface", e))
+    }
+
     /// The bond stiffnesses, checked against calibration and stability.
     fn calibration<const D: usize>(&self) -> Result<(BondStiffness, Assessment), SceneError>
     where
@@ -344,6 +364,7 @@ impl Scene {
             l.section,
             a,
             l.bonds,
+            l.surface,
             TangentialForm::Paper,
             Policy::Reject,
         )

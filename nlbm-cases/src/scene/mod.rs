@@ -18,7 +18,12 @@
 //! origin = [0.0, 0.0]        # lower corner [m] (default 0)
 //! plane = "stress"           # 2D only: "stress" or "strain"
 //! thickness = 1.0e-3         # 2D only [m]
-//! bonds = "nlbm"             # "nlbm" (default) or "classical" (normal bonds only)
+//! bonds = "nlbm"             # "nlbm" (default), "classical" (normal bonds only) or
+//!                            # "nlbm-dilatation" (above nu = 1/4, plane stress 1/3: normal bonds and a
+//!                            # dilatation term instead of ks < 0; stable on free bodies up to 0.499)
+//! surface = "none"           # free-surface correction: "none" (default) or "line-end" (per-bond
+//!                            # factors from the lattice after [[remove]]; pre-cracks and bonds broken
+//!                            # later leave uncorrected faces: nlbm_core::surface)
 //!
 //! [material]
 //! youngs_modulus = 70e9      # E [Pa]
@@ -113,6 +118,7 @@ use nlbm_core::solver::events::{Avalanche, EventParams};
 use nlbm_core::solver::loading::{LoadingParams, Scheme};
 use nlbm_core::solver::statics::{Method, Preconditioner, StaticParams};
 use nlbm_core::stability::TangentialForm;
+use nlbm_core::surface::Method as SurfaceMethod;
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -150,6 +156,18 @@ pub const FORMS: [(&str, TangentialForm); 2] = [
     ("variational", TangentialForm::Variational),
 ];
 
+/// The bond models by their scene name (`[lattice] bonds`).
+pub const BONDS: [(&str, BondModel); 3] = [
+    ("nlbm", BondModel::Nlbm),
+    ("classical", BondModel::Classical),
+    ("nlbm-dilatation", BondModel::NlbmDilatation),
+];
+/// The surface corrections by their scene name (`[lattice] surface`):
+/// none, or the line-end factors (the one measured to meet issue 15's
+/// targets; the other methods of [`nlbm_core::surface`] are for studies).
+pub const SURFACES: [(&str, Option<SurfaceMethod>); 2] =
+    [("none", None), ("line-end", Some(SurfaceMethod::LineEnd))];
+
 /// The scene name of `value` in one of the tables above (`?` when it has
 /// none: a value no scene file can hold).
 pub fn name_of<T: PartialEq>(table: &[(&'static str, T)], value: &T) -> &'static str {
@@ -172,8 +190,12 @@ pub struct LatticeDef {
     pub origin: Vec<f64>,
     /// 3D solid, or the 2D plane mode with its thickness.
     pub section: Section,
-    /// NLBM or the classical lattice.
+    /// NLBM, the classical lattice or the dilatation variant.
     pub bonds: BondModel,
+    /// The free-surface correction (`None`: every bond at its calibrated
+    /// stiffness), computed from the lattice's bonds after the removed
+    /// shapes.
+    pub surface: Option<SurfaceMethod>,
 }
 
 /// How bonds fail.

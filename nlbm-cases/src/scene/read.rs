@@ -439,6 +439,7 @@ fn read_lattice(r: &mut Reader, t: &Tab) -> R<LatticeDef> {
             "plane",
             "thickness",
             "bonds",
+            "surface",
         ],
     )?;
     let req = |k: &str, what: &str| t.get(k).ok_or_else(|| r.missing(t, k, what));
@@ -510,11 +511,12 @@ fn read_lattice(r: &mut Reader, t: &Tab) -> R<LatticeDef> {
         }
     };
     let bonds = match t.get("bonds") {
-        Some(v) => match r.choice(v, &t.key("bonds"), &["nlbm", "classical"])? {
-            "classical" => BondModel::Classical,
-            _ => BondModel::Nlbm,
-        },
+        Some(v) => r.named(v, &t.key("bonds"), &BONDS)?,
         None => BondModel::Nlbm,
+    };
+    let surface = match t.get("surface") {
+        Some(v) => r.named(v, &t.key("surface"), &SURFACES)?,
+        None => None,
     };
     Ok(LatticeDef {
         dim,
@@ -523,6 +525,7 @@ fn read_lattice(r: &mut Reader, t: &Tab) -> R<LatticeDef> {
         origin,
         section,
         bonds,
+        surface,
     })
 }
 

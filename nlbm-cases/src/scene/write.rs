@@ -145,8 +145,23 @@ impl Text<'_> {
             }
             Section::Solid => {}
         }
-        if l.bonds == BondModel::Classical {
-            self.key("bonds", "\"classical\"".into(), "normal bonds only");
+        match l.bonds {
+            BondModel::Nlbm => {}
+            BondModel::Classical => {
+                self.key("bonds", "\"classical\"".into(), "normal bonds only");
+            }
+            BondModel::NlbmDilatation => self.key(
+                "bonds",
+                format!("\"{}\"", name_of(&BONDS, &l.bonds)),
+                "a dilatation term above the Cauchy value",
+            ),
+        }
+        if l.surface.is_some() {
+            self.key(
+                "surface",
+                format!("\"{}\"", name_of(&SURFACES, &l.surface)),
+                "free-surface correction",
+            );
         }
     }
 

@@ -198,8 +198,13 @@ struct Candidate {
     particle: usize,
     bond: usize,
     partner: usize,
-    /// `w(u1)` [J/m^6 per m^2].
+    /// `w(u1)` [J/m^6 per m^2], the criterion's energy
+    /// ([`Model::bond_failure_energy`]).
     w1: f64,
+    /// What the bond stores over what the criterion reads [-]: its
+    /// surface-correction factors' share ([`Model::bond_energy`] over
+    /// `w1`); exactly 1 without a correction.
+    stored: f64,
     /// `dl(u1)` [m per m].
     dl1: f64,
 }
@@ -345,14 +350,20 @@ fn for_each_breakable<const D: usize>(
         if failure.compression == Compression::Holds && dl1 < 0.0 {
             continue;
         }
-        let w1 = model.bond_energy(u1, strain, i, k);
+        let w1 = model.bond_failure_energy(u1, strain, i, k);
         if w1 > 0.0 {
+            let stored = if model.surface().is_some() {
+                model.bond_energy(u1, strain, i, k) / w1
+            } else {
+                1.0
+            };
             visit(Candidate {
                 delta: (failure.critical_energy / w1).sqrt(),
                 particle: i,
                 bond: k,
                 partner: j,
                 w1,
+                stored,
                 dl1,
             });
         }
@@ -379,14 +390,14 @@ where
         particle: c.particle,
         bond: c.bond,
         partner: c.partner,
-        energy: c.w1 * at * at,
+        energy: c.w1 * at * at * c.stored,
         stretch: c.dl1 * at,
     };
     if first.delta > delta {
         // stable: the branch holds up to the next critical displacement
         let at = first.delta;
         let mut out = vec![BrokenBond {
-            energy: failure.critical_energy,
+            energy: failure.critical_energy * first.stored,
             ..broken(&first, at)
         }];
         if params.group_tolerance > 0.0 {

@@ -418,7 +418,7 @@ where
     /// (the least-squares strain; for a lattice without tangential bonds the
     /// kernel skips them and they are computed here).
     pub fn strain(&self, model: &Model<D>, u: &[Vector<D>]) -> Vec<Tensor<D>> {
-        if model.has_tangential() {
+        if model.uses_strain() {
             self.kernel_strain().to_vec()
         } else {
             let mut eps = vec![[[0.0; D]; D]; model.len()];
@@ -686,7 +686,7 @@ where
     }
     state.v.iter_mut().for_each(|v| *v = [0.0; D]);
     solver.forces(model, &state.u, &mut state.force);
-    if model.has_tangential() {
+    if model.uses_strain() {
         state.strain.copy_from_slice(solver.kernel_strain());
     } else {
         crate::strain::compute_strain(&model.lattice, &state.bonds, &state.u, &mut state.strain);

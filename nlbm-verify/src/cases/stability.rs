@@ -303,7 +303,7 @@ fn bloch_table(ctx: &mut Context) -> Result<(), Error> {
         let nus = nu_grid(section, ctx.fidelity);
         let mut files = Vec::new();
         for form in TangentialForm::ALL {
-            let (t, points) = sweep_table(section, form, &nus, &p)?;
+            let (t, points) = sweep_table(section, &Default::default(), form, &nus, &p)?;
             for pt in &points {
                 rows += 1;
                 if !classified(ctx, section, form, pt.nu, pt.verdict) {
@@ -405,6 +405,7 @@ where
         section,
         spec.spacing,
         BondModel::Nlbm,
+        None,
         TangentialForm::Paper,
         Policy::Warn,
     )?;
@@ -590,6 +591,7 @@ where
             section,
             a,
             BondModel::Nlbm,
+            None,
             TangentialForm::Paper,
             Policy::Warn,
         )?;

@@ -548,7 +548,7 @@ where
                 Ok(b) => b,
                 Err(e) => return Err(LoadingError::Solve(e)),
             };
-            let mut report = empty_report();
+            let mut report = LoadingReport::empty();
             report.steps = iterations;
             let row = row(
                 &branch, state, all_bonds, 0, 0.0, 0.0, 0, false, iterations, 0.0,
@@ -731,20 +731,6 @@ where
     }
     run.break_bonds(todo)?;
     Ok(())
-}
-
-fn empty_report<const D: usize>() -> LoadingReport<D> {
-    LoadingReport {
-        stop: Stop::Completed,
-        increments: 0,
-        steps: 0,
-        peak_reaction: 0.0,
-        dissipated_energy: 0.0,
-        history: Vec::new(),
-        snapshots: Vec::new(),
-        breakages: Vec::new(),
-        timing: Timing::default(),
-    }
 }
 
 /// The history row of event `event` on `branch` at `delta`.

@@ -314,6 +314,23 @@ pub struct LoadingReport<const D: usize> {
     pub timing: Timing,
 }
 
+impl<const D: usize> LoadingReport<D> {
+    /// The report of a run before its first increment (or event).
+    pub(crate) fn empty() -> Self {
+        Self {
+            stop: Stop::Completed,
+            increments: 0,
+            steps: 0,
+            peak_reaction: 0.0,
+            dissipated_energy: 0.0,
+            history: Vec::new(),
+            snapshots: Vec::new(),
+            breakages: Vec::new(),
+            timing: Timing::default(),
+        }
+    }
+}
+
 /// Wall time of the parts of an event-driven run [s], since the run (or
 /// its resumption) started. Not part of a run's result: two reports that
 /// differ only in their timings compare equal.
@@ -811,17 +828,7 @@ where
     let (mut adr, mut report, mut peak_norm, start) = match resume {
         None => (
             Adr::new(model, state, &params.adr)?,
-            LoadingReport {
-                stop: Stop::Completed,
-                increments: 0,
-                steps: 0,
-                peak_reaction: 0.0,
-                dissipated_energy: 0.0,
-                history: Vec::new(),
-                snapshots: Vec::new(),
-                breakages: Vec::new(),
-                timing: Timing::default(),
-            },
+            LoadingReport::empty(),
             0.0f64,
             1,
         ),

@@ -352,20 +352,27 @@ impl Scene {
             .map_err(|e| self.model_error("lattice.surface", e))
     }
 
-    /// The bond stiffnesses, checked against calibration and stability.
+    /// The bond stiffnesses, checked against calibration and stability of
+    /// the tangential form the scene's solver uses: `[solver] form` for a
+    /// static solve or the event scheme's solves, the paper's form (what
+    /// ADR relaxes) otherwise.
     fn calibration<const D: usize>(&self) -> Result<(BondStiffness, Assessment), SceneError>
     where
         Dim<D>: Space<D>,
     {
         let l = &self.lattice;
         let a = l.spacing;
+        let form = self
+            .statics
+            .as_ref()
+            .map_or(TangentialForm::Paper, |s| s.form);
         calibrate_checked::<D>(
             &self.material.elastic,
             l.section,
             a,
             l.bonds,
             l.surface,
-            TangentialForm::Paper,
+            form,
             Policy::Reject,
         )
         .map_err(|e| match e {

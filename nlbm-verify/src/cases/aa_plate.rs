@@ -6,7 +6,7 @@
 //! balance, and the paper's rate beside the quasi-static scheme.
 
 use super::{history_table, loading_of, VerifyCase};
-use crate::compare::{Bound, Gate, Tolerance};
+use crate::compare::{Bound, Gate, KnownGap, Tolerance};
 use crate::crack_trace::{trace, CrackTrace};
 use crate::error::Error;
 use crate::io::Table;
@@ -70,6 +70,77 @@ const BOTH_TIPS_GROW: Gate = Gate {
 // the quantity names the growth asked for
 const _: () = assert!(QUICK_GROWTH_SPACINGS == 4.0);
 
+// ---- Known gaps ------------------------------------------------------------
+//
+// The angle gates the rate-free model misses, each at the fidelity where
+// it was measured (the report shows the measured distance). The cause is
+// one: a crack on the square lattice runs along a lattice axis or
+// diagonal (the lattice-orientation case), so a kink or a final direction
+// between them is missed. A gap that starts to pass fails the run
+// (strict), so the list stays true when the model improves.
+
+/// Why the turned plate misses an angle gate.
+const LATTICE_REASON: &str = "the square lattice's fracture anisotropy: a crack grows along a \
+     lattice axis or diagonal (the lattice-orientation case measures deviations up to 45 deg \
+     from straight-on in pure mode I), so an MTS kink or a final direction between those \
+     directions is missed; the loading axis is the lattice's y axis (decision 1), the cracks \
+     perpendicular to it run on lattice rows only at beta = 0";
+/// Where that is documented.
+const LATTICE_DOCUMENTED: &str = "docs/valid-ranges.md (crack paths follow the lattice); \
+     reports/standard/lattice-orientation/deviation.csv";
+/// The known gap of the check `$run: initiation ...` (`init`) or `$run:
+/// final ...` (`final`) at `$fid` (literals, so that the table is a
+/// constant).
+macro_rules! lattice_gap {
+    (init $run:literal, $fid:expr) => {
+        KnownGap {
+            quantity: concat!($run, ": initiation angle minus MTS kink angle"),
+            fidelities: $fid,
+            reason: LATTICE_REASON,
+            documented: LATTICE_DOCUMENTED,
+        }
+    };
+    (final $run:literal, $fid:expr) => {
+        KnownGap {
+            quantity: concat!($run, ": final crack direction, angle to the loading axis"),
+            fidelities: $fid,
+            reason: LATTICE_REASON,
+            documented: LATTICE_DOCUMENTED,
+        }
+    };
+}
+/// Standard fidelity (75 cells): 11 of the 20 angle gates, measured in
+/// `reports/standard/aa-plate`.
+const STANDARD: &[Fidelity] = &[Fidelity::Standard];
+/// Paper fidelity (150 cells): 11 of the 20 angle gates, measured in
+/// `reports/paper/aa-plate`.
+const PAPER: &[Fidelity] = &[Fidelity::Paper];
+/// The gates the model misses.
+const KNOWN_GAPS: &[KnownGap] = &[
+    lattice_gap!(init "75x75 beta 0 deg tip 1", STANDARD),
+    lattice_gap!(init "75x75 beta 0 deg tip 2", STANDARD),
+    lattice_gap!(init "75x75 beta 15 deg tip 1", STANDARD),
+    lattice_gap!(final "75x75 beta 15 deg tip 2", STANDARD),
+    lattice_gap!(init "75x75 beta 30 deg tip 1", STANDARD),
+    lattice_gap!(final "75x75 beta 30 deg tip 1", STANDARD),
+    lattice_gap!(init "75x75 beta 30 deg tip 2", STANDARD),
+    lattice_gap!(final "75x75 beta 30 deg tip 2", STANDARD),
+    lattice_gap!(final "75x75 beta 45 deg tip 1", STANDARD),
+    lattice_gap!(final "75x75 beta 62.5 deg tip 1", STANDARD),
+    lattice_gap!(final "75x75 beta 62.5 deg tip 2", STANDARD),
+    lattice_gap!(init "150x150 beta 0 deg tip 1", PAPER),
+    lattice_gap!(final "150x150 beta 0 deg tip 1", PAPER),
+    lattice_gap!(init "150x150 beta 0 deg tip 2", PAPER),
+    lattice_gap!(init "150x150 beta 15 deg tip 2", PAPER),
+    lattice_gap!(final "150x150 beta 15 deg tip 2", PAPER),
+    lattice_gap!(final "150x150 beta 30 deg tip 1", PAPER),
+    lattice_gap!(final "150x150 beta 45 deg tip 1", PAPER),
+    lattice_gap!(final "150x150 beta 45 deg tip 2", PAPER),
+    lattice_gap!(init "150x150 beta 62.5 deg tip 1", PAPER),
+    lattice_gap!(final "150x150 beta 62.5 deg tip 1", PAPER),
+    lattice_gap!(init "150x150 beta 62.5 deg tip 2", PAPER),
+];
+
 // ---- Settings of the runs ---------------------------------------------------
 
 /// Displacement per step of the gated runs at the quick and standard
@@ -128,6 +199,10 @@ impl VerifyCase for AaPlateCase {
 
     fn paper(&self) -> &'static str {
         "Section 3.4, Figs. 15-17"
+    }
+
+    fn known_gaps(&self) -> &'static [KnownGap] {
+        KNOWN_GAPS
     }
 
     fn run(&self, ctx: &mut Context) -> Result<(), Error> {

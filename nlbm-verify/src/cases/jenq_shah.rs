@@ -8,8 +8,8 @@
 //! runs beside it as the paper's method with its rate study; its angle is
 //! reported, not gated, because it follows the loading rate.
 
-use super::{history_table, loading_of, VerifyCase};
-use crate::compare::{Bound, Check, Gate, Tolerance};
+use super::{history_table, loading_of, rate_figures, RateQuantity, VerifyCase};
+use crate::compare::{Bound, Check, Gate, KnownGap, Tolerance};
 use crate::error::Error;
 use crate::io::Table;
 use crate::plot::{Figure, Panel, Series, Style};
@@ -51,6 +51,33 @@ const FAILURE_ANGLE: Gate = Gate {
     },
     reason: "the issue's gate: 28 +/- 5 deg, measured as stated in the choices (chord from the notch tip to the crack's highest point below the load zone, from the vertical)",
 };
+/// Why the rate-free beam misses [`FAILURE_ANGLE`].
+const ANGLE_REASON: &str = "rate-free, the crack runs straight up from the notch tip along a \
+     lattice column (measured 0.0 deg at 105x10x24): the cubic lattice's fracture anisotropy \
+     (the lattice-orientation case: cracks follow lattice axes or diagonals). The paper's 28 deg \
+     is met only by the paper's one-step-per-increment scheme near the paper's rate, where the \
+     angle follows the rate (6.7 / 30.5 / 35.8 deg at a quarter / one / two times it)";
+/// Where that is documented.
+const ANGLE_DOCUMENTED: &str = "docs/valid-ranges.md (crack paths follow the lattice); \
+     reports/standard/report.md (jenq-shah-beam, the rate-free notes)";
+/// The gates the model misses: the rate-free failure angle at the
+/// standard lattice (measured) and at the paper's (the same mechanism; the
+/// paper report measures it, and a pass there fails the run as an
+/// unexpected pass).
+const KNOWN_GAPS: &[KnownGap] = &[
+    KnownGap {
+        quantity: "105x10x24 rate-free: failure angle beta",
+        fidelities: &[Fidelity::Standard],
+        reason: ANGLE_REASON,
+        documented: ANGLE_DOCUMENTED,
+    },
+    KnownGap {
+        quantity: "209x20x48 rate-free: failure angle beta",
+        fidelities: &[Fidelity::Paper],
+        reason: ANGLE_REASON,
+        documented: ANGLE_DOCUMENTED,
+    },
+];
 /// Why a run whose relaxation fails fails the case.
 const MUST_NOT_FAIL: &str = "the relaxation must not fail";
 
@@ -93,14 +120,18 @@ impl VerifyCase for JenqShahBeamCase {
         "Section 3.3, Figs. 13 and 14"
     }
 
+    fn known_gaps(&self) -> &'static [KnownGap] {
+        KNOWN_GAPS
+    }
+
     fn run(&self, ctx: &mut Context) -> Result<(), Error> {
         ctx.choices(js::choices());
         let scene = BeamScene::at(ctx.fidelity);
         let [nx, ny, nz] = scene.cells();
         let dims = format!("{nx}x{ny}x{nz}");
-        let (_, rf, m) = run_scene(ctx, &scene, Scheme::Events, Vec::new())?;
-        check_path(ctx, &format!("{dims} rate-free"), &m);
-        main_notes(ctx, &dims, (Scheme::Events, &scene), &m, &rf);
+        let (_, rf, free) = run_scene(ctx, &scene, Scheme::Events, Vec::new())?;
+        check_path(ctx, &format!("{dims} rate-free"), &free);
+        main_notes(ctx, &dims, (Scheme::Events, &scene), &free, &rf);
         drop(rf);
         // the paper's run, with fields kept every SNAPSHOT_EVERY increments
         let snaps: Vec<usize> = (1..=js::MAX_INCREMENTS / SNAPSHOT_EVERY)
@@ -121,6 +152,7 @@ impl VerifyCase for JenqShahBeamCase {
         path_and_stages(ctx, &dims, &scene, &beam, &r, &m)?;
         drop((beam, r));
         let done = speed_study(ctx, &dims, &scene, m)?;
+        rate_study_figures(ctx, &scene, &free, &done)?;
         offset_study(ctx, &done)
     }
 }
@@ -378,6 +410,68 @@ fn speed_study(
         series,
     });
     Ok(done)
+}
+
+/// The rate study's quantities against the rate on the coarse lattice
+/// (from the standard fidelity up: the quick run has one rate), with the
+/// rate-free run of the same lattice (`free` when it is the main lattice,
+/// else run here) as the line to reach.
+fn rate_study_figures(
+    ctx: &mut Context,
+    scene: &BeamScene,
+    free: &Measured,
+    done: &[Done],
+) -> Result<(), Error> {
+    if ctx.fidelity == Fidelity::Quick {
+        return Ok(());
+    }
+    let coarse = coarse_cells_z(ctx.fidelity);
+    let coarse_free;
+    let free = if coarse == scene.cells_z {
+        free
+    } else {
+        let s = BeamScene {
+            cells_z: coarse,
+            rate: js::RATE,
+            offset: js::NOTCH_OFFSET,
+        };
+        coarse_free = run_scene(ctx, &s, Scheme::Events, Vec::new())?.2;
+        &coarse_free
+    };
+    let mut runs: Vec<&Done> = done
+        .iter()
+        .filter(|(cz, scheme, ..)| *cz == coarse && *scheme == Scheme::StepPerIncrement)
+        .collect();
+    runs.sort_by(|a, b| a.2.total_cmp(&b.2));
+    let rates: Vec<f64> = runs.iter().map(|d| d.2).collect();
+    let quantity = |column, label, f: &dyn Fn(&Measured) -> f64| RateQuantity {
+        column,
+        label,
+        values: runs.iter().map(|d| f(&d.3)).collect(),
+        rate_free: f(free),
+    };
+    let [nx, ny, _] = BeamScene {
+        cells_z: coarse,
+        ..*scene
+    }
+    .cells();
+    rate_figures(
+        ctx,
+        ("rate_study", &format!("Jenq-Shah beam {nx}x{ny}x{coarse}")),
+        &rates,
+        js::RATE,
+        &[
+            quantity("failure_angle_deg", "failure angle beta [deg]", &|m| {
+                m.path.failure_angle()
+            }),
+            quantity("peak_load_kN", "peak load [kN]", &|m| 1e-3 * m.peak_load),
+            quantity(
+                "energy_ratio",
+                "dissipated energy / (Gc x crack area) [-]",
+                &|m| m.energy_ratio,
+            ),
+        ],
+    )
 }
 
 /// The speed-accuracy table of the measured runs, with its note.

@@ -15,6 +15,7 @@ mod stability;
 use crate::compare::KnownGap;
 use crate::error::Error;
 use crate::io::Table;
+use crate::plot::{Figure, Series, Style};
 use crate::run::Context;
 use nlbm_cases::solver::SolverError;
 use nlbm_cases::Specimen;
@@ -108,4 +109,121 @@ pub(crate) fn history_table<const D: usize>(
         ]);
     }
     t
+}
+
+/// One quantity of a rate study: its table column (with the unit in it,
+/// e.g. `failure_angle_deg`), its axis label with the unit, its value at
+/// each rate of the study and the rate-free value of the same lattice.
+pub(crate) struct RateQuantity<'a> {
+    /// Column name.
+    pub column: &'a str,
+    /// Axis label, with the unit.
+    pub label: &'a str,
+    /// Value at each rate of [`rate_figures`]'s `rates`.
+    pub values: Vec<f64>,
+    /// The rate-free (event-driven) value: the line the rates should reach.
+    pub rate_free: f64,
+}
+
+/// The rate study as one figure per quantity (issue 14, decision 2): the
+/// quantity against the loading rate [m/step, plotted in mm/step, log
+/// scale] of the paper's one-step-per-increment scheme, the paper's rate
+/// marked by a vertical line and the rate-free value as the horizontal
+/// line the rates should reach. Writes the tables `<stem>`,
+/// `<stem>_rate_free` and `<stem>_paper_rate` and the figures
+/// `<stem>_<column>.png`; `what` names the specimen and lattice in the
+/// captions.
+///
+/// # Errors
+/// An I/O error writing a table.
+pub(crate) fn rate_figures(
+    ctx: &mut Context,
+    (stem, what): (&str, &str),
+    rates: &[f64],
+    paper_rate: f64,
+    quantities: &[RateQuantity],
+) -> Result<(), Error> {
+    let c = ctx.case().to_string();
+    let columns: Vec<&str> = std::iter::once("rate_mm_per_step")
+        .chain(quantities.iter().map(|q| q.column))
+        .collect();
+    let mut points = Table::new(stem, &columns);
+    for (k, r) in rates.iter().enumerate() {
+        points.push(
+            std::iter::once(1e3 * r)
+                .chain(quantities.iter().map(|q| q.values[k]))
+                .collect(),
+        );
+    }
+    // the horizontal line spans the rates shown, the paper's included
+    let lo = rates.iter().copied().fold(paper_rate, f64::min);
+    let hi = rates.iter().copied().fold(paper_rate, f64::max);
+    let mut free = Table::new(&format!("{stem}_rate_free"), &columns);
+    for x in [lo, hi] {
+        free.push(
+            std::iter::once(1e3 * x)
+                .chain(quantities.iter().map(|q| q.rate_free))
+                .collect(),
+        );
+    }
+    // the vertical marker spans every value of its quantity
+    let range = |q: &RateQuantity| {
+        q.values
+            .iter()
+            .copied()
+            .chain(std::iter::once(q.rate_free))
+            .filter(|v| v.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            })
+    };
+    let mut mark = Table::new(&format!("{stem}_paper_rate"), &columns);
+    for end in [0, 1] {
+        mark.push(
+            std::iter::once(1e3 * paper_rate)
+                .chain(quantities.iter().map(|q| {
+                    let (a, b) = range(q);
+                    if end == 0 {
+                        a
+                    } else {
+                        b
+                    }
+                }))
+                .collect(),
+        );
+    }
+    for t in [&points, &free, &mark] {
+        ctx.table(t)?;
+    }
+    for q in quantities {
+        let series = |table: &Table, label: String, style| Series {
+            table: format!("{c}/{}.csv", table.name),
+            x: "rate_mm_per_step".into(),
+            y: q.column.into(),
+            label,
+            style,
+        };
+        ctx.figure(Figure::Lines {
+            file: format!("{c}/{stem}_{}.png", q.column),
+            title: format!("{what}: {} against the loading rate", q.label),
+            x_label: "displacement per relaxation step [mm/step]".into(),
+            y_label: q.label.into(),
+            log_x: true,
+            log_y: false,
+            series: vec![
+                series(
+                    &points,
+                    "the paper's scheme (one relaxation step per increment)".into(),
+                    Style::LinePoints,
+                ),
+                series(&free, "rate-free (event-driven)".into(), Style::Line),
+                series(
+                    &mark,
+                    format!("the paper's rate, {:.1e} mm/step", 1e3 * paper_rate),
+                    Style::Line,
+                ),
+            ],
+        });
+    }
+    Ok(())
 }

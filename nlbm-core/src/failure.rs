@@ -69,11 +69,10 @@
 use crate::error::InvalidParameter;
 use crate::force::{Model, Screen};
 use crate::material::{critical_bond_energy, MaterialError, Section};
-use crate::solver::REDUCTION_BLOCK;
+use crate::solver::collect_in_order;
 use crate::space::{Dim, Space, Tensor, Vector};
 use crate::state::State;
 use crate::strain::{compute_strain_and_norms, BondState};
-use rayon::prelude::*;
 
 /// Whether bonds in compression can break.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -199,27 +198,9 @@ pub fn overloaded<const D: usize>(
 where
     Dim<D>: Space<D>,
 {
-    let n = model.len();
-    let blocks: Vec<Vec<BrokenBond>> = (0..n.div_ceil(REDUCTION_BLOCK))
-        .into_par_iter()
-        .map(|b| {
-            let mut found = Vec::new();
-            let end = ((b + 1) * REDUCTION_BLOCK).min(n);
-            for i in b * REDUCTION_BLOCK..end {
-                examine(
-                    model,
-                    &state.bonds,
-                    &state.u,
-                    &state.strain,
-                    failure,
-                    i,
-                    &mut found,
-                );
-            }
-            found
-        })
-        .collect();
-    blocks.into_iter().flatten().collect()
+    collect_in_order(model.len(), |i, found| {
+        examine(model, &state.bonds, &state.u, &state.strain, failure, i, found);
+    })
 }
 
 /// Appends to `found` every breakable intact bond of particle `i` whose

@@ -75,7 +75,7 @@ use super::loading::{
     Timing,
 };
 use super::statics::{StaticParams, StaticSolver};
-use super::{SolveError, REDUCTION_BLOCK};
+use super::{collect_in_order, SolveError, REDUCTION_BLOCK};
 use crate::bc::Boundary;
 use crate::error::InvalidParameter;
 use crate::failure::{BrokenBond, Compression, Failure};
@@ -445,23 +445,13 @@ fn collect<const D: usize>(
 where
     Dim<D>: Space<D>,
 {
-    let n = model.len();
-    let blocks: Vec<Vec<Candidate>> = (0..n.div_ceil(REDUCTION_BLOCK))
-        .into_par_iter()
-        .map(|blk| {
-            let mut found = Vec::new();
-            let end = ((blk + 1) * REDUCTION_BLOCK).min(n);
-            for i in blk * REDUCTION_BLOCK..end {
-                for_each_breakable(model, bonds, &branch.u, &branch.strain, failure, i, |c| {
-                    if keep(&c) {
-                        found.push(c);
-                    }
-                });
+    collect_in_order(model.len(), |i, found| {
+        for_each_breakable(model, bonds, &branch.u, &branch.strain, failure, i, |c| {
+            if keep(&c) {
+                found.push(c);
             }
-            found
-        })
-        .collect();
-    blocks.into_iter().flatten().collect()
+        });
+    })
 }
 
 /// Checks that the load is a proportional displacement load: every

@@ -68,6 +68,29 @@ pub enum SolveError {
 /// of threads.
 pub(crate) const REDUCTION_BLOCK: usize = 1024;
 
+/// What `find(i, &mut found)` appends for every particle `i < n`, gathered
+/// in parallel over blocks of [`REDUCTION_BLOCK`] particles and
+/// concatenated in particle order, so that the list does not depend on the
+/// number of threads: the scans for overloaded bonds
+/// ([`crate::failure::overloaded`]) and for the event scheme's candidates.
+pub(crate) fn collect_in_order<T: Send>(
+    n: usize,
+    find: impl Fn(usize, &mut Vec<T>) + Sync,
+) -> Vec<T> {
+    use rayon::prelude::*;
+    let blocks: Vec<Vec<T>> = (0..n.div_ceil(REDUCTION_BLOCK))
+        .into_par_iter()
+        .map(|b| {
+            let mut found = Vec::new();
+            for i in b * REDUCTION_BLOCK..((b + 1) * REDUCTION_BLOCK).min(n) {
+                find(i, &mut found);
+            }
+            found
+        })
+        .collect();
+    blocks.into_iter().flatten().collect()
+}
+
 /// Particles per parallel task of the strain and force kernels (each task
 /// enters the vector-unit dispatch once, [`crate::vector_units::run`]) for
 /// `n` particles: about 8 tasks per thread so that work stealing evens out

@@ -103,7 +103,10 @@ pub struct KnownGap {
     pub fidelities: &'static [Fidelity],
     /// Why the model misses it.
     pub reason: &'static str,
-    /// Where that is documented.
+    /// Where that is documented: a page of `docs/` and the heading of its
+    /// section in quotes, then any other sources
+    /// (`docs/valid-ranges.md "Crack paths follow the lattice"; ...`);
+    /// `quick_gates` checks that the page and the section exist.
     pub documented: &'static str,
 }
 

@@ -260,7 +260,7 @@ mod tests {
             quantity: "nu at input 0.45",
             fidelities: &[Fidelity::Quick],
             reason: "unstable at free surfaces",
-            documented: "README \"Valid ranges\"",
+            documented: "docs/valid-ranges.md",
         };
         let band = Tolerance::abs(0.01);
         let mut c = case("poisson-block");
@@ -273,7 +273,7 @@ mod tests {
         assert!(md.contains("**all gates pass; 1 known gap**"), "{md}");
         let line = "- poisson-block: nu at input 0.45: measured 0.42000 [-] against 0.45000 \
                     ± 0.01000, off by 0.03000. Why: unstable at free surfaces (documented: \
-                    README \"Valid ranges\").";
+                    docs/valid-ranges.md).";
         assert!(md.contains(line), "{md}");
         assert!(!md.contains("Failed checks"), "{md}");
         let mut table = String::new();

@@ -524,7 +524,7 @@ mod tests {
             quantity: "nu at input 0.45",
             fidelities: &[Fidelity::Quick],
             reason: "unstable at free surfaces",
-            documented: "README",
+            documented: "docs/valid-ranges.md",
         },
         KnownGap {
             quantity: "a check never made",

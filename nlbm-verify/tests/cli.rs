@@ -216,7 +216,7 @@ fn an_updated_report_keeps_the_machine_of_each_case_and_exits_0_on_a_known_gap()
     let gap = r#"{"quantity": "kept gap", "unit": "-", "measured": 0.5, "reference": 0.45,
         "source": "s", "judgement": "near", "tolerance": {"abs_floor": 0.01, "rel": 0.0},
         "reason": "r", "passed": false, "failure": null, "verdict": "known_gap",
-        "known_gap": {"reason": "documented instability", "documented": "README"}}"#;
+        "known_gap": {"reason": "documented instability", "documented": "docs/valid-ranges.md"}}"#;
     let old = format!(
         r#"{{"schema_version": {}, "commit": "old", "fidelity": "quick", "threads": 1,
         "machine": "Old CPU, 1 cores", "passed": true, "wall_seconds": 1.0,
@@ -261,7 +261,7 @@ fn an_updated_report_keeps_the_machine_of_each_case_and_exits_0_on_a_known_gap()
     assert!(
         report.contains("**all gates pass; 1 known gap**")
             && report.contains("- sen-plate: kept gap: measured 0.50000 [-] against 0.45000")
-            && report.contains("Why: documented instability (documented: README)"),
+            && report.contains("Why: documented instability (documented: docs/valid-ranges.md)"),
         "{report}"
     );
     let _ = std::fs::remove_dir_all(&dir);

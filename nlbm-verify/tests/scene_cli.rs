@@ -815,7 +815,7 @@ fn a_run_resumed_from_its_checkpoint_is_bit_identical_to_an_uninterrupted_one() 
 /// A 3D bar (8 x 4 x 4 cells of 1 mm) at nu = 0.49, clamped on `x_min` and
 /// pulled on `x_max`: inside the calibration and stable as an infinite
 /// lattice, but in the band where free surfaces destabilise finite 3D
-/// lattices of the paper's tangential form (README, "Valid ranges"), so
+/// lattices of the paper's tangential form (docs/valid-ranges.md), so
 /// ADR diverges. `NU` is replaced for the stable control.
 const UNSTABLE_BAR: &str = r#"
 [lattice]

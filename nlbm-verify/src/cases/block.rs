@@ -151,7 +151,8 @@ const KNOWN_GAPS: &[KnownGap] = &[KnownGap {
              above nu of about 0.39-0.43 (thin plates 0.39, bars 0.40, cubes 0.431; the \
              infinite lattice is stable): the run diverges at the block's free edges for any \
              fictitious density, so it is the lattice, not the solver",
-    documented: "README \"Valid ranges\" (3D, paper form); nlbm_core::stability::validity \
+    documented: "docs/valid-ranges.md \"Poisson's ratio: calibration and stability\" (3D, paper \
+                 form); nlbm_core::stability::validity \
                  (FINITE_3D_UPPER = 0.39, warned by check_poisson_ratio)",
 }];
 

@@ -40,7 +40,7 @@ const DIAGONAL_REASON: &str = "a mode-I crack along the lattice diagonal turns 4
      fracture anisotropy, the same that makes every crack of the study run on an axis or a \
      diagonal";
 /// Where that is documented.
-const DIAGONAL_DOCUMENTED: &str = "README \"Valid ranges\" (crack paths follow the lattice); \
+const DIAGONAL_DOCUMENTED: &str = "docs/valid-ranges.md \"Crack paths follow the lattice\"; \
      reports/standard/lattice-orientation/deviation.csv";
 /// The known gap of the run `$run` at `$fid`: the gate's quantity with
 /// `$run` for its `{}` (a literal, so that the table is a constant).
@@ -203,8 +203,8 @@ fn deviation(tr: &CrackTrace, spacing: f64) -> f64 {
         .to_degrees()
 }
 
-/// The worst deviation of each resolution, as a note (README's "Valid
-/// ranges" quotes it).
+/// The worst deviation of each resolution, as a note (docs/valid-ranges.md
+/// quotes it).
 fn worst_note(ctx: &mut Context, t: &Table) {
     let mut parts = Vec::new();
     for cells in orient::cells(ctx.fidelity) {

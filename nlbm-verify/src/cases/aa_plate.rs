@@ -86,7 +86,7 @@ const LATTICE_REASON: &str = "the square lattice's fracture anisotropy: a crack 
      directions is missed; the loading axis is the lattice's y axis (decision 1), the cracks \
      perpendicular to it run on lattice rows only at beta = 0";
 /// Where that is documented.
-const LATTICE_DOCUMENTED: &str = "docs/valid-ranges.md (crack paths follow the lattice); \
+const LATTICE_DOCUMENTED: &str = "docs/valid-ranges.md \"Crack paths follow the lattice\"; \
      reports/standard/lattice-orientation/deviation.csv";
 /// The known gap of the check `$run: initiation ...` (`init`) or `$run:
 /// final ...` (`final`) at `$fid` (literals, so that the table is a

@@ -58,7 +58,7 @@ const ANGLE_REASON: &str = "rate-free, the crack runs straight up from the notch
      is met only by the paper's one-step-per-increment scheme near the paper's rate, where the \
      angle follows the rate (6.7 / 30.5 / 35.8 deg at a quarter / one / two times it)";
 /// Where that is documented.
-const ANGLE_DOCUMENTED: &str = "docs/valid-ranges.md (crack paths follow the lattice); \
+const ANGLE_DOCUMENTED: &str = "docs/valid-ranges.md \"Crack paths follow the lattice\"; \
      reports/standard/report.md (jenq-shah-beam, the rate-free notes)";
 /// The gates the model misses: the rate-free failure angle at the
 /// standard lattice (measured) and at the paper's (the same mechanism; the

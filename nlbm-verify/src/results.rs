@@ -200,6 +200,32 @@ pub fn machine() -> String {
     format!("{cpu}, {cores} cores")
 }
 
+/// The 1-minute load average of the machine (`/proc/loadavg`), to label a
+/// wall time measured on a shared machine; `None` where `/proc` has none.
+pub fn load_average() -> Option<f64> {
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()?
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()
+}
+
+/// CPU time of this process so far [s]: every thread's time on a CPU, from
+/// `/proc/self/task/*/schedstat` (ns). On a loaded machine it counts the
+/// work, where wall time also counts the time other processes held the
+/// cores; threads that have exited are not counted, and idle rayon workers
+/// spin briefly between jobs, which counts. `None` where `/proc` has no
+/// schedstat.
+pub fn process_cpu_seconds() -> Option<f64> {
+    let ns: Vec<u64> = std::fs::read_dir("/proc/self/task")
+        .ok()?
+        .filter_map(|t| std::fs::read_to_string(t.ok()?.path().join("schedstat")).ok())
+        .filter_map(|s| s.split_whitespace().next()?.parse().ok())
+        .collect();
+    (!ns.is_empty()).then(|| ns.iter().sum::<u64>() as f64 * 1e-9)
+}
+
 /// Results to test the reading and rendering of: no runs, tables or files.
 #[cfg(test)]
 pub(crate) mod fixtures {
@@ -254,6 +280,33 @@ mod tests {
 
     fn results(checks: Vec<Check>) -> Results {
         fixtures::results(vec![fixtures::case("c", checks)])
+    }
+
+    #[test]
+    fn the_process_cpu_clock_counts_work_within_the_bound_of_the_cores() {
+        // Linux only (the machine the harness runs on): both read /proc.
+        let load = load_average().expect("/proc/loadavg");
+        assert!(load.is_finite() && load >= 0.0, "load average {load}");
+        // Spin until the clock has counted 20 ms of CPU. A unit error of
+        // 1e3 either way breaks one of the two bounds: it never gets there
+        // in 10 s, or it counts more than every core could have run in
+        // the wall time (other test threads of this process run too, so the
+        // bound is all cores, not one).
+        let t = std::time::Instant::now();
+        let c0 = process_cpu_seconds().expect("/proc/self/task/*/schedstat");
+        let mut x = 0u64;
+        let mut c1 = c0;
+        while c1 - c0 < 0.02 && t.elapsed().as_secs_f64() < 10.0 {
+            for k in 0..100_000u64 {
+                x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(k));
+            }
+            c1 = process_cpu_seconds().expect("schedstat");
+        }
+        let wall = t.elapsed().as_secs_f64();
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as f64;
+        assert!(c1 - c0 >= 0.02, "CPU clock counted {} s in {wall} s", c1 - c0);
+        // 10 ms slack: schedstat is updated at scheduler ticks
+        assert!(c1 - c0 <= wall * cores + 0.01, "CPU {} s in {wall} s on {cores} cores", c1 - c0);
     }
 
     #[test]

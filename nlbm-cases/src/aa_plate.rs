@@ -18,13 +18,15 @@
 //! lies on the unloaded diagonal, perpendicular to `e_L` (pure mode I), and
 //! `beta` turns it towards the loading axis.
 //!
-//! How the plate sits on the lattice is an [`Orientation`]: the case (and
-//! every scene file) puts the plate's edges on the lattice axes, so the
-//! load runs along the lattice diagonal; [`Orientation::LoadOnAxis`] turns
-//! the same plate by 45 deg so that the load runs along the lattice's y
-//! axis. The free functions below ([`crack_tips`], [`hole_centres`], ...)
-//! are in plate coordinates, which are the lattice's for the case; an
-//! [`AaPlate`] carries its own in lattice coordinates.
+//! How the plate sits on the lattice is an [`Orientation`]: with
+//! [`Orientation::EdgesOnAxes`] the plate's edges lie on the lattice axes,
+//! so the load runs along the lattice diagonal (the rate study's plate);
+//! [`Orientation::LoadOnAxis`] turns the same plate by 45 deg so that the
+//! load runs along the lattice's y axis (the gated plate and the scene
+//! files, [`AaScene::rate_free`]). The free functions below
+//! ([`crack_tips`], [`hole_centres`], ...) are in plate coordinates, which
+//! are the lattice's with the edges on the axes; an [`AaScene`] gives its
+//! own in lattice coordinates.
 
 use crate::error::{invalid, positive_rate};
 use crate::scene::{
@@ -33,6 +35,7 @@ use crate::scene::{
 use crate::{Choice, Error, Fidelity, Specimen};
 use nlbm_core::material::critical_bond_energy;
 use nlbm_core::prelude::*;
+use nlbm_core::solver::events::EventParams;
 
 /// Plate side `W` [m] (the paper's 150 mm).
 pub const WIDTH: f64 = 0.150;
@@ -123,15 +126,15 @@ pub const LOAD_AXIS: [f64; 2] = [
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Orientation {
     /// The plate's edges along the lattice axes (a `cells x cells` box),
-    /// the load along the lattice diagonal `(1, 1) / sqrt 2`: the case as
-    /// gated and as written in the scene files.
+    /// the load along the lattice diagonal `(1, 1) / sqrt 2`: the rate
+    /// study's plate and the lattice-orientation record (issue 14).
     #[default]
     EdgesOnAxes,
     /// The same plate at the same spacing turned by +45 deg about its
     /// centre, so that the load runs along the lattice's +y axis: a diamond
-    /// cut from a larger box, its edges staircases (far from the crack
-    /// tips). No scene file describes it (a scene removes boxes, and the
-    /// diamond would need two per lattice row).
+    /// cut from a larger box by four half-planes (one per plate edge), its
+    /// edges staircases (far from the crack tips). The gated plate and the
+    /// scene files' (issue 14, decision 1).
     LoadOnAxis,
 }
 
@@ -305,9 +308,10 @@ impl AaScene {
         }
     }
 
-    /// The plate as a scene (what `nlbm run` reads; `nlbm case
-    /// aa-plate-beta-BETA` writes it): lattice (the turned plate cut from
-    /// its box row by row), material, pre-crack, pins, pin zones.
+    /// The plate as a scene, loaded by the paper's scheme (the harness
+    /// builds its runs from it and sets their scheme; [`AaScene::rate_free`]
+    /// is the scene files'): lattice (the turned plate cut from its box by
+    /// four half-planes), material, pre-crack, pins, pin zones.
     ///
     /// Pins: every particle whose centre lies inside a hole is driven
     /// rigidly, both components, `u = -/+ rate n e_L` (lower-left /
@@ -412,6 +416,33 @@ impl AaScene {
         Ok(s)
     }
 
+    /// The plate as the harness's gated runs load it, rate-free: the
+    /// scene of [`AaScene::scene`] with `[loading] scheme =
+    /// "event_driven"` (at most [`MAX_INCREMENTS`] events, the stop at
+    /// [`DROP_FRACTION`] of the peak, a history row per event), the event
+    /// solver's static solves in `[solver]`, and no elastic start (the
+    /// first event is the exact first break). The rates give the pins'
+    /// directions; their size is only the unit of the load. What `nlbm
+    /// case aa-plate-beta-BETA` writes, with the load on the lattice's y
+    /// axis ([`Orientation::LoadOnAxis`]).
+    ///
+    /// # Errors
+    /// As [`AaScene::scene`].
+    pub fn rate_free(&self) -> Result<Scene, Error> {
+        let mut s = self.scene()?;
+        s.solver = LoadingParams::default().adr;
+        s.statics = Some(EventParams::default().solver);
+        s.loading = Some(LoadingDef {
+            drop_fraction: DROP_FRACTION,
+            ..LoadingDef::new(Scheme::Events, MAX_INCREMENTS)
+        });
+        s.comment(
+            "loading",
+            "rate-free: one static solve per event, as the harness's gated runs (nlbm-verify aa-plate)",
+        );
+        Ok(s)
+    }
+
     /// Builds the plate ([`AaScene::scene`]), undeformed (without the
     /// elastic start: [`crate::preload`]).
     ///
@@ -461,6 +492,7 @@ impl Placement {
     }
 
     /// Whether lattice point `x` [m] lies inside the plate.
+    #[cfg(test)]
     fn inside(&self, x: [f64; 2]) -> bool {
         let (c, h) = (0.5 * WIDTH, 0.5 * self.box_cells as f64 * self.spacing);
         let r = rotate([x[0] - h, x[1] - h], -self.orientation.angle());
@@ -468,10 +500,38 @@ impl Placement {
         u > 0.0 && u < WIDTH && v > 0.0 && v < WIDTH
     }
 
-    /// The cells of the box outside the turned plate, as removed boxes row
-    /// by row (the plate is convex, so each row keeps one run; none for
-    /// the plate on the axes).
+    /// The box outside the turned plate, as one half-plane per plate edge
+    /// (a point: the edge's first corner, counter-clockwise; the normal:
+    /// the edge's outward normal, scaled to components of at most 1);
+    /// none for the plate on the axes, whose box is the plate. The cell
+    /// centres nearest to an edge lie 0.023 spacings from it at 75 cells
+    /// (0.20 at 40, 0.047 at 150: `|m - cells / sqrt 2| / sqrt 2` for the
+    /// nearest integer `m`), so round-off decides no particle.
     fn outside(&self) -> Vec<ShapeDef> {
+        if self.orientation == Orientation::EdgesOnAxes {
+            return Vec::new();
+        }
+        let corners = [[0.0, 0.0], [WIDTH, 0.0], [WIDTH, WIDTH], [0.0, WIDTH]];
+        let outward = [[0.0, -1.0], [1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]];
+        corners
+            .iter()
+            .zip(outward)
+            .map(|(&c, n)| {
+                let n = rotate(n, self.orientation.angle());
+                let big = n[0].abs().max(n[1].abs());
+                ShapeDef::HalfSpace {
+                    point: self.map(c).map(typed).to_vec(),
+                    normal: n.map(|x| typed(x / big)).to_vec(),
+                }
+            })
+            .collect()
+    }
+
+    /// The cells of the box outside the turned plate as removed boxes row
+    /// by row: the construction before the half-planes, kept to test that
+    /// both remove the same particles.
+    #[cfg(test)]
+    fn outside_rows(&self) -> Vec<ShapeDef> {
         let (a, nb) = (self.spacing, self.box_cells);
         let mut removed = Vec::new();
         if self.orientation == Orientation::EdgesOnAxes {
@@ -572,4 +632,91 @@ pub fn choices() -> Vec<Choice> {
             why: "as the SEN plate",
         },
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)] // a failed unwrap is a failed test
+    use super::*;
+
+    /// The turned plate by its four half-planes and by the row boxes of
+    /// the construction before them ([`Placement::outside_rows`]): the
+    /// same particles (positions bit for bit, in the same order), bonds,
+    /// pins, pin zones and pre-crack, at every fidelity's size and crack
+    /// angle. The harness's long runs were made with the row boxes; they
+    /// stay valid only if nothing differs.
+    #[test]
+    fn the_half_planes_cut_the_same_plate_as_the_row_boxes() {
+        for f in [Fidelity::Quick, Fidelity::Standard, Fidelity::Paper] {
+            for beta in BETAS_DEG {
+                let p = AaScene {
+                    orientation: Orientation::LoadOnAxis,
+                    ..AaScene::at(f, beta)
+                };
+                let new = p.scene().unwrap();
+                assert_eq!(new.remove.len(), 4, "one half-plane per edge");
+                let mut old = new.clone();
+                old.remove = p.placement().outside_rows();
+                let (a, b) = (new.specimen::<2>().unwrap(), old.specimen::<2>().unwrap());
+                let (la, lb) = (&a.model.lattice, &b.model.lattice);
+                let at = |l: &Lattice<2>| (0..l.len()).map(|i| l.position(i)).collect::<Vec<_>>();
+                let what = format!("{} cells, beta {beta}", p.cells);
+                assert_eq!(la.len(), lb.len(), "{what}: particle count");
+                assert!(at(la) == at(lb), "{what}: positions");
+                assert_eq!(la.bonds(), lb.bonds(), "{what}: bonds");
+                assert_eq!(
+                    a.state.bonds.intact(),
+                    b.state.bonds.intact(),
+                    "{what}: pre-crack"
+                );
+                assert_eq!(a.crack_bonds, b.crack_bonds, "{what}: crack bonds");
+                assert_eq!(
+                    a.state.bonds.unbreakable(),
+                    b.state.bonds.unbreakable(),
+                    "{what}: pin zones"
+                );
+                assert_eq!(a.bc.prescribed(), b.bc.prescribed(), "{what}: pins");
+                assert_eq!(p.pins(la), p.pins(lb), "{what}: pin particles");
+            }
+        }
+    }
+
+    /// The half-planes as a person would type them: normals of +-1, the
+    /// points on the plate's corners.
+    #[test]
+    fn the_half_planes_are_the_plate_edges() {
+        let p = AaScene {
+            orientation: Orientation::LoadOnAxis,
+            ..AaScene::at(Fidelity::Quick, 0.0)
+        };
+        let place = p.placement();
+        let h = 0.5 * place.box_cells as f64 * p.spacing();
+        let d = WIDTH * std::f64::consts::FRAC_1_SQRT_2;
+        // bottom, right, top and left corner of the diamond; the edges
+        // from each counter-clockwise and their outward normals
+        let want = [
+            ([h, h - d], [1.0, -1.0]),
+            ([h + d, h], [1.0, 1.0]),
+            ([h, h + d], [-1.0, 1.0]),
+            ([h - d, h], [-1.0, -1.0]),
+        ];
+        for (s, (point, normal)) in place.outside().iter().zip(want) {
+            let ShapeDef::HalfSpace {
+                point: x,
+                normal: n,
+            } = s
+            else {
+                panic!("{s:?} is not a half-plane");
+            };
+            assert_eq!(n, &normal.to_vec());
+            // the corners to round-off of the turn (1e-15 m)
+            assert!(
+                (x[0] - point[0]).abs() < 1e-15 && (x[1] - point[1]).abs() < 1e-15,
+                "{x:?} vs {point:?}"
+            );
+        }
+        assert!(Placement::new(Orientation::EdgesOnAxes, 40, p.spacing())
+            .outside()
+            .is_empty());
+    }
 }

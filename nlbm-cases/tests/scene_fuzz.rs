@@ -52,6 +52,7 @@ prop_compose! {
         with_hole in any::<bool>(), with_crack in any::<bool>(), with_gc in any::<bool>(),
         inc in 0usize..4,
         with_zone in any::<bool>(), preload in prop::option::of(number()),
+        cut in prop::option::of((vector(2), vector(3))),
     ) -> String {
         let a = 1e-3;
         let ext = if dim == 2 {
@@ -71,6 +72,10 @@ prop_compose! {
         if with_hole {
             let shape = if dim == 2 { "circle" } else { "sphere" };
             s += &format!("\n[[remove]]\nshape = \"{shape}\"\ncenter = {c}\nradius = {r}\n");
+        }
+        if let Some((n2, n3)) = &cut {
+            let n = if dim == 2 { n2 } else { n3 };
+            s += &format!("\n[[remove]]\nshape = \"half_space\"\npoint = {c}\nnormal = {n}\n");
         }
         if with_crack {
             if dim == 2 {

@@ -278,7 +278,7 @@ impl Scene {
     }
 
     /// The lattice box less the removed shapes (each must hold a particle
-    /// centre).
+    /// centre). A half-space becomes the boxes of [`half_space_rows`].
     fn lattice_spec<const D: usize>(&self) -> Result<LatticeSpec<D>, SceneError>
     where
         Dim<D>: Space<D>,
@@ -290,26 +290,42 @@ impl Scene {
         let mut spec = LatticeSpec::boxed(a, counts);
         spec.origin = origin;
         for (i, s) in self.remove.iter().enumerate() {
-            let shape = match s {
-                ShapeDef::Ball { center, radius } => Shape::Ball {
+            let shapes = match s {
+                ShapeDef::Ball { center, radius } => vec![Shape::Ball {
                     center: arr(center),
                     radius: *radius,
-                },
-                ShapeDef::Box { min, max } => Shape::Box {
+                }],
+                ShapeDef::Box { min, max } => vec![Shape::Box {
                     min: arr(min),
                     max: arr(max),
-                },
+                }],
                 ShapeDef::Cylinder {
                     axis,
                     center,
                     radius,
-                } => Shape::Cylinder {
+                } => vec![Shape::Cylinder {
                     axis: *axis,
                     center: arr(center),
                     radius: *radius,
-                },
+                }],
+                ShapeDef::HalfSpace { point, normal } => {
+                    let bad = |key: &str, (value, allowed): (String, String)| {
+                        self.error(
+                            &format!("remove[{i}].{key}"),
+                            Problem::OutOfRange { value, allowed },
+                        )
+                    };
+                    check_normal(normal, D).map_err(|e| bad("normal", e))?;
+                    if point.len() != D || !point.iter().all(|c| c.is_finite()) {
+                        return Err(bad(
+                            "point",
+                            (format!("{point:?}"), format!("{D} finite numbers [m]")),
+                        ));
+                    }
+                    half_space_rows(&spec, &arr(point), &arr(normal))
+                }
             };
-            if !holds_a_centre(&spec, &shape) {
+            if !shapes.iter().any(|shape| holds_a_centre(&spec, shape)) {
                 return Err(self.error(
                     &format!("remove[{i}]"),
                     Problem::OutsideBody {
@@ -322,13 +338,17 @@ impl Scene {
                                 ShapeDef::Ball { .. } => "sphere",
                                 ShapeDef::Box { .. } => "box",
                                 ShapeDef::Cylinder { .. } => "cylinder",
+                                ShapeDef::HalfSpace { .. } if D == 2 => "half-plane",
+                                ShapeDef::HalfSpace { .. } => "half-space",
                             },
                             body(&spec)
                         ),
                     },
                 ));
             }
-            spec = spec.remove(shape);
+            for shape in shapes {
+                spec = spec.remove(shape);
+            }
         }
         Ok(spec)
     }
@@ -662,6 +682,104 @@ where
             d += 1;
         }
     }
+}
+
+/// The cells of `spec`'s box whose centres `p` have `(p - point) .
+/// normal > 0`, as core boxes: one per run of such cells along a lattice
+/// row (axis 0), a half spacing thick about the row's centres, and one for
+/// each stack of neighbouring rows along axis 1 with the same run (a face
+/// of a box along axis 1 gives one box per layer). The core lattice
+/// removes boxes, not half-spaces; a plane at an angle to the axes costs a
+/// box per row it crosses (about `n^(D-1)` on a lattice of `n` cells per
+/// axis). `normal` is scaled by a power of two, which changes no sign and
+/// no sum but keeps the products of a very long or short normal finite.
+fn half_space_rows<const D: usize>(
+    spec: &LatticeSpec<D>,
+    point: &[f64; D],
+    normal: &[f64; D],
+) -> Vec<Shape<D>>
+where
+    Dim<D>: Space<D>,
+{
+    let (a, o, n) = (spec.spacing, spec.origin, spec.counts);
+    let largest = normal.iter().fold(0.0f64, |m, c| m.max(c.abs()));
+    // (clamped: 2^1024 is not a number)
+    let scale = 2f64.powi((-(largest.log2().floor() as i32)).clamp(-1000, 1000));
+    let dir: [f64; D] = std::array::from_fn(|d| normal[d] * scale);
+    let centre =
+        |g: &[usize; D]| -> [f64; D] { std::array::from_fn(|d| o[d] + (g[d] as f64 + 0.5) * a) };
+    let removed = |x: &[f64; D]| (0..D).map(|d| (x[d] - point[d]) * dir[d]).sum::<f64>() > 0.0;
+    // a box about the centres of cells lo..=hi (per axis), a quarter
+    // spacing beyond them: it holds those centres and no other
+    let boxed = |lo: &[usize; D], hi: &[usize; D]| Shape::Box {
+        min: std::array::from_fn(|d| o[d] + (lo[d] as f64 + 0.25) * a),
+        max: std::array::from_fn(|d| o[d] + (hi[d] as f64 + 0.75) * a),
+    };
+    // the runs of the row `g` (axis 0 from 0)
+    let runs = |mut g: [usize; D]| -> Vec<(usize, usize)> {
+        let mut out = Vec::new();
+        let mut start = None;
+        for i in 0..=n[0] {
+            g[0] = i;
+            match (i < n[0] && removed(&centre(&g)), start) {
+                (true, None) => start = Some(i),
+                (false, Some(s)) => {
+                    out.push((s, i - 1));
+                    start = None;
+                }
+                _ => {}
+            }
+        }
+        out
+    };
+    let mut boxes = Vec::new();
+    let mut close = |stack: Option<Stack<D>>| {
+        if let Some(st) = stack {
+            for (s, e) in st.runs {
+                let (mut lo, mut hi) = (st.first, st.last);
+                lo[0] = s;
+                hi[0] = e;
+                boxes.push(boxed(&lo, &hi));
+            }
+        }
+    };
+    let mut stack: Option<Stack<D>> = None;
+    let rows: usize = n.iter().skip(1).product();
+    for r in 0..rows {
+        // the row's indices on axes 1.., axis 1 fastest
+        let mut g = [0usize; D];
+        let mut rest = r;
+        for d in 1..D {
+            g[d] = rest % n[d];
+            rest /= n[d];
+        }
+        let here = runs(g);
+        match &mut stack {
+            Some(st)
+                if st.runs == here && D > 1 && g[1] == st.last[1] + 1 && g[2..] == st.last[2..] =>
+            {
+                st.last = g;
+            }
+            _ => close(stack.replace(Stack {
+                runs: here,
+                first: g,
+                last: g,
+            })),
+        }
+    }
+    close(stack);
+    boxes
+}
+
+/// Neighbouring rows along axis 1 with the same runs of removed cells
+/// ([`half_space_rows`]).
+struct Stack<const D: usize> {
+    /// First and last cell along axis 0 of each run.
+    runs: Vec<(usize, usize)>,
+    /// The first row's cell indices (axis 0 unused).
+    first: [usize; D],
+    /// The last row's.
+    last: [usize; D],
 }
 
 /// The core selection of a scene selection.

@@ -36,7 +36,8 @@
 //! [[remove]]                 # material removed (particles whose centre is inside)
 //! shape = "circle"           # circle (2D) / sphere (3D): center [m], radius [m]
 //! center = [0.04, 0.02]      # box: min, max [m]; cylinder (3D): axis "x"|"y"|"z", center, radius
-//! radius = 0.005
+//! radius = 0.005             # half_space (2D and 3D): point [m], normal [-] (any nonzero length):
+//!                            # removes centres p with (p - point) . normal > 0, keeps those on the plane
 //!
 //! [[crack]]                  # pre-crack: bonds crossing it start broken
 //! shape = "segment"          # 2D: start, end [m]; 3D: "parallelogram" corner, edge_a, edge_b [m]
@@ -261,6 +262,39 @@ pub enum ShapeDef {
         /// Radius [m].
         radius: f64,
     },
+    /// Half-plane (2D) or half-space (3D): every particle whose centre `p`
+    /// has `(p - point) . normal > 0` is removed; a centre exactly on the
+    /// plane (the sum `sum_d (p_d - point_d) normal_d` equal to 0 in
+    /// floating point) is kept. A convex body is the box less one
+    /// half-space per face ([`crate::aa_plate`]'s turned plate).
+    HalfSpace {
+        /// A point on the plane [m].
+        point: Vec<f64>,
+        /// Normal of the plane, pointing out of the kept material [-]:
+        /// only its direction counts (any nonzero length, checked by
+        /// [`check_normal`]).
+        normal: Vec<f64>,
+    },
+}
+
+/// What a half-space's normal must be: `dim` finite numbers, not all zero.
+/// `Err((value, allowed))` for a message on the `normal` key.
+///
+/// # Errors
+/// The normal as written and the allowed range, when it has the wrong
+/// length, a non-finite component or zero length.
+pub fn check_normal(normal: &[f64], dim: usize) -> Result<(), (String, String)> {
+    let allowed = format!(
+        "{dim} finite numbers, not all 0 (the direction out of the kept material; any length)"
+    );
+    let shown = format!("{normal:?}");
+    if normal.len() != dim || !normal.iter().all(|c| c.is_finite()) {
+        return Err((shown, allowed));
+    }
+    if normal.iter().all(|&c| c == 0.0) {
+        return Err((format!("{shown} (length 0)"), allowed));
+    }
+    Ok(())
 }
 
 /// A pre-crack [m].

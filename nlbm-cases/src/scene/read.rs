@@ -614,18 +614,19 @@ fn read_material(r: &mut Reader, t: &Tab) -> R<MaterialDef> {
 }
 
 fn read_shape(r: &mut Reader, t: &Tab, d: usize) -> R<ShapeDef> {
+    let shapes: &[&str] = if d == 2 {
+        &["circle", "box", "half_space"]
+    } else {
+        &["sphere", "box", "cylinder", "half_space"]
+    };
     let sv = t
         .get("shape")
-        .ok_or_else(|| r.missing(t, "shape", "circle, sphere, box or cylinder"))?;
-    let shapes: &[&str] = if d == 2 {
-        &["circle", "box"]
-    } else {
-        &["sphere", "box", "cylinder"]
-    };
+        .ok_or_else(|| r.missing(t, "shape", &quoted_or(shapes)))?;
     let shape = r.choice(sv, &t.key("shape"), shapes)?;
     let allowed: &[&str] = match shape {
         "box" => &["shape", "min", "max"],
         "cylinder" => &["shape", "axis", "center", "radius"],
+        "half_space" => &["shape", "point", "normal"],
         _ => &["shape", "center", "radius"],
     };
     r.keys(t, allowed)?;
@@ -648,6 +649,18 @@ fn read_shape(r: &mut Reader, t: &Tab, d: usize) -> R<ShapeDef> {
                 ));
             }
             ShapeDef::Box { min, max }
+        }
+        "half_space" => {
+            let point = vecd("point")?;
+            let nv = get(
+                "normal",
+                &format!("{d} numbers [-] (the direction out of the kept material)"),
+            )?;
+            let normal = r.vec(nv, &t.key("normal"), d, "-")?;
+            if let Err((value, allowed)) = check_normal(&normal, d) {
+                return Err(r.range(nv, &t.key("normal"), value, allowed));
+            }
+            ShapeDef::HalfSpace { point, normal }
         }
         _ => {
             let center = vecd("center")?;

@@ -213,6 +213,15 @@ impl Text<'_> {
                 self.key("center", list(center, number), "[m]");
                 self.key("radius", number(*radius), "[m]");
             }
+            ShapeDef::HalfSpace { point, normal } => {
+                self.key("shape", "\"half_space\"".into(), "");
+                self.key("point", list(point, number), "on the plane [m]");
+                self.key(
+                    "normal",
+                    list(normal, number),
+                    "out of the kept material [-]",
+                );
+            }
         }
     }
 

@@ -354,6 +354,12 @@ impl AaScene {
             MaterialDef::brittle(YOUNGS_MODULUS, POISSON_RATIO, DENSITY, FRACTURE_ENERGY),
         );
         s.remove = place.outside();
+        if !s.remove.is_empty() {
+            s.comment(
+                "remove[0]",
+                "the box outside the plate: one half-plane beyond each edge, its normal out of the plate",
+            );
+        }
         let tips = self.tips();
         s.cracks.push(CrackDef::Segment {
             start: tips[1].to_vec(),
@@ -383,7 +389,12 @@ impl AaScene {
                 &format!("boundary[{k}]"),
                 format!(
                     "the {} pin: every particle inside the hole driven rigidly along {}e_L",
-                    if k == 0 { "lower-left" } else { "upper-right" },
+                    match (k, self.orientation) {
+                        (0, Orientation::EdgesOnAxes) => "lower-left",
+                        (_, Orientation::EdgesOnAxes) => "upper-right",
+                        (0, Orientation::LoadOnAxis) => "lower",
+                        (_, Orientation::LoadOnAxis) => "upper",
+                    },
                     if k == 0 { "-" } else { "+" }
                 ),
             );

@@ -7,11 +7,11 @@
 //! `NLBM_WRITE_SCENES=1 cargo test --release -p nlbm-cases --test scene_builtin`.
 #![allow(clippy::unwrap_used)] // test helpers: a failed unwrap is a failed test
 
-use nlbm_cases::aa_plate::{self, AaScene};
+use nlbm_cases::aa_plate::{self, AaScene, Orientation};
 use nlbm_cases::block;
 use nlbm_cases::jenq_shah::BeamScene;
 use nlbm_cases::preload::elastic_start;
-use nlbm_cases::scene::{self, builtin, typed, BuiltScene, Scene, Specimen};
+use nlbm_cases::scene::{self, builtin, typed, BuiltScene, Scene, ShapeDef, Specimen};
 use nlbm_cases::sen::SenScene;
 use nlbm_cases::solver::{Solved, Solver};
 use nlbm_cases::Fidelity;
@@ -222,13 +222,18 @@ fn the_jenq_shah_beam_file_runs_like_the_builder() {
 const HARNESS_UNIT_DISPLACEMENT: f64 = 1e-5;
 
 #[test]
-fn the_aa_plate_files_start_from_the_harness_preload() {
-    for name in builtin::NAMES
-        .iter()
-        .filter(|n| n.starts_with(builtin::AA_PREFIX))
-    {
-        let scene = read(name);
-        let s = AaScene::at(Fidelity::Quick, builtin::aa_beta(name).unwrap());
+fn the_aa_plate_scene_starts_from_the_harness_preload() {
+    // the paper's scheme from the elastic start of `preload_fraction`, as
+    // the harness's rate study runs the plate with its edges on the axes
+    // (the scene files are the rate-free turned plate, without a preload)
+    for beta in aa_plate::BETAS_DEG {
+        let name = &format!("beta {beta}");
+        let s = AaScene::at(Fidelity::Quick, beta);
+        let scene = s.scene().unwrap();
+        assert_eq!(
+            scene.loading.as_ref().unwrap().preload_fraction,
+            Some(aa_plate::PRELOAD_FRACTION)
+        );
         let mut p = s.build().unwrap();
         assert!(s.pins(&p.model.lattice).iter().all(|p| !p.is_empty()));
         assert!(p.state.bonds.unbreakable().iter().any(|&m| m != 0));
@@ -281,30 +286,63 @@ fn the_aa_plate_files_start_from_the_harness_preload() {
 }
 
 #[test]
-fn the_aa_plate_file_runs_like_the_builder() {
-    // both from the harness's elastic start, here at 0.99 of the first
-    // break (1.6e5 increments at beta = 0) so that bonds break within the
-    // 4000 increments run: the paper's scheme bit for bit, with the
-    // unbreakable pin zones in play
-    let s = AaScene::at(Fidelity::Quick, 0.0);
+fn the_aa_plate_files_are_the_gated_plate_and_run_like_the_harness() {
+    // the file against the harness's gated run (nlbm-verify aa-plate): the
+    // plate turned on the lattice, built by AaScene::build, loaded by the
+    // event scheme with a history row per event; the whole quick run, bit
+    // for bit, with the unbreakable pin zones in play
+    let s = AaScene {
+        orientation: Orientation::LoadOnAxis,
+        ..AaScene::at(Fidelity::Quick, 30.0)
+    };
     let mut built = s.build().unwrap();
-    let mut file = read("aa-plate-beta-0").specimen::<2>().unwrap();
-    let unit = HARNESS_UNIT_DISPLACEMENT / s.rate;
-    for sp in [&mut built, &mut file] {
-        let f = sp.failure.unwrap();
-        elastic_start(&sp.model, &mut sp.bc, &mut sp.state, &f, 0.99, unit).unwrap();
-    }
-    let Solver::Loading(p) = Solver::of(&built) else {
+    let file_scene = read("aa-plate-beta-30");
+    let mut file = file_scene.specimen::<2>().unwrap();
+    assert_eq!(file.model.lattice.len(), built.model.lattice.len());
+    let mut p = built.loading.clone().unwrap();
+    p.scheme = Scheme::Events;
+    p.record_every = 1;
+    let Solver::Loading(q) = Solver::of(&file) else {
         panic!("the plate is loaded");
     };
-    let solver = Solver::Loading(LoadingParams {
-        increments: 4000,
-        ..p
-    });
-    let ra = solver.solve(&mut built).unwrap();
-    let rb = solver.solve(&mut file).unwrap();
-    let broken = ra.loading.as_ref().unwrap().breakages.len();
-    assert!(broken > 0, "no bond broke: the run shows nothing");
+    assert_eq!(q.scheme, Scheme::Events, "the file is rate-free");
+    assert!(file.preload.is_none());
+    let ra = Solver::Loading(p).solve(&mut built).unwrap();
+    let rb = Solver::Loading(q).solve(&mut file).unwrap();
+    let r = ra.loading.as_ref().unwrap();
+    assert!(
+        matches!(r.stop, Stop::Separated | Stop::Failed { .. }),
+        "quick turned plate ended {:?}",
+        r.stop
+    );
     same_run(&built, &file, &ra, &rb);
-    eprintln!("aa-plate-beta-0: {broken} bonds broke in 4000 increments");
+    eprintln!(
+        "aa-plate-beta-30: {} events, {} bonds broke, stop {:?}",
+        r.increments,
+        r.breakages.len(),
+        r.stop
+    );
+    // every file is the turned plate: four half-planes, pins on the y axis
+    for name in builtin::NAMES
+        .iter()
+        .filter(|n| n.starts_with(builtin::AA_PREFIX))
+    {
+        let f = read(name);
+        assert_eq!(f.remove.len(), 4, "{name}");
+        assert!(f
+            .remove
+            .iter()
+            .all(|r| matches!(r, ShapeDef::HalfSpace { .. })));
+        let beta = builtin::aa_beta(name).unwrap();
+        let holes = AaScene {
+            orientation: Orientation::LoadOnAxis,
+            ..AaScene::at(Fidelity::Quick, beta)
+        }
+        .holes();
+        assert!(
+            (holes[0][0] - holes[1][0]).abs() < 1e-12,
+            "{name}: pins on a y line"
+        );
+        assert_eq!(f.loading.as_ref().unwrap().scheme, Scheme::Events, "{name}");
+    }
 }

@@ -561,6 +561,38 @@ fn error_shape_outside_the_body() {
 }
 
 #[test]
+fn error_half_space() {
+    // a normal of length 0, on its own line
+    let table = "\n[[remove]]\nshape = \"half_space\"\npoint = [0.02, 0.01]\n";
+    rejects(
+        "half-space-normal",
+        &format!("{PLATE}{table}normal = [0.0, 0.0]\n"),
+        29,
+        "remove[0].normal",
+        "value [0.0, 0.0] (length 0), allowed: 2 finite numbers, not all 0",
+    );
+    // of the wrong dimension
+    rejects(
+        "half-space-dim",
+        &format!("{PLATE}{table}normal = [1.0, 0.0, 0.0]\n"),
+        29,
+        "remove[0].normal",
+        "value of 3 entries, allowed: an array of 2 numbers [-]",
+    );
+    // beyond the body: it removes no particle
+    rejects(
+        "half-space-outside",
+        &format!(
+            "{PLATE}{}normal = [-1.0, 0.0]\n",
+            table.replace("0.02, 0.01", "-0.5, 0.0")
+        ),
+        26,
+        "remove[0]",
+        "the removed half-plane holds no particle centre",
+    );
+}
+
+#[test]
 fn error_crack_outside_the_body() {
     rejects(
         "crack",

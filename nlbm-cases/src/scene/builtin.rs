@@ -1,13 +1,14 @@
 //! The built-in cases by name: the scene each case builder yields
 //! ([`crate::block`], [`crate::sen`], [`crate::jenq_shah`],
 //! [`crate::aa_plate`], the AA plate once per crack angle of
-//! [`crate::aa_plate::BETAS_DEG`]). `nlbm case NAME --fidelity F` runs and
+//! [`crate::aa_plate::BETAS_DEG`], as the harness gates it: turned 45 deg
+//! on the lattice, rate-free). `nlbm case NAME --fidelity F` runs and
 //! writes it, and `nlbm-cases/scenes/*.toml` are the quick-fidelity scenes
 //! written by [`Scene::to_toml`] (a test keeps the files and the builders
 //! equal).
 
 use super::Scene;
-use crate::aa_plate::{self, AaScene};
+use crate::aa_plate::{self, AaScene, Orientation};
 use crate::block::{self, BlockScene, Hole, Support};
 use crate::jenq_shah::{self, BeamScene};
 use crate::sen::{self, SenScene};
@@ -99,17 +100,22 @@ pub fn scene(name: &str, f: Fidelity) -> Result<Scene, Error> {
             .copied()
             .collect();
         let title = format!("{}, beta = {beta} deg", aa_plate::TITLE);
-        let mut s = AaScene::at(f, beta).scene()?;
+        let mut s = AaScene {
+            orientation: Orientation::LoadOnAxis,
+            ..AaScene::at(f, beta)
+        }
+        .rate_free()?;
         s.comment(
             "lattice",
             format!(
-                "Loading axis e_L = (1, 1)/sqrt 2; the crack at -45 deg + beta from +x.\n\
-                 The other crack angles: {}.\n\
-                 The paper's rate; the harness's gated quick and standard runs use ten times it.",
+                "The plate turned 45 deg on the lattice: loading axis e_L = +y (the pins on the\n\
+                 lattice's y axis), the crack at beta from +x; the box is the plate's diagonal\n\
+                 and the [[remove]] half-planes cut the plate from it.\n\
+                 The other crack angles: {}.",
                 others.join(", ")
             ),
         );
-        (s, title, "aa_plate::AaScene")
+        (s, title, "aa_plate::AaScene::rate_free")
     } else {
         return Err(Error::UnknownCase {
             name: name.to_string(),

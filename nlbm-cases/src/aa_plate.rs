@@ -588,7 +588,7 @@ pub fn choices() -> Vec<Choice> {
     vec![
         Choice {
             name: "loading axis",
-            value: "the plate's diagonal through both holes, along the lattice's y axis: the plate is turned 45 deg on the lattice (Orientation::LoadOnAxis, a diamond cut from a larger box, staircase edges), 2R = 1 mm at the paper's fidelity (150 particles along each edge). The gates judge this plate; the plate with its edges on the lattice axes (Orientation::EdgesOnAxes, the load along the lattice diagonal, as in the scene files) is the rate study's and the lattice-orientation record".into(),
+            value: "the plate's diagonal through both holes, along the lattice's y axis: the plate is turned 45 deg on the lattice (Orientation::LoadOnAxis, a diamond cut from a larger box by four half-planes, staircase edges), 2R = 1 mm at the paper's fidelity (150 particles along each edge). The gates judge this plate, and the scene files hold it; the plate with its edges on the lattice axes (Orientation::EdgesOnAxes, the load along the lattice diagonal) is the rate study's and the lattice-orientation record".into(),
             why: "the paper: 'the velocity ... is applied to the lattices confined to the two holes in the y direction' (issue 14, decision 1). With the edges on the lattice axes the cracks follow the lattice rows, 45 deg off the perpendicular to the load (analysis.md, the aa_probe example), so the orientation moves the angles",
         },
         Choice {

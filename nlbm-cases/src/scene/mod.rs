@@ -443,7 +443,6 @@ impl LoadingDef {
                 group_tolerance: self.group_tolerance,
                 avalanche: self.avalanche,
             },
-            ..LoadingParams::default()
         }
     }
 

@@ -166,16 +166,23 @@ pub(crate) fn rate_figures(
                 .collect(),
         );
     }
-    // the vertical marker spans every value of its quantity
+    // the vertical marker spans every value of its quantity (a missing
+    // value when none was measured: an empty field, not an infinity)
     let range = |q: &RateQuantity| {
-        q.values
+        let (a, b) = q
+            .values
             .iter()
             .copied()
             .chain(std::iter::once(q.rate_free))
             .filter(|v| v.is_finite())
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
                 (a.min(v), b.max(v))
-            })
+            });
+        if a <= b {
+            (a, b)
+        } else {
+            (f64::NAN, f64::NAN)
+        }
     };
     let mut mark = Table::new(&format!("{stem}_paper_rate"), &columns);
     for end in [0, 1] {

@@ -53,10 +53,11 @@ const FAILURE_ANGLE: Gate = Gate {
 };
 /// Why the rate-free beam misses [`FAILURE_ANGLE`].
 const ANGLE_REASON: &str = "rate-free, the crack runs straight up from the notch tip along a \
-     lattice column (measured 0.0 deg at 105x10x24): the cubic lattice's fracture anisotropy \
-     (the lattice-orientation case: cracks follow lattice axes or diagonals). The paper's 28 deg \
-     is approached only by the paper's one-step-per-increment scheme, whose angle follows the \
-     loading rate (this case's rate study and its rate_study_failure_angle_deg.png)";
+     lattice column (measured 0.0 deg at 105x10x24, 3.3 deg at 209x20x48): the cubic \
+     lattice's fracture anisotropy (the lattice-orientation case: cracks follow lattice axes or \
+     diagonals). The paper's 28 deg is approached only by the paper's one-step-per-increment \
+     scheme, whose angle follows the loading rate (this case's rate study and its \
+     rate_study_failure_angle_deg.png)";
 /// Where that is documented.
 const ANGLE_DOCUMENTED: &str = "docs/valid-ranges.md \"Crack paths follow the lattice\"; \
      reports/standard/report.md (jenq-shah-beam, the rate-free notes)";

@@ -48,7 +48,7 @@ enum Command {
         #[arg(long, default_value = "quick", value_parser = Fidelity::parse)]
         fidelity: Fidelity,
         /// Run only this case (repeatable): poisson-block, block-hole, sen-plate,
-        /// jenq-shah-beam, aa-plate, stability.
+        /// jenq-shah-beam, aa-plate, lattice-orientation, stability.
         #[arg(long = "case")]
         cases: Vec<String>,
         /// Output folder [default: reports/<fidelity>].

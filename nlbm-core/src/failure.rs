@@ -199,7 +199,15 @@ where
     Dim<D>: Space<D>,
 {
     collect_in_order(model.len(), |i, found| {
-        examine(model, &state.bonds, &state.u, &state.strain, failure, i, found);
+        examine(
+            model,
+            &state.bonds,
+            &state.u,
+            &state.strain,
+            failure,
+            i,
+            found,
+        );
     })
 }
 

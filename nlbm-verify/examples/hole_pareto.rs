@@ -105,7 +105,11 @@ fn variants() -> Vec<Variant> {
             } else {
                 String::new()
             };
-            let what = if method.is_some() { name } else { "uncorrected" };
+            let what = if method.is_some() {
+                name
+            } else {
+                "uncorrected"
+            };
             v.push(Variant {
                 suffix: format!("{base}{}", if rerun { "_rerun" } else { "" }),
                 label: if rerun {
@@ -229,9 +233,8 @@ fn fidelity_runs(runs: &[Run]) -> Vec<&Run> {
     .into_iter()
     .filter_map(|f| {
         let n = *block::hole_cells(f).last().unwrap();
-        runs.iter().find(|r| {
-            r.solver == BICGSTAB && r.cells == n && r.tol == block::HOLE_STATIC_TOLERANCE
-        })
+        runs.iter()
+            .find(|r| r.solver == BICGSTAB && r.cells == n && r.tol == block::HOLE_STATIC_TOLERANCE)
     })
     .collect()
 }
@@ -391,8 +394,16 @@ fn draw_variants(out: &Path) {
         }
     }
     for (series, file, what) in [
-        (wall, "hole_fronts.png", "wall time [s] (shared machine, load in the legend)"),
-        (cpu, "hole_fronts_cpu.png", "process CPU time, all threads [s]"),
+        (
+            wall,
+            "hole_fronts.png",
+            "wall time [s] (shared machine, load in the legend)",
+        ),
+        (
+            cpu,
+            "hole_fronts_cpu.png",
+            "process CPU time, all threads [s]",
+        ),
     ] {
         if series.len() < 4 {
             continue;
@@ -444,17 +455,23 @@ fn main() {
     let fem_y = point_field("block-hole/centerline_y_clamped.csv").unwrap();
     let fem2 = [&fem_x, &fem_y];
     let mut runs: Vec<Run> = Vec::new();
-    let mut build = String::from(
-        "cells_x,particles,corrected_particles,build_wall_s,build_cpu_s,load1\n",
-    );
+    let mut build =
+        String::from("cells_x,particles,corrected_particles,build_wall_s,build_cpu_s,load1\n");
     for &n in &cells {
         let load = load_average().unwrap_or(f64::NAN);
         let (c, t) = (cpu_now(), Instant::now());
         let nlbm_cases::Specimen { model: m, bc, .. } = block(n, surface);
         let (wall, cpu) = (t.elapsed().as_secs_f64(), cpu_now() - c);
         let corrected = m.surface().map_or(0, |f| f.corrected_particles());
-        writeln!(build, "{n},{},{corrected},{wall:.4},{cpu:.4},{load:.2}", m.len()).unwrap();
-        eprintln!("{n} cells: built in {wall:.2} s wall {cpu:.2} s cpu ({corrected} corrected particles)");
+        writeln!(
+            build,
+            "{n},{},{corrected},{wall:.4},{cpu:.4},{load:.2}",
+            m.len()
+        )
+        .unwrap();
+        eprintln!(
+            "{n} cells: built in {wall:.2} s wall {cpu:.2} s cpu ({corrected} corrected particles)"
+        );
         for &tol in &tols {
             for (solver, form, method) in [
                 (BICGSTAB, TangentialForm::Paper, Method::BiCgStab),
@@ -491,7 +508,11 @@ fn main() {
     let common: Vec<usize> = (0..fem.len())
         .filter(|&k| runs.iter().all(|r| r.samples[k].is_some()))
         .collect();
-    eprintln!("{} common centre-line points of {}", common.len(), fem.len());
+    eprintln!(
+        "{} common centre-line points of {}",
+        common.len(),
+        fem.len()
+    );
     for r in &mut runs {
         let a: Vec<[f64; 3]> = common.iter().map(|&k| r.samples[k].unwrap()).collect();
         let b: Vec<[f64; 3]> = common.iter().map(|&k| fem[k]).collect();

@@ -304,9 +304,17 @@ mod tests {
         }
         let wall = t.elapsed().as_secs_f64();
         let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as f64;
-        assert!(c1 - c0 >= 0.02, "CPU clock counted {} s in {wall} s", c1 - c0);
+        assert!(
+            c1 - c0 >= 0.02,
+            "CPU clock counted {} s in {wall} s",
+            c1 - c0
+        );
         // 10 ms slack: schedstat is updated at scheduler ticks
-        assert!(c1 - c0 <= wall * cores + 0.01, "CPU {} s in {wall} s on {cores} cores", c1 - c0);
+        assert!(
+            c1 - c0 <= wall * cores + 0.01,
+            "CPU {} s in {wall} s on {cores} cores",
+            c1 - c0
+        );
     }
 
     #[test]

@@ -17,7 +17,7 @@
 use nlbm_cases::block::{self, BlockScene, Hole, Support};
 use nlbm_core::analysis::affine_gradient;
 use nlbm_core::prelude::*;
-use nlbm_core::solver::statics::{self, Method as Krylov, Preconditioner, StaticParams};
+use nlbm_core::solver::statics::{self, StaticParams};
 use nlbm_core::stability::TangentialForm;
 use nlbm_core::surface::{BondFactors, FitParams, Method};
 use nlbm_verify::compare::relative_l2;
@@ -58,16 +58,8 @@ fn corrected(model: Model<3>, method: Option<Method>) -> Model<3> {
 fn solve(model: &Model<3>, bc: &Boundary<3>, form: TangentialForm, tol: f64) -> (State<3>, String) {
     let mut s = State::new(model);
     let p = StaticParams {
-        form,
-        method: if form == TangentialForm::Variational {
-            Krylov::Cg
-        } else {
-            Krylov::BiCgStab
-        },
-        preconditioner: Preconditioner::Multigrid,
-        tolerance: tol,
         max_iterations: 300,
-        ..StaticParams::default()
+        ..StaticParams::krylov(form, tol)
     };
     let t = Instant::now();
     match statics::solve(model, bc, &mut s, &p) {

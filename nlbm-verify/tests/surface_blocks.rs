@@ -25,7 +25,7 @@ use nlbm_cases::block::{self, BlockScene, Hole, Support};
 use nlbm_cases::Specimen;
 use nlbm_core::analysis::affine_gradient;
 use nlbm_core::prelude::*;
-use nlbm_core::solver::statics::{self, Method as Krylov, Preconditioner, StaticParams};
+use nlbm_core::solver::statics::{self, StaticParams};
 use nlbm_core::stability::TangentialForm;
 use nlbm_core::surface::Method;
 use nlbm_verify::compare::relative_l2;
@@ -49,16 +49,8 @@ fn line_end(scene: &BlockScene) -> Specimen<3> {
 fn solve(m: &Model<3>, bc: &Boundary<3>, form: TangentialForm, tol: f64) -> State<3> {
     let mut s = State::new(m);
     let p = StaticParams {
-        form,
-        method: if form == TangentialForm::Variational {
-            Krylov::Cg
-        } else {
-            Krylov::BiCgStab
-        },
-        preconditioner: Preconditioner::Multigrid,
-        tolerance: tol,
         max_iterations: 300,
-        ..StaticParams::default()
+        ..StaticParams::krylov(form, tol)
     };
     statics::solve(m, bc, &mut s, &p).unwrap();
     s

@@ -159,6 +159,24 @@ impl Default for StaticParams {
 }
 
 impl StaticParams {
+    /// Multigrid-preconditioned Krylov solves of `form` to the relative
+    /// residual `tolerance` [-]: conjugate gradients for the symmetric
+    /// variational form, BiCGSTAB for the paper's (or the pairwise) form;
+    /// the other fields at their defaults.
+    pub fn krylov(form: TangentialForm, tolerance: f64) -> Self {
+        Self {
+            form,
+            method: if form == TangentialForm::Variational {
+                Method::Cg
+            } else {
+                Method::BiCgStab
+            },
+            preconditioner: Preconditioner::Multigrid,
+            tolerance,
+            ..Self::default()
+        }
+    }
+
     /// Checks every field.
     ///
     /// # Errors

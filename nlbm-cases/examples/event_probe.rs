@@ -31,7 +31,7 @@ fn main() {
     let mut offset = 0.0;
     if scheme != Scheme::Events {
         if let Some(f) = env("PROBE_PRELOAD") {
-            offset = nlbm_cases::preload::elastic_start(
+            offset = nlbm_core::solver::preload::elastic_start(
                 &p.model,
                 &mut p.bc,
                 &mut p.state,

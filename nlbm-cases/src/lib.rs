@@ -22,7 +22,6 @@ mod error;
 pub mod jenq_shah;
 pub mod orientation;
 pub mod path;
-pub mod preload;
 pub mod scene;
 pub mod sen;
 pub mod solver;

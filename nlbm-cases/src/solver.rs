@@ -16,7 +16,7 @@
 //! solve.
 
 use crate::scene::{name_of, LoadingDef, Scene, Specimen, SCHEMES};
-use nlbm_core::failure::break_overloaded;
+use nlbm_core::failure::{break_overloaded, FailureCriterion};
 use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::{
     run_resumable, Checkpoint, IncrementInfo, LoadingError, LoadingReport,
@@ -427,7 +427,7 @@ where
         &sp.model,
         &mut sp.bc,
         &mut sp.state,
-        sp.failure.as_ref(),
+        sp.failure.as_ref().map(|f| f as &dyn FailureCriterion),
         p,
         resume,
         &mut loading::Hooks {

@@ -6,11 +6,11 @@
 #![allow(clippy::unwrap_used)] // a failed unwrap is a failed test
 
 use nlbm_cases::jenq_shah::{self as js, BeamScene};
-use nlbm_cases::preload::elastic_start;
 use nlbm_cases::sen::{self, CrackPath, SenScene};
 use nlbm_cases::{Fidelity, Specimen};
 use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::LoadingReport;
+use nlbm_core::solver::preload::elastic_start;
 use std::time::Instant;
 
 fn events() -> LoadingParams {

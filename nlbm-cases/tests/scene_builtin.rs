@@ -10,13 +10,13 @@
 use nlbm_cases::aa_plate::{self, AaScene, Orientation};
 use nlbm_cases::block;
 use nlbm_cases::jenq_shah::BeamScene;
-use nlbm_cases::preload::elastic_start;
 use nlbm_cases::scene::{self, builtin, typed, BuiltScene, Scene, ShapeDef, Specimen};
 use nlbm_cases::sen::SenScene;
 use nlbm_cases::solver::{Solved, Solver};
 use nlbm_cases::Fidelity;
 use nlbm_core::failure::{max_bond_energy, Compression};
 use nlbm_core::prelude::*;
+use nlbm_core::solver::preload::elastic_start;
 use std::path::PathBuf;
 
 const FIDELITIES: [Fidelity; 3] = [Fidelity::Quick, Fidelity::Standard, Fidelity::Paper];
@@ -188,7 +188,7 @@ fn the_sen_plate_file_runs_like_the_builder() {
     // equalling the builder, so either end is accepted and the two runs agree bit for bit.
     let stop = &ra.loading.as_ref().unwrap().stop;
     assert!(
-        matches!(stop, Stop::Separated | Stop::Failed { .. }),
+        matches!(stop, Stop::Separated | Stop::Fractured { .. }),
         "quick SEN plate ended {stop:?}"
     );
     same_run(&built, &file, &ra, &rb);
@@ -311,7 +311,7 @@ fn the_aa_plate_files_are_the_gated_plate_and_run_like_the_harness() {
     let rb = Solver::Loading(q).solve(&mut file).unwrap();
     let r = ra.loading.as_ref().unwrap();
     assert!(
-        matches!(r.stop, Stop::Separated | Stop::Failed { .. }),
+        matches!(r.stop, Stop::Separated | Stop::Fractured { .. }),
         "quick turned plate ended {:?}",
         r.stop
     );

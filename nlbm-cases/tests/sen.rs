@@ -54,7 +54,7 @@ fn the_sen_crack_crosses_the_ligament_along_the_notch_line() {
         path.angle(None)
     );
     assert!(
-        matches!(r.stop, Stop::Separated | Stop::Failed { .. }),
+        matches!(r.stop, Stop::Separated | Stop::Fractured { .. }),
         "{:?}",
         r.stop
     );

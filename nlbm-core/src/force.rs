@@ -42,7 +42,7 @@
 //! without the factors ([`Model::bond_failure_energy`]), so its bound is
 //! the same on every path.
 
-use crate::failure::{examine, BrokenBond, Compression, Failure};
+use crate::failure::criterion::{BondLoad, BrokenBond, FailureCriterion, ScreenBound};
 use crate::lattice::{add_signed, for_each_stencil_bond, Lattice};
 use crate::material::BondStiffness;
 use crate::solver::{kernel_chunk, REDUCTION_BLOCK};
@@ -65,7 +65,7 @@ struct ForceChunk<'a, const D: usize, const SCREEN: bool> {
     bonds: &'a BondState<D>,
     u: &'a [Vector<D>],
     eps: &'a [Tensor<D>],
-    screen: &'a Screen<'a>,
+    screen: Option<&'a Screen<'a>>,
     start: usize,
     f: &'a mut [Vector<D>],
 }
@@ -91,8 +91,10 @@ where
             let i = start + l;
             let (force, stretch) = model.particle_force_screened::<SCREEN>(bonds, u, eps, i);
             *fi = force;
-            if SCREEN && model.may_break(bonds, i, &stretch, screen) {
-                examine(model, bonds, u, eps, &screen.failure, i, &mut found);
+            if let (true, Some(s)) = (SCREEN, screen) {
+                if model.may_break(bonds, i, &stretch, s) {
+                    model.examine(bonds, u, eps, s.criterion, i, &mut found);
+                }
             }
         }
         found
@@ -107,8 +109,10 @@ pub(crate) struct Screen<'a> {
     pub norms: &'a [f64],
     /// The largest of `norms`.
     pub max_norm: f64,
+    /// The criterion's screening bound (`None`: examine every particle).
+    pub bound: Option<ScreenBound>,
     /// The criterion.
-    pub failure: Failure,
+    pub criterion: &'a dyn FailureCriterion,
 }
 
 /// The extreme bond stretches of one particle per neighbour class, as
@@ -277,15 +281,6 @@ where
         f: &mut [Vector<D>],
         screen: Option<Screen<'_>>,
     ) -> Vec<BrokenBond> {
-        let none = Screen {
-            norms: &[],
-            max_norm: 0.0,
-            failure: Failure {
-                critical_energy: f64::INFINITY,
-                compression: Compression::Holds,
-            },
-        };
-        let screen = screen.unwrap_or(none);
         let chunk = kernel_chunk(f.len());
         let found: Vec<Vec<BrokenBond>> = f
             .par_chunks_mut(chunk)
@@ -296,7 +291,7 @@ where
                     bonds,
                     u,
                     eps,
-                    screen: &screen,
+                    screen: screen.as_ref(),
                     start: c * chunk,
                     f,
                 })
@@ -354,8 +349,11 @@ where
     /// can break.
     #[inline(always)]
     fn may_break(&self, bonds: &BondState<D>, i: usize, st: &Stretch, screen: &Screen<'_>) -> bool {
+        let Some(b) = screen.bound else {
+            return true;
+        };
         let [cn1, cn2] = self.normal_coef;
-        let breaks = screen.failure.compression == Compression::Breaks;
+        let breaks = !b.tension_only;
         let reach = |c: usize| {
             if breaks {
                 st.hi[c].max(-st.lo[c])
@@ -366,7 +364,7 @@ where
         let (s1, s2) = (reach(0), reach(1));
         let normal = (0.5 * cn1 * s1 * s1).max(0.5 * cn2 * s2 * s2);
         let own = screen.norms[i];
-        let w0 = screen.failure.critical_energy / (1.0 + SCREEN_MARGIN);
+        let w0 = b.energy / (1.0 + SCREEN_MARGIN);
         let bound = |partner: f64| {
             let t = own + partner;
             normal + 0.125 * self.stiffness.ks * t * t
@@ -689,6 +687,70 @@ where
         let n = &self.lattice.normals()[k];
         let du: Vector<D> = std::array::from_fn(|p| u[j][p] - u[i][p]);
         dot(n, &du)
+    }
+
+    /// Visits every intact bond of particle `i` that is not unbreakable,
+    /// from its lower end (`i` below its partner), in stencil order, with
+    /// its load for displacements `u` [m] and particle strains `eps`, and
+    /// its partner; with a `criterion`, only the bonds it allows. The one
+    /// walk behind every breakage check and critical-load scan.
+    #[inline]
+    pub(crate) fn for_each_bond_load(
+        &self,
+        bonds: &BondState<D>,
+        u: &[Vector<D>],
+        eps: &[Tensor<D>],
+        criterion: Option<&dyn FailureCriterion>,
+        i: usize,
+        mut visit: impl FnMut(BondLoad, usize),
+    ) {
+        let lat = &self.lattice;
+        for k in bonds.breakable_bonds(i) {
+            let j = lat.partner(i, k);
+            if j < i || criterion.is_some_and(|c| !c.allows(i, k)) {
+                continue;
+            }
+            let load = BondLoad {
+                particle: i,
+                bond: k,
+                length: lat.lengths()[k],
+                energy: self.bond_failure_energy(u, eps, i, k),
+                stretch: self.bond_stretch(u, i, k),
+            };
+            visit(load, j);
+        }
+    }
+
+    /// Appends to `found` every bond of particle `i` (from its lower end,
+    /// in stencil order) that `criterion` breaks, with the energy it
+    /// stored: the per-particle step of [`crate::failure::overloaded`] and
+    /// of the fused check.
+    #[inline]
+    pub(crate) fn examine(
+        &self,
+        bonds: &BondState<D>,
+        u: &[Vector<D>],
+        eps: &[Tensor<D>],
+        criterion: &dyn FailureCriterion,
+        i: usize,
+        found: &mut Vec<BrokenBond>,
+    ) {
+        self.for_each_bond_load(bonds, u, eps, Some(criterion), i, |load, j| {
+            if criterion.breaks(&load) {
+                found.push(BrokenBond {
+                    particle: i,
+                    bond: load.bond,
+                    partner: j,
+                    // what it stored: with a correction, its factors count
+                    energy: if self.surface().is_some() {
+                        self.bond_energy(u, eps, i, load.bond)
+                    } else {
+                        load.energy
+                    },
+                    stretch: load.stretch,
+                });
+            }
+        });
     }
 
     /// Stored elastic energy [J] of the body: `sum_i W_i V` over every

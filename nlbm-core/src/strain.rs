@@ -114,6 +114,19 @@ where
         &self.intact
     }
 
+    /// Stencil indices of the intact bonds of particle `i`, ascending.
+    #[inline]
+    pub fn intact_bonds(&self, i: usize) -> MaskBits {
+        MaskBits(self.intact[i])
+    }
+
+    /// Stencil indices of the intact bonds of particle `i` that the failure
+    /// criterion may break (not marked unbreakable), ascending.
+    #[inline]
+    pub fn breakable_bonds(&self, i: usize) -> MaskBits {
+        MaskBits(self.intact[i] & !self.unbreakable[i])
+    }
+
     /// Whether bond `k` of particle `i` is intact.
     #[inline(always)]
     pub fn is_intact(&self, i: usize, k: usize) -> bool {
@@ -181,6 +194,30 @@ where
     #[inline(always)]
     fn projector(&self, i: usize) -> Option<&Tensor<D>> {
         self.table[self.basis[i] as usize].projector.as_ref()
+    }
+}
+
+/// The set bits of a bond mask as stencil indices, ascending
+/// ([`BondState::intact_bonds`]).
+#[derive(Debug, Clone, Copy)]
+pub struct MaskBits(pub u32);
+
+impl Iterator for MaskBits {
+    type Item = usize;
+
+    #[inline(always)]
+    fn next(&mut self) -> Option<usize> {
+        if self.0 == 0 {
+            return None;
+        }
+        let k = self.0.trailing_zeros() as usize;
+        self.0 &= self.0 - 1;
+        Some(k)
+    }
+
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        let n = self.0.count_ones() as usize;
+        (n, Some(n))
     }
 }
 

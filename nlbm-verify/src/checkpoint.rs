@@ -7,7 +7,8 @@ use nlbm_core::failure::BrokenBond;
 use nlbm_core::solver::adr::AdrState;
 use nlbm_core::solver::events::EventRow;
 use nlbm_core::solver::loading::{
-    Breakage, Checkpoint, EventCheckpoint, HistoryRow, LoadingReport, Snapshot, Stop,
+    Breakage, Checkpoint, EventCheckpoint, HistoryRow, LoadingReport, RelaxationCheckpoint, Resume,
+    Snapshot, Stop,
 };
 
 /// Why a checkpoint file cannot be read.
@@ -46,9 +47,13 @@ pub enum CheckpointError {
     },
 }
 
-/// File signature and format version (02: with the snapshots; 03: with
-/// the event-driven scheme's rows and state).
-const MAGIC: &[u8; 8] = b"NLBMCK03";
+/// File signature and format version: 04 holds the fields of the scheme
+/// that wrote it, after a tag; 03 (every field of both schemes) is still
+/// read.
+const MAGIC: &[u8; 8] = b"NLBMCK04";
+
+/// The previous format, still read.
+const MAGIC_03: &[u8; 8] = b"NLBMCK03";
 
 struct W(Vec<u8>);
 
@@ -109,79 +114,25 @@ pub fn encode<const D: usize>(c: &Checkpoint<D>) -> Vec<u8> {
     let mut w = W(MAGIC.to_vec());
     w.u(D);
     w.u(c.increment);
-    w.f(c.peak_norm);
-    let r = &c.report;
-    w.u(r.increments);
-    w.u(r.steps);
-    w.f(r.peak_reaction);
-    w.f(r.dissipated_energy);
-    w.u(r.history.len());
-    for h in &r.history {
-        w.u(h.increment);
-        w.u(h.steps);
-        w.f(h.displacement);
-        w.f(h.reaction);
-        w.u(h.broken);
-        w.f(h.stored_energy);
-        w.f(h.dissipated_energy);
-        w.f(h.residual);
-        match &h.event {
-            None => w.u(0),
-            Some(e) => {
-                w.u(1);
-                w.f(e.reaction_before);
-                w.u(e.broken_now);
-                w.u(usize::from(e.avalanche));
-                w.f(e.critical_displacement);
-                w.f(e.critical_reaction);
-                w.u(e.iterations);
-            }
-        }
-    }
-    w.u(r.breakages.len());
-    for b in &r.breakages {
-        w.u(b.increment);
-        w.u(b.bond.particle);
-        w.u(b.bond.bond);
-        w.u(b.bond.partner);
-        w.f(b.bond.energy);
-        w.f(b.bond.stretch);
-    }
-    w.u(r.snapshots.len());
-    for s in &r.snapshots {
-        w.u(s.increment);
-        w.fs(
-            s.displacement.iter().flatten().copied(),
-            s.displacement.len(),
-        );
-        w.fs(s.damage.iter().copied(), s.damage.len());
-    }
-    let a = &c.adr;
-    w.fs(a.lambda.iter().copied(), a.lambda.len());
-    w.fs(a.f_old.iter().flatten().copied(), a.f_old.len());
-    w.u(a.step);
-    w.f(a.reference);
-    w.f(a.damping);
-    w.u(a.log_seen);
-    w.u(a.affected.len());
-    for &p in &a.affected {
-        w.u(p);
-    }
-    w.u(usize::from(a.pending));
-    w.fs(c.u.iter().flatten().copied(), c.u.len());
-    w.fs(c.v.iter().flatten().copied(), c.v.len());
-    w.fs(c.force.iter().flatten().copied(), c.force.len());
-    w.fs(c.strain.iter().flatten().flatten().copied(), c.strain.len());
+    w.report(&c.report);
     w.u(c.broken.len());
     for &(i, k) in &c.broken {
         w.u(i);
         w.u(k);
     }
-    // 0: at the end of the increment; b + 1: during it, b breakages before
-    w.u(c.in_progress.map_or(0, |b| b + 1));
-    match &c.events {
-        None => w.u(0),
-        Some(e) => {
+    match &c.scheme {
+        Resume::Relaxation(x) => {
+            w.u(0);
+            w.f(x.peak_norm);
+            w.adr(&x.adr);
+            w.fs(x.u.iter().flatten().copied(), x.u.len());
+            w.fs(x.v.iter().flatten().copied(), x.v.len());
+            w.fs(x.force.iter().flatten().copied(), x.force.len());
+            w.fs(x.strain.iter().flatten().flatten().copied(), x.strain.len());
+            // 0: at the end of the increment; b + 1: during it, b breakages before
+            w.u(x.in_progress.map_or(0, |b| b + 1));
+        }
+        Resume::Events(e) => {
             w.u(1);
             w.f(e.displacement);
             w.fs(e.unit.iter().flatten().copied(), e.unit.len());
@@ -191,18 +142,86 @@ pub fn encode<const D: usize>(c: &Checkpoint<D>) -> Vec<u8> {
     w.0
 }
 
-/// Decodes a checkpoint written by [`encode`] for dimension `D`.
+impl W {
+    fn report<const D: usize>(&mut self, r: &LoadingReport<D>) {
+        let w = self;
+        w.u(r.increments);
+        w.u(r.steps);
+        w.f(r.peak_reaction);
+        w.f(r.dissipated_energy);
+        w.u(r.history.len());
+        for h in &r.history {
+            w.u(h.increment);
+            w.u(h.steps);
+            w.f(h.displacement);
+            w.f(h.reaction);
+            w.u(h.broken);
+            w.f(h.stored_energy);
+            w.f(h.dissipated_energy);
+            w.f(h.residual);
+            match &h.event {
+                None => w.u(0),
+                Some(e) => {
+                    w.u(1);
+                    w.f(e.reaction_before);
+                    w.u(e.broken_now);
+                    w.u(usize::from(e.avalanche));
+                    w.f(e.critical_displacement);
+                    w.f(e.critical_reaction);
+                    w.u(e.iterations);
+                }
+            }
+        }
+        w.u(r.breakages.len());
+        for b in &r.breakages {
+            w.u(b.increment);
+            w.u(b.bond.particle);
+            w.u(b.bond.bond);
+            w.u(b.bond.partner);
+            w.f(b.bond.energy);
+            w.f(b.bond.stretch);
+        }
+        w.u(r.snapshots.len());
+        for s in &r.snapshots {
+            w.u(s.increment);
+            w.fs(
+                s.displacement.iter().flatten().copied(),
+                s.displacement.len(),
+            );
+            w.fs(s.damage.iter().copied(), s.damage.len());
+        }
+    }
+
+    fn adr<const D: usize>(&mut self, a: &AdrState<D>) {
+        let w = self;
+        w.fs(a.lambda.iter().copied(), a.lambda.len());
+        w.fs(a.f_old.iter().flatten().copied(), a.f_old.len());
+        w.u(a.step);
+        w.f(a.reference);
+        w.f(a.damping);
+        w.u(a.log_seen);
+        w.u(a.affected.len());
+        for &p in &a.affected {
+            w.u(p);
+        }
+        w.u(usize::from(a.pending));
+    }
+}
+
+/// Decodes a checkpoint written by [`encode`] (or in the previous format)
+/// for dimension `D`.
 ///
 /// # Errors
-/// A wrong signature, dimension or a truncated file.
+/// A wrong signature, format version or dimension, or a truncated file.
 pub fn decode<const D: usize>(bytes: &[u8]) -> Result<Checkpoint<D>, CheckpointError> {
-    if bytes.len() >= 8 && bytes[..6] == MAGIC[..6] && &bytes[..8] != MAGIC {
+    let old = bytes.len() >= 8 && &bytes[..8] == MAGIC_03;
+    if bytes.len() >= 8 && bytes[..6] == MAGIC[..6] && &bytes[..8] != MAGIC && !old {
         return Err(CheckpointError::Version {
             found: String::from_utf8_lossy(&bytes[6..8]).to_string(),
-            reads: String::from_utf8_lossy(&MAGIC[6..8]).to_string(),
+            reads: "03 and 04".to_string(),
         });
     }
-    if bytes.len() < 8 || &bytes[..8] != MAGIC {
+    if bytes.len() < 8 || !(old || &bytes[..8] == MAGIC) {
         return Err(CheckpointError::Signature);
     }
     let mut r = Rd(&bytes[8..]);
@@ -213,24 +232,24 @@ pub fn decode<const D: usize>(bytes: &[u8]) -> Result<Checkpoint<D>, CheckpointE
             wanted: D,
         });
     }
+    if old {
+        return r.format_03::<D>();
+    }
     // in the order `encode` wrote them
     let increment = r.u()?;
-    let peak_norm = r.f()?;
     let report = r.report::<D>()?;
-    let adr = r.adr::<D>()?;
-    let u = r.vecs::<D>()?;
-    let v = r.vecs::<D>()?;
-    let force = r.vecs::<D>()?;
-    let strain = r.strains::<D>()?;
-    let nk = r.len(2)?;
-    let mut broken = Vec::with_capacity(nk);
-    for _ in 0..nk {
-        broken.push((r.u()?, r.u()?));
-    }
-    let in_progress = r.u()?.checked_sub(1);
-    let events = match r.u()? {
-        0 => None,
-        _ => Some(EventCheckpoint {
+    let broken = r.broken()?;
+    let scheme = match r.u()? {
+        0 => Resume::Relaxation(RelaxationCheckpoint {
+            peak_norm: r.f()?,
+            adr: r.adr::<D>()?,
+            u: r.vecs::<D>()?,
+            v: r.vecs::<D>()?,
+            force: r.vecs::<D>()?,
+            strain: r.strains::<D>()?,
+            in_progress: r.u()?.checked_sub(1),
+        }),
+        _ => Resume::Events(EventCheckpoint {
             displacement: r.f()?,
             unit: r.vecs::<D>()?,
             residual: r.f()?,
@@ -238,20 +257,60 @@ pub fn decode<const D: usize>(bytes: &[u8]) -> Result<Checkpoint<D>, CheckpointE
     };
     Ok(Checkpoint {
         increment,
-        peak_norm,
         report,
-        adr,
-        u,
-        v,
-        strain,
-        force,
         broken,
-        in_progress,
-        events,
+        scheme,
     })
 }
 
 impl Rd<'_> {
+    /// The bond log.
+    fn broken(&mut self) -> Result<Vec<(usize, usize)>, CheckpointError> {
+        let nk = self.len(2)?;
+        let mut broken = Vec::with_capacity(nk);
+        for _ in 0..nk {
+            broken.push((self.u()?, self.u()?));
+        }
+        Ok(broken)
+    }
+
+    /// The rest of a checkpoint of format 03, which held the fields of
+    /// both schemes.
+    fn format_03<const D: usize>(&mut self) -> Result<Checkpoint<D>, CheckpointError> {
+        let increment = self.u()?;
+        let peak_norm = self.f()?;
+        let report = self.report::<D>()?;
+        let adr = self.adr::<D>()?;
+        let u = self.vecs::<D>()?;
+        let v = self.vecs::<D>()?;
+        let force = self.vecs::<D>()?;
+        let strain = self.strains::<D>()?;
+        let broken = self.broken()?;
+        let in_progress = self.u()?.checked_sub(1);
+        let scheme = match self.u()? {
+            0 => Resume::Relaxation(RelaxationCheckpoint {
+                peak_norm,
+                adr,
+                u,
+                v,
+                strain,
+                force,
+                in_progress,
+            }),
+            _ => Resume::Events(EventCheckpoint {
+                displacement: self.f()?,
+                unit: self.vecs::<D>()?,
+                residual: self.f()?,
+            }),
+        };
+        Ok(Checkpoint {
+            increment,
+            report,
+            broken,
+            scheme,
+        })
+    }
+
     /// The loading report so far: counts, history, breakages, snapshots.
     fn report<const D: usize>(&mut self) -> Result<LoadingReport<D>, CheckpointError> {
         let increments = self.u()?;

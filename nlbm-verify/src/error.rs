@@ -1,12 +1,12 @@
 //! The error type of the harness: every way a case, a report or a result
 //! file can fail, with the file or the run it concerns.
 
-use nlbm_cases::preload::PreloadError;
 use nlbm_cases::solver::SolverError;
 use nlbm_core::bc::BoundaryError;
 use nlbm_core::lattice::LatticeError;
 use nlbm_core::material::MaterialError;
 use nlbm_core::solver::loading::LoadingError;
+use nlbm_core::solver::preload::PreloadError;
 use nlbm_core::solver::SolveError;
 use nlbm_core::stability::StabilityError;
 use thiserror::Error;

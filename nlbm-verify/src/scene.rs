@@ -490,7 +490,7 @@ where
                 }
                 Err(e) => *save_error.borrow_mut() = Some(e),
             }
-            written.set((n, last, c.in_progress.is_some()));
+            written.set((n, last, c.in_progress()));
             last_save.set(Instant::now());
         }),
     };
@@ -790,7 +790,7 @@ fn status<const D: usize>(ran: &Ran<D>) -> &'static str {
     match &s.loading {
         _ if s.interrupted => "interrupted",
         _ if ran.error.is_some() => "failed",
-        Some(r) if matches!(r.stop, Stop::Failed { .. } | Stop::Separated) => "fractured",
+        Some(r) if matches!(r.stop, Stop::Fractured { .. } | Stop::Separated) => "fractured",
         Some(_) => "loaded",
         None if s.converged => "converged",
         None => "not converged",

@@ -5,7 +5,6 @@
 use super::read::fmt_num;
 use super::write::select_text;
 use super::*;
-use crate::preload::{elastic_start, Preload};
 use nlbm_core::bc::{BoundaryError, Face};
 use nlbm_core::crack::CrackError;
 use nlbm_core::error::InvalidParameter;
@@ -13,6 +12,7 @@ use nlbm_core::lattice::LatticeError;
 use nlbm_core::material::{BondStiffness, MaterialError};
 use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::LoadingParams;
+use nlbm_core::solver::preload::{elastic_start, Preload};
 use nlbm_core::solver::statics::StaticParams;
 use nlbm_core::stability::{calibrate_checked, Assessment, Policy, StabilityError, TangentialForm};
 use nlbm_core::surface::BondFactors;

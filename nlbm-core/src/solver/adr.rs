@@ -28,7 +28,7 @@ use super::stiffness::{local_row_abs_sum, row_abs_sums, Probe};
 use super::{residual, SolveError, REDUCTION_BLOCK};
 use crate::bc::Boundary;
 use crate::error::InvalidParameter;
-use crate::failure::{BrokenBond, Failure, FusedCheck};
+use crate::failure::{BrokenBond, FailureCriterion, FusedCheck};
 use crate::force::Model;
 use crate::space::{Dim, Space, Vector};
 use crate::state::State;
@@ -452,7 +452,7 @@ where
         bc: &Boundary<D>,
         state: &mut State<D>,
         check: &mut FusedCheck,
-        failure: &Failure,
+        criterion: &dyn FailureCriterion,
     ) -> Result<(StepInfo, Vec<BrokenBond>), SolveError> {
         let mut found = Vec::new();
         let info = self.evaluate_with(model, bc, state, |state| {
@@ -462,7 +462,7 @@ where
                 &state.u,
                 &mut state.strain,
                 &mut state.force,
-                failure,
+                criterion,
             );
         })?;
         Ok((info, found))

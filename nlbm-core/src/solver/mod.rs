@@ -6,9 +6,9 @@
 
 pub mod adr;
 pub mod direct;
-pub mod events;
 pub mod krylov;
 pub mod loading;
+pub use loading::{events, preload};
 pub mod multigrid;
 mod sparse;
 pub mod statics;

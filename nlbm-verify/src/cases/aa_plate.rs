@@ -14,12 +14,12 @@ use crate::plot::{Figure, Panel, Series, Style};
 use crate::reference;
 use crate::run::Context;
 use nlbm_cases::aa_plate::{self, AaScene, Orientation};
-use nlbm_cases::preload::elastic_start;
 use nlbm_cases::scene::{name_of, SCHEMES};
 use nlbm_cases::{Fidelity, Specimen};
 use nlbm_core::failure::energy_balance;
 use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::{LoadingReport, Snapshot};
+use nlbm_core::solver::preload::elastic_start;
 
 // ---- Gates -----------------------------------------------------------------
 //

@@ -220,7 +220,7 @@ const ENDS_CLEANLY: Gate = yes(
 /// One increment of 100 breaking displacements.
 const HUGE_INCREMENT: Gate = yes(
     "loading: huge increment ends broken or solver-failed within 2 increments, finite",
-    "Stop::Separated, Stop::Failed or Stop::SolverFailed with bonds broken",
+    "Stop::Separated, Stop::Fractured or Stop::SolverFailed with bonds broken",
 );
 /// A load that does not move.
 const ZERO_LOAD: Gate = yes(
@@ -967,7 +967,7 @@ fn huge_increment(ctx: &mut Context, delta_c: f64) -> Result<(), Error> {
     let r = extremes_loading(20).solve(&mut sp)?.into_report()?;
     let ok = matches!(
         r.stop,
-        Stop::Separated | Stop::Failed { .. } | Stop::SolverFailed(_)
+        Stop::Separated | Stop::Fractured { .. } | Stop::SolverFailed(_)
     ) && r.increments <= 2
         && !r.breakages.is_empty()
         && finite_history(&r)

@@ -66,101 +66,19 @@
 //! breaks at the same strain as an uncorrected one (the criterion reads the
 //! energy without factors), and dissipates its factors' worth.
 
+pub(crate) mod criterion;
+
+pub use criterion::{
+    BondLoad, BrokenBond, Compression, Critical, Failure, FailureCriterion, ScreenBound,
+};
+
 use crate::error::InvalidParameter;
 use crate::force::{Model, Screen};
-use crate::material::{critical_bond_energy, MaterialError, Section};
-use crate::solver::collect_in_order;
+use crate::solver::{collect_in_order, REDUCTION_BLOCK};
 use crate::space::{Dim, Space, Tensor, Vector};
 use crate::state::State;
 use crate::strain::{compute_strain_and_norms, BondState};
-
-/// Whether bonds in compression can break.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Compression {
-    /// A bond with stretch `dl < 0` never breaks (bond-based peridynamics
-    /// convention; the default).
-    #[default]
-    Holds,
-    /// The energy criterion applies whatever the sign of the stretch.
-    Breaks,
-}
-
-/// The failure criterion of the bonds.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Failure {
-    /// Critical bond energy `w0` [J/m^6]: a bond breaks when `w > w0`.
-    pub critical_energy: f64,
-    /// Whether compressed bonds can break.
-    pub compression: Compression,
-}
-
-impl Failure {
-    /// The criterion with critical bond energy `w0` [J/m^6] and the default
-    /// compression policy ([`Compression::Holds`]).
-    ///
-    /// # Errors
-    /// [`InvalidParameter`] naming `critical_energy` when `w0` is not a
-    /// positive finite number.
-    pub fn new(critical_energy: f64) -> Result<Self, InvalidParameter> {
-        InvalidParameter::positive("critical_energy", critical_energy, "J/m^6")?;
-        Ok(Self {
-            critical_energy,
-            compression: Compression::default(),
-        })
-    }
-
-    /// The criterion from the critical energy release rate `Gc` [J/m^2] of a
-    /// lattice of dimension `D` and spacing `2R = spacing` [m]
-    /// ([`critical_bond_energy`], Eqs. 23 and 24), default compression
-    /// policy.
-    ///
-    /// # Errors
-    /// [`MaterialError`] when `Gc`, the spacing or the thickness is not a
-    /// positive finite number, or the section does not fit `D`.
-    pub fn from_fracture_energy<const D: usize>(
-        gc: f64,
-        section: Section,
-        spacing: f64,
-    ) -> Result<Self, MaterialError>
-    where
-        Dim<D>: Space<D>,
-    {
-        let w0 = critical_bond_energy::<D>(gc, section, spacing)?;
-        Ok(Self::new(w0)?)
-    }
-
-    /// Checks the fields.
-    ///
-    /// # Errors
-    /// As [`Failure::new`].
-    pub fn validate(&self) -> Result<(), InvalidParameter> {
-        InvalidParameter::positive("critical_energy", self.critical_energy, "J/m^6")?;
-        Ok(())
-    }
-
-    /// Whether a bond of energy `w` [J/m^6] and stretch `dl` [m] breaks.
-    #[inline]
-    pub fn breaks(&self, w: f64, dl: f64) -> bool {
-        w > self.critical_energy && (self.compression == Compression::Breaks || dl >= 0.0)
-    }
-}
-
-/// A bond found above the critical energy.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BrokenBond {
-    /// The end with the lower particle index.
-    pub particle: usize,
-    /// Stencil index of the bond at `particle`.
-    pub bond: usize,
-    /// The other end.
-    pub partner: usize,
-    /// Energy `w` the bond held when it broke [J/m^6]
-    /// ([`Model::bond_energy`]: with a surface correction, its factors
-    /// times the energy the criterion compared with `w0`).
-    pub energy: f64,
-    /// Bond stretch `dl` when it broke [m].
-    pub stretch: f64,
-}
+use rayon::prelude::*;
 
 impl<const D: usize> Model<D>
 where
@@ -185,74 +103,22 @@ impl BrokenBond {
     }
 }
 
-/// Every intact bond whose energy exceeds the critical energy, for the
-/// displacement and strains of the last force evaluation in `state`, in
-/// increasing (particle, stencil bond) order; bonds marked unbreakable
-/// ([`crate::strain::BondState::make_unbreakable`]) are never listed.
-/// Changes nothing.
+/// Every intact bond the criterion breaks, for the displacement and
+/// strains of the last force evaluation in `state`, in increasing
+/// (particle, stencil bond) order; bonds marked unbreakable
+/// ([`crate::strain::BondState::make_unbreakable`]) and bonds the criterion
+/// does not allow are never listed. Changes nothing.
 pub fn overloaded<const D: usize>(
     model: &Model<D>,
     state: &State<D>,
-    failure: &Failure,
+    criterion: &dyn FailureCriterion,
 ) -> Vec<BrokenBond>
 where
     Dim<D>: Space<D>,
 {
     collect_in_order(model.len(), |i, found| {
-        examine(
-            model,
-            &state.bonds,
-            &state.u,
-            &state.strain,
-            failure,
-            i,
-            found,
-        );
+        model.examine(&state.bonds, &state.u, &state.strain, criterion, i, found);
     })
-}
-
-/// Appends to `found` every breakable intact bond of particle `i` whose
-/// energy exceeds the critical energy, each bond from its lower end, in
-/// stencil order: the per-particle step of [`overloaded`] and of the fused
-/// check ([`FusedCheck`]).
-#[inline]
-pub(crate) fn examine<const D: usize>(
-    model: &Model<D>,
-    bonds: &BondState<D>,
-    u: &[Vector<D>],
-    eps: &[Tensor<D>],
-    failure: &Failure,
-    i: usize,
-    found: &mut Vec<BrokenBond>,
-) where
-    Dim<D>: Space<D>,
-{
-    let lat = &model.lattice;
-    let mut mask = bonds.intact()[i] & !bonds.unbreakable()[i];
-    while mask != 0 {
-        let k = mask.trailing_zeros() as usize;
-        mask &= mask - 1;
-        let j = lat.partner(i, k);
-        if j < i {
-            continue; // examined from its lower end
-        }
-        let w = model.bond_failure_energy(u, eps, i, k);
-        let dl = model.bond_stretch(u, i, k);
-        if failure.breaks(w, dl) {
-            found.push(BrokenBond {
-                particle: i,
-                bond: k,
-                partner: j,
-                // what it stored: with a correction, its factors count
-                energy: if model.surface().is_some() {
-                    model.bond_energy(u, eps, i, k)
-                } else {
-                    w
-                },
-                stretch: dl,
-            });
-        }
-    }
 }
 
 /// The force evaluation with the breakage check fused into it: the
@@ -282,7 +148,9 @@ impl FusedCheck {
     /// reaches `w0`, the largest among the partners) and computes the exact
     /// criterion energies ([`Model::bond_failure_energy`]) only where the bound still
     /// reaches `w0`. A fracturing step then costs little more than an
-    /// elastic one (`benches/fracture_step.rs`).
+    /// elastic one (`benches/fracture_step.rs`). `w0` is the criterion's
+    /// [`FailureCriterion::screen`]; a criterion without one has every
+    /// particle examined.
     pub fn internal_forces<const D: usize>(
         &mut self,
         model: &Model<D>,
@@ -290,7 +158,7 @@ impl FusedCheck {
         u: &[Vector<D>],
         eps: &mut [Tensor<D>],
         f: &mut [Vector<D>],
-        failure: &Failure,
+        criterion: &dyn FailureCriterion,
     ) -> Vec<BrokenBond>
     where
         Dim<D>: Space<D>,
@@ -306,7 +174,8 @@ impl FusedCheck {
         let screen = Screen {
             norms: &self.norms,
             max_norm,
-            failure: *failure,
+            bound: criterion.screen(),
+            criterion,
         };
         model.force_pass::<true>(bonds, u, eps, f, Some(screen))
     }
@@ -318,12 +187,12 @@ impl FusedCheck {
 pub fn break_overloaded<const D: usize>(
     model: &Model<D>,
     state: &mut State<D>,
-    failure: &Failure,
+    criterion: &dyn FailureCriterion,
 ) -> Vec<BrokenBond>
 where
     Dim<D>: Space<D>,
 {
-    let found = overloaded(model, state, failure);
+    let found = overloaded(model, state, criterion);
     break_bonds(model, state, &found);
     found
 }
@@ -339,6 +208,96 @@ where
     }
 }
 
+/// A bond's critical load on a linear branch (the unit solution `u1`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CriticalBond {
+    /// Its load under the unit solution (energy `w(u1)` [J/m^6 per m^2],
+    /// stretch `dl(u1)` [m per m]).
+    pub unit: BondLoad,
+    /// The other end.
+    pub partner: usize,
+    /// Where it breaks [m] ([`Critical::factor`] of the unit load).
+    pub factor: f64,
+    /// Its criterion energy there [J/m^6] ([`Critical::energy`]).
+    pub energy: f64,
+    /// What the bond stores over what the criterion reads [-]: its
+    /// surface-correction factors' share ([`Model::bond_energy`] over the
+    /// criterion energy); exactly 1 without a correction.
+    pub stored: f64,
+}
+
+impl<const D: usize> Model<D>
+where
+    Dim<D>: Space<D>,
+{
+    /// Every bond of particle `i` that `criterion` would break somewhere on
+    /// the branch `u1` (strains `eps`), from its lower end, in stencil
+    /// order, with where it breaks.
+    #[inline]
+    pub(crate) fn for_each_critical(
+        &self,
+        bonds: &BondState<D>,
+        u1: &[Vector<D>],
+        eps: &[Tensor<D>],
+        criterion: &dyn FailureCriterion,
+        i: usize,
+        mut visit: impl FnMut(CriticalBond),
+    ) {
+        self.for_each_bond_load(bonds, u1, eps, Some(criterion), i, |unit, partner| {
+            if let Some(c) = criterion.critical(&unit) {
+                let stored = if self.surface().is_some() {
+                    self.bond_energy(u1, eps, i, unit.bond) / unit.energy
+                } else {
+                    1.0
+                };
+                visit(CriticalBond {
+                    unit,
+                    partner,
+                    factor: c.factor,
+                    energy: c.energy,
+                    stored,
+                });
+            }
+        });
+    }
+}
+
+/// The bond that breaks first on the branch `u1` (strains `eps`): the
+/// smallest critical factor, ties to the lower (particle, stencil bond);
+/// `None` when no bond breaks on it. Reduced over blocks of particles in a
+/// fixed order, so the result does not depend on the thread count.
+pub fn first_critical<const D: usize>(
+    model: &Model<D>,
+    bonds: &BondState<D>,
+    u1: &[Vector<D>],
+    eps: &[Tensor<D>],
+    criterion: &dyn FailureCriterion,
+) -> Option<CriticalBond>
+where
+    Dim<D>: Space<D>,
+{
+    let n = model.len();
+    let best = |a: Option<CriticalBond>, b: Option<CriticalBond>| match (a, b) {
+        (Some(a), Some(b)) => Some(if b.factor < a.factor { b } else { a }),
+        (a, None) => a,
+        (None, b) => b,
+    };
+    let blocks: Vec<Option<CriticalBond>> = (0..n.div_ceil(REDUCTION_BLOCK))
+        .into_par_iter()
+        .map(|blk| {
+            let mut found: Option<CriticalBond> = None;
+            let end = ((blk + 1) * REDUCTION_BLOCK).min(n);
+            for i in blk * REDUCTION_BLOCK..end {
+                model.for_each_critical(bonds, u1, eps, criterion, i, |c| {
+                    found = best(found, Some(c));
+                });
+            }
+            found
+        })
+        .collect();
+    blocks.into_iter().fold(None, best)
+}
+
 /// Largest criterion energy `w` [J/m^6] ([`Model::bond_failure_energy`])
 /// of an intact bond (with its stretch `dl` [m])
 /// for the state of the last force evaluation, counting only bonds the
@@ -352,25 +311,14 @@ pub fn max_bond_energy<const D: usize>(
 where
     Dim<D>: Space<D>,
 {
-    let lat = &model.lattice;
     let mut best = (0.0, 0.0);
     for i in 0..model.len() {
-        let mut mask = state.bonds.intact()[i] & !state.bonds.unbreakable()[i];
-        while mask != 0 {
-            let k = mask.trailing_zeros() as usize;
-            mask &= mask - 1;
-            if lat.partner(i, k) < i {
-                continue;
+        model.for_each_bond_load(&state.bonds, &state.u, &state.strain, None, i, |b, _| {
+            let counts = compression == Compression::Breaks || b.stretch >= 0.0;
+            if counts && b.energy > best.0 {
+                best = (b.energy, b.stretch);
             }
-            let dl = model.bond_stretch(&state.u, i, k);
-            if compression == Compression::Holds && dl < 0.0 {
-                continue;
-            }
-            let w = model.bond_failure_energy(&state.u, &state.strain, i, k);
-            if w > best.0 {
-                best = (w, dl);
-            }
-        }
+        });
     }
     best
 }

@@ -4,16 +4,20 @@
 //!
 //! Up to the first break the lattice is linear, so its equilibrium at any
 //! load is the equilibrium at a unit load scaled: one direct solve
-//! ([`direct::solve`], sparse LU) at `unit_increments` increments gives the
-//! largest bond energy `w1`; energies grow with the square of the load, so
-//! the first bond breaks at `sqrt(w0 / w1)` unit loads. The start advances
-//! the prescribed values to `fraction` of that and sets the displacement
-//! to the unit solution scaled. The AA plate case (`aa-plate`) and scenes
-//! with `[loading] preload_fraction` use it.
+//! ([`crate::solver::direct::solve`], sparse LU) at `unit_increments`
+//! increments gives every bond's unit load, and the criterion's critical
+//! factor ([`FailureCriterion::critical`]: `sqrt(w0 / w1)` for the bond
+//! energy) says at how many unit loads the first bond breaks. The start
+//! advances the prescribed values to `fraction` of that and sets the
+//! displacement to the unit solution scaled. The Ayatollahi-Aliha plate
+//! case and scenes with `[loading] preload_fraction` use it.
 
-use nlbm_core::failure::max_bond_energy;
-use nlbm_core::prelude::*;
-use nlbm_core::solver::SolveError;
+use crate::bc::Boundary;
+use crate::failure::{first_critical, FailureCriterion};
+use crate::force::Model;
+use crate::solver::{direct, SolveError};
+use crate::space::{Dim, Space};
+use crate::state::State;
 use thiserror::Error;
 
 /// What an elastic start did.
@@ -75,7 +79,7 @@ pub fn elastic_start<const D: usize>(
     model: &Model<D>,
     bc: &mut Boundary<D>,
     state: &mut State<D>,
-    failure: &Failure,
+    criterion: &dyn FailureCriterion,
     fraction: f64,
     unit_increments: f64,
 ) -> Result<Preload, PreloadError>
@@ -120,11 +124,8 @@ where
     let mut unit = state.clone();
     direct::solve(model, &unit_bc, &mut unit)?;
     unit.update_fields(model);
-    let (w1, _) = max_bond_energy(model, &unit, failure.compression);
-    if w1.is_nan() || w1 <= 0.0 {
-        return Err(PreloadError::NoEnergy);
-    }
-    let scale = (failure.critical_energy / w1).sqrt();
+    let first = first_critical(model, &unit.bonds, &unit.u, &unit.strain, criterion);
+    let scale = first.ok_or(PreloadError::NoEnergy)?.factor;
     let n0 = fraction * scale * n1;
     bc.advance(n0);
     let s = n0 / n1;

@@ -1,0 +1,197 @@
+//! What a loading run is asked to do: the scheme, its limits and its
+//! solvers' settings, and why a run cannot start.
+
+use crate::error::InvalidParameter;
+use crate::solver::adr::AdrParams;
+use crate::solver::statics::StaticParams;
+use crate::solver::SolveError;
+use crate::stability::TangentialForm;
+use thiserror::Error;
+
+/// How loading and relaxation interleave.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scheme {
+    /// One ADR step per displacement increment (the paper's scheme).
+    StepPerIncrement,
+    /// Relax to equilibrium after every increment and after every breakage.
+    QuasiStatic,
+    /// Rate-free, event by event: a linear solve per break, the load scaled
+    /// to the next bond's critical load ([`events`]). Displacement
+    /// loads only; [`LoadingParams::increments`] counts events.
+    Events,
+}
+
+/// Parameters of a loading run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoadingParams {
+    /// How loading and relaxation interleave.
+    pub scheme: Scheme,
+    /// Stop after this many increments [-].
+    pub increments: usize,
+    /// The relaxation: damping cap, density safety and divergence limit in
+    /// both schemes; tolerance and step limit per relaxation in
+    /// [`Scheme::QuasiStatic`].
+    pub adr: AdrParams,
+    /// Stop with [`Stop::Fractured`] when, after bonds have broken, the reaction
+    /// falls below this fraction of its peak [-]; `0` disables. In `[0, 1)`.
+    pub drop_fraction: f64,
+    /// Record a history row every this many increments (>= 1); the last
+    /// increment is always recorded.
+    pub record_every: usize,
+    /// Increments after which to keep displacement and damage fields.
+    pub snapshots: Vec<usize>,
+    /// The linear solves and rules of [`Scheme::Events`] (unused by the
+    /// relaxation schemes).
+    pub events: EventParams,
+}
+
+impl Default for LoadingParams {
+    fn default() -> Self {
+        Self {
+            scheme: Scheme::QuasiStatic,
+            increments: 1000,
+            adr: AdrParams {
+                tolerance: 1e-6,
+                max_steps: 100_000,
+                ..AdrParams::default()
+            },
+            drop_fraction: 0.1,
+            record_every: 1,
+            snapshots: Vec::new(),
+            events: EventParams::default(),
+        }
+    }
+}
+
+impl LoadingParams {
+    /// Checks every field.
+    ///
+    /// # Errors
+    /// [`InvalidParameter`] naming the first field out of range.
+    pub fn validate(&self) -> Result<(), InvalidParameter> {
+        self.adr.validate()?;
+        if !(self.drop_fraction.is_finite() && (0.0..1.0).contains(&self.drop_fraction)) {
+            return Err(InvalidParameter {
+                parameter: "loading.drop_fraction",
+                value: self.drop_fraction,
+                allowed: "must lie in [0, 1) (0 disables the post-peak stop)".into(),
+            });
+        }
+        if self.record_every == 0 {
+            return Err(InvalidParameter {
+                parameter: "loading.record_every",
+                value: 0.0,
+                allowed: "must be >= 1 [increments]".into(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Why a loading run cannot start.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum LoadingError {
+    /// A parameter out of range.
+    #[error(transparent)]
+    Invalid(#[from] InvalidParameter),
+    /// No prescribed component has a nonzero rate.
+    #[error(
+        "no prescribed displacement has a nonzero rate: give the loaded particles a rate \
+         [m/increment] with Boundary::prescribe"
+    )]
+    NoLoading,
+    /// The relaxation (or the first linear solve) could not be set up.
+    #[error(transparent)]
+    Solve(#[from] SolveError),
+    /// [`Scheme::Events`] was given a load it cannot scale.
+    #[error("the event-driven scheme needs a proportional displacement load: {0}")]
+    NotProportional(String),
+    /// [`Scheme::Events`] without a failure criterion.
+    #[error(
+        "the event-driven scheme breaks bonds event by event and needs a failure criterion \
+         (a critical energy w0 or a fracture energy Gc); load an elastic body with a \
+         relaxation scheme or solve it statically"
+    )]
+    NoFailure,
+}
+
+/// How the bonds overloaded after a break (an avalanche) are broken.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Avalanche {
+    /// Every bond above `w0` at the applied displacement breaks at once,
+    /// then the lattice is solved again (the rule of the relaxation-based
+    /// [`super::Scheme::QuasiStatic`]); the default.
+    #[default]
+    AllOverloaded,
+    /// Only the most overloaded bond breaks per solve (Eliáš et al. 2010):
+    /// one solve per broken bond, slower, and it dissipates less in the
+    /// unstable phase.
+    MostOverloaded,
+}
+
+/// Default [`EventParams::group_tolerance`] [-]: critical displacements
+/// closer than this (relative) are ties. Two orders of magnitude above the
+/// spread the default solve tolerance (1e-8) leaves between mirror-image
+/// bonds of the SEN plate (1.1e-8), and far below the spacing of genuinely
+/// different bonds' critical displacements (1e-4 and more).
+pub const TIE_TOLERANCE: f64 = 1e-6;
+
+/// Settings of the event-driven scheme.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EventParams {
+    /// The linear solve of every event. Its tolerance must be tight enough
+    /// that the order of the events does not depend on it.
+    pub solver: StaticParams,
+    /// In a stable event, also break every bond whose critical displacement
+    /// lies within this relative distance of the smallest one [-], at the
+    /// smallest one. The default, [`TIE_TOLERANCE`], groups only ties:
+    /// bonds the solve cannot tell apart, such as the mirror images of a
+    /// symmetric specimen, whose critical displacements differ by the
+    /// solve's error (measured 1e-8 relative at tolerance 1e-8); breaking
+    /// one of them first would let round-off choose the crack's side. `0`
+    /// breaks exactly one bond per stable event; a value well above the
+    /// default trades accuracy for fewer solves. In `[0, 0.1]`.
+    pub group_tolerance: f64,
+    /// The avalanche rule.
+    pub avalanche: Avalanche,
+}
+
+impl Default for EventParams {
+    fn default() -> Self {
+        Self {
+            solver: StaticParams {
+                form: TangentialForm::Paper,
+                method: crate::solver::statics::Method::BiCgStab,
+                tolerance: 1e-8,
+                // a cheaper smoother and a larger direct coarsest level cost fewer CPU
+                // seconds per event on cracked lattices, with the same events and loads
+                // (measured with the event_speed example of nlbm-cases)
+                smoother: crate::solver::multigrid::Smoother { degree: 2 },
+                coarsest: 600,
+                ..StaticParams::default()
+            },
+            group_tolerance: TIE_TOLERANCE,
+            avalanche: Avalanche::AllOverloaded,
+        }
+    }
+}
+
+impl EventParams {
+    /// Checks every field.
+    ///
+    /// # Errors
+    /// [`InvalidParameter`] naming the first field out of range.
+    pub fn validate(&self) -> Result<(), InvalidParameter> {
+        self.solver.validate()?;
+        if !(self.group_tolerance.is_finite() && (0.0..=0.1).contains(&self.group_tolerance)) {
+            return Err(InvalidParameter {
+                parameter: "loading.group_tolerance",
+                value: self.group_tolerance,
+                allowed: "must lie in [0, 0.1] (a relative distance of critical \
+                          displacements; 0 breaks one bond per event)"
+                    .into(),
+            });
+        }
+        Ok(())
+    }
+}

@@ -21,8 +21,8 @@ use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::{
     run_resumable, Checkpoint, IncrementInfo, LoadingError, LoadingReport,
 };
+use nlbm_core::solver::operator::Form;
 use nlbm_core::solver::statics::{self, Method, Preconditioner, StaticParams};
-use nlbm_core::stability::TangentialForm;
 use thiserror::Error;
 
 /// Relax-and-break rounds of a fracturing relaxation at most [-] (each
@@ -202,7 +202,7 @@ impl Solver {
     /// `max_iterations`.
     pub fn bicgstab_multigrid(tolerance: f64, max_iterations: usize) -> Self {
         Self::Static(StaticParams {
-            form: TangentialForm::Paper,
+            form: Form::Paper,
             method: Method::BiCgStab,
             preconditioner: Preconditioner::Multigrid,
             tolerance,
@@ -276,11 +276,7 @@ impl Solver {
                     (_, Preconditioner::Jacobi) => "+Jacobi",
                     (_, Preconditioner::Identity) => "",
                 },
-                match p.form {
-                    TangentialForm::Variational => "variational",
-                    TangentialForm::Pairwise => "pairwise",
-                    _ => "paper",
-                },
+                p.form.name(),
                 p.tolerance
             ),
             Self::Loading(p) => format!("{} loading", name_of(&SCHEMES, &p.scheme)),

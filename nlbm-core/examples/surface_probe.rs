@@ -10,8 +10,8 @@
 
 use nlbm_core::material::hooke_stress;
 use nlbm_core::prelude::*;
+use nlbm_core::solver::operator::Form;
 use nlbm_core::solver::statics::{self, Method as Krylov, Preconditioner, StaticParams};
-use nlbm_core::stability::TangentialForm;
 use nlbm_core::strain::BondState;
 use nlbm_core::surface::{BondFactors, FitParams, Method};
 use rand::{Rng, SeedableRng};
@@ -96,7 +96,7 @@ where
 
 /// The bar of the integration tests (`common::uniaxial`), solved
 /// statically: `(E, nu, iterations)`.
-fn uniaxial<const D: usize>(model: &Model<D>, form: TangentialForm) -> (f64, f64, usize)
+fn uniaxial<const D: usize>(model: &Model<D>, form: Form) -> (f64, f64, usize)
 where
     Dim<D>: Space<D>,
 {
@@ -201,9 +201,9 @@ fn main() {
         BondModel::Nlbm
     };
     let form = if variational {
-        TangentialForm::Variational
+        Form::Variational
     } else {
-        TangentialForm::Paper
+        Form::Paper
     };
     for m in methods(&args) {
         let name = m.map_or("none", |m| m.name());

@@ -9,8 +9,8 @@
 mod common;
 use common::*;
 use nlbm_core::prelude::*;
+use nlbm_core::solver::operator::Form;
 use nlbm_core::solver::statics::{self, Method, Preconditioner, StaticParams};
-use nlbm_core::stability::TangentialForm;
 
 /// Clamped `x_min`, traction with shear on `x_max`, a body force, and a
 /// prescribed displacement on a patch of `x_max` (so that `K_fc u_c`
@@ -57,7 +57,7 @@ fn max_rel_diff<const D: usize>(a: &State<D>, b: &State<D>) -> f64 {
 fn solve<const D: usize>(
     m: &Model<D>,
     bc: &Boundary<D>,
-    form: TangentialForm,
+    form: Form,
     method: Method,
     pre: Preconditioner,
 ) -> (State<D>, statics::StaticInfo)
@@ -91,7 +91,7 @@ where
         (Method::BiCgStab, Preconditioner::Jacobi),
         (Method::Direct, Preconditioner::Identity),
     ] {
-        let (s, info) = solve(&m, &bc, TangentialForm::Paper, method, pre);
+        let (s, info) = solve(&m, &bc, Form::Paper, method, pre);
         let err = max_rel_diff(&s, &exact);
         println!("{D}D paper {method:?} {pre:?}: {} it, levels {:?}, residual {:e}, max |u - u_LU| / max |u| = {err:e}", info.iterations, info.levels, info.residual);
         // a Krylov residual of 1e-11 bounds the error by cond(K) 1e-11; the
@@ -110,7 +110,7 @@ where
     let (chol, _) = solve(
         &m,
         &bc,
-        TangentialForm::Variational,
+        Form::Variational,
         Method::Direct,
         Preconditioner::Identity,
     );
@@ -120,7 +120,7 @@ where
         (Method::Cg, Preconditioner::Identity),
         (Method::BiCgStab, Preconditioner::Multigrid),
     ] {
-        let (s, info) = solve(&m, &bc, TangentialForm::Variational, method, pre);
+        let (s, info) = solve(&m, &bc, Form::Variational, method, pre);
         let err = max_rel_diff(&s, &chol);
         println!("{D}D variational {method:?} {pre:?}: {} it, residual {:e}, max |u - u_chol| / max |u| = {err:e}", info.iterations, info.residual);
         assert!(err < 1e-7, "{method:?} {pre:?}: {err:e}");
@@ -202,7 +202,7 @@ fn failures_are_errors() {
     }
     // CG on the non-symmetric form is refused
     let p = StaticParams {
-        form: TangentialForm::Paper,
+        form: Form::Paper,
         ..StaticParams::default()
     };
     assert!(matches!(
@@ -212,7 +212,7 @@ fn failures_are_errors() {
     // a floating body: K is singular
     let mut free = Boundary::new(&m.lattice);
     free.traction(&m.lattice, Face::max(0), [1e6, 0.0]).unwrap();
-    for form in [TangentialForm::Variational, TangentialForm::Paper] {
+    for form in [Form::Variational, Form::Paper] {
         let p = StaticParams {
             form,
             method: Method::Direct,

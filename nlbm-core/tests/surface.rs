@@ -29,8 +29,8 @@
 mod common;
 use common::*;
 use nlbm_core::prelude::*;
+use nlbm_core::solver::operator::Form;
 use nlbm_core::solver::statics::{self, Method as Krylov, Preconditioner, StaticParams};
-use nlbm_core::stability::TangentialForm;
 use nlbm_core::strain::{compute_strain, BondState};
 use nlbm_core::surface::{BondFactors, Method};
 use rand::{Rng, SeedableRng};
@@ -52,7 +52,7 @@ where
 {
     uniaxial_with(m, |m, bc, state| {
         let p = StaticParams {
-            form: TangentialForm::Paper,
+            form: Form::Paper,
             method: Krylov::BiCgStab,
             preconditioner: Preconditioner::Multigrid,
             tolerance: 1e-10,

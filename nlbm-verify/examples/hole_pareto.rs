@@ -41,8 +41,8 @@
 use nlbm_cases::block::{self, BlockScene, Hole, Support};
 use nlbm_cases::scene::SURFACES;
 use nlbm_core::prelude::*;
+use nlbm_core::solver::operator::Form;
 use nlbm_core::solver::statics::{self, Method, Preconditioner, StaticParams};
-use nlbm_core::stability::TangentialForm;
 use nlbm_core::surface::Method as SurfaceMethod;
 use nlbm_verify::compare::{observed_order, relative_l2};
 use nlbm_verify::plot::{draw, Figure, Series, Style};
@@ -474,8 +474,8 @@ fn main() {
         );
         for &tol in &tols {
             for (solver, form, method) in [
-                (BICGSTAB, TangentialForm::Paper, Method::BiCgStab),
-                (CG, TangentialForm::Variational, Method::Cg),
+                (BICGSTAB, Form::Paper, Method::BiCgStab),
+                (CG, Form::Variational, Method::Cg),
             ] {
                 if method == Method::Cg && n > cg_max {
                     continue;

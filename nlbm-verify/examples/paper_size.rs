@@ -6,8 +6,8 @@
 #![allow(missing_docs, clippy::unwrap_used)]
 use nlbm_cases::block::{BlockScene, Support};
 use nlbm_core::prelude::*;
+use nlbm_core::solver::operator::Form;
 use nlbm_core::solver::statics::{self, Method, StaticParams};
-use nlbm_core::stability::TangentialForm;
 fn main() {
     let nlbm_cases::Specimen { model: m, bc, .. } = BlockScene {
         cells_x: 100,
@@ -24,7 +24,7 @@ fn main() {
         &bc,
         &mut reference,
         &StaticParams {
-            form: TangentialForm::Paper,
+            form: Form::Paper,
             method: Method::BiCgStab,
             tolerance: 1e-11,
             ..StaticParams::default()
@@ -52,7 +52,7 @@ fn main() {
             &bc,
             &mut s,
             &StaticParams {
-                form: TangentialForm::Paper,
+                form: Form::Paper,
                 method: Method::BiCgStab,
                 tolerance: tol,
                 ..StaticParams::default()
@@ -68,8 +68,8 @@ fn main() {
         );
     }
     for (form, method) in [
-        (TangentialForm::Variational, Method::Cg),
-        (TangentialForm::Paper, Method::BiCgStab),
+        (Form::Variational, Method::Cg),
+        (Form::Paper, Method::BiCgStab),
     ] {
         let l = std::fs::read_to_string("/proc/loadavg").unwrap();
         let mut s = State::new(&m);

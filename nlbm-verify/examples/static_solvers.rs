@@ -17,8 +17,8 @@
 
 use nlbm_cases::block::{BlockScene, Support};
 use nlbm_core::prelude::*;
+use nlbm_core::solver::operator::Form;
 use nlbm_core::solver::statics::{self, Method, Preconditioner, StaticParams};
-use nlbm_core::stability::TangentialForm;
 use nlbm_verify::compare::relative_l2;
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -52,14 +52,14 @@ struct Row {
     status: String,
 }
 
-fn form_name(f: TangentialForm) -> &'static str {
+fn form_name(f: Form) -> &'static str {
     match f {
-        TangentialForm::Paper => "paper",
+        Form::Paper => "paper",
         _ => "variational",
     }
 }
 
-fn params(form: TangentialForm, method: Method, pre: Preconditioner, tol: f64) -> StaticParams {
+fn params(form: Form, method: Method, pre: Preconditioner, tol: f64) -> StaticParams {
     StaticParams {
         form,
         method,
@@ -88,13 +88,13 @@ fn run_scene<const D: usize>(
     Dim<D>: Space<D>,
 {
     let krylov = |form| {
-        if form == TangentialForm::Paper {
+        if form == Form::Paper {
             Method::BiCgStab
         } else {
             Method::Cg
         }
     };
-    for form in [TangentialForm::Variational, TangentialForm::Paper] {
+    for form in [Form::Variational, Form::Paper] {
         let mut reference = State::new(&s.model);
         let t = Instant::now();
         let ri = statics::solve(
@@ -119,7 +119,7 @@ fn run_scene<const D: usize>(
             ri.residual
         );
         let mut runs: Vec<(String, Method, Preconditioner, f64)> = Vec::new();
-        let kname = if form == TangentialForm::Paper {
+        let kname = if form == Form::Paper {
             "BiCGSTAB"
         } else {
             "CG"
@@ -141,7 +141,7 @@ fn run_scene<const D: usize>(
             ));
         }
         if direct {
-            let name = if form == TangentialForm::Paper {
+            let name = if form == Form::Paper {
                 "sparse LU"
             } else {
                 "sparse Cholesky"
@@ -183,7 +183,7 @@ fn run_scene<const D: usize>(
             });
             print_row(rows.last().unwrap());
         }
-        if adr && form == TangentialForm::Paper {
+        if adr && form == Form::Paper {
             let l = load();
             let mut st = State::new(&s.model);
             let t = Instant::now();

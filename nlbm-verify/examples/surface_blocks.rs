@@ -17,8 +17,8 @@
 use nlbm_cases::block::{self, BlockScene, Hole, Support};
 use nlbm_core::analysis::affine_gradient;
 use nlbm_core::prelude::*;
+use nlbm_core::solver::operator::Form;
 use nlbm_core::solver::statics::{self, StaticParams};
-use nlbm_core::stability::TangentialForm;
 use nlbm_core::surface::{BondFactors, FitParams, Method};
 use nlbm_verify::compare::relative_l2;
 use nlbm_verify::reference::point_field;
@@ -55,7 +55,7 @@ fn corrected(model: Model<3>, method: Option<Method>) -> Model<3> {
     }
 }
 
-fn solve(model: &Model<3>, bc: &Boundary<3>, form: TangentialForm, tol: f64) -> (State<3>, String) {
+fn solve(model: &Model<3>, bc: &Boundary<3>, form: Form, tol: f64) -> (State<3>, String) {
     let mut s = State::new(model);
     let p = StaticParams {
         max_iterations: 300,
@@ -107,9 +107,9 @@ fn main() {
         BondModel::Nlbm
     };
     let form = if args.iter().any(|a| a == "form=variational") {
-        TangentialForm::Variational
+        Form::Variational
     } else {
-        TangentialForm::Paper
+        Form::Paper
     };
     match args.first().map(String::as_str) {
         Some("poisson") => {

@@ -25,8 +25,8 @@ use nlbm_cases::block::{self, BlockScene, Hole, Support};
 use nlbm_cases::Specimen;
 use nlbm_core::analysis::affine_gradient;
 use nlbm_core::prelude::*;
+use nlbm_core::solver::operator::Form;
 use nlbm_core::solver::statics::{self, StaticParams};
-use nlbm_core::stability::TangentialForm;
 use nlbm_core::surface::Method;
 use nlbm_verify::compare::relative_l2;
 use nlbm_verify::reference::point_field;
@@ -46,7 +46,7 @@ fn line_end(scene: &BlockScene) -> Specimen<3> {
     sp
 }
 
-fn solve(m: &Model<3>, bc: &Boundary<3>, form: TangentialForm, tol: f64) -> State<3> {
+fn solve(m: &Model<3>, bc: &Boundary<3>, form: Form, tol: f64) -> State<3> {
     let mut s = State::new(m);
     let p = StaticParams {
         max_iterations: 300,
@@ -93,9 +93,9 @@ fn the_corrected_block_with_a_hole_halves_its_error_at_40_cells() {
         relative_l2(&a, &b)
     };
     let Specimen { model: m, bc, .. } = hole_scene(40).build().unwrap();
-    let plain = err(&m, &solve(&m, &bc, TangentialForm::Paper, 1e-6));
+    let plain = err(&m, &solve(&m, &bc, Form::Paper, 1e-6));
     let Specimen { model: m, bc, .. } = line_end(&hole_scene(40));
-    let corrected = err(&m, &solve(&m, &bc, TangentialForm::Paper, 1e-6));
+    let corrected = err(&m, &solve(&m, &bc, Form::Paper, 1e-6));
     println!("hole 40 cells: uncorrected {plain:.4}, line-end {corrected:.4}");
     // the uncorrected value is the case's (a change of the measure would
     // show here first): 6.75 % measured, 1e-3 for the solver tolerance
@@ -127,9 +127,9 @@ fn the_corrected_poisson_block_reads_nu_within_0003_up_to_045() {
         // the variant's stiffness is symmetric: CG on the variational kernel
         // (the same operator as the paper's kernel, ks = 0)
         let form = if bonds == BondModel::Nlbm {
-            TangentialForm::Paper
+            Form::Paper
         } else {
-            TangentialForm::Variational
+            Form::Variational
         };
         let s = solve(&m, &bc, form, block::POISSON_STATIC_TOLERANCE);
         let g = affine_gradient(&m.lattice, &s.u, &block::central_region()).unwrap();

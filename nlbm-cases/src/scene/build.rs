@@ -385,7 +385,7 @@ impl Scene {
         let form = self
             .statics
             .as_ref()
-            .map_or(TangentialForm::Paper, |s| s.form);
+            .map_or(TangentialForm::Paper, |s| s.form.into());
         calibrate_checked::<D>(
             &self.material.elastic,
             l.section,

@@ -117,8 +117,8 @@ use nlbm_core::material::{BondModel, Elastic, Section};
 use nlbm_core::solver::adr::AdrParams;
 use nlbm_core::solver::events::{Avalanche, EventParams};
 use nlbm_core::solver::loading::{LoadingParams, Scheme};
+use nlbm_core::solver::operator::Form;
 use nlbm_core::solver::statics::{Method, Preconditioner, StaticParams};
-use nlbm_core::stability::TangentialForm;
 use nlbm_core::surface::Method as SurfaceMethod;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -152,10 +152,7 @@ pub const PRECONDITIONERS: [(&str, Preconditioner); 3] = [
 ];
 /// The tangential forms a static solve takes, by their scene name
 /// (`[solver] form`).
-pub const FORMS: [(&str, TangentialForm); 2] = [
-    ("paper", TangentialForm::Paper),
-    ("variational", TangentialForm::Variational),
-];
+pub const FORMS: [(&str, Form); 2] = [("paper", Form::Paper), ("variational", Form::Variational)];
 
 /// The bond models by their scene name (`[lattice] bonds`).
 pub const BONDS: [(&str, BondModel); 3] = [

@@ -6,8 +6,8 @@ use super::error::suggest;
 use super::*;
 use nlbm_core::error::InvalidParameter;
 use nlbm_core::solver::loading::LoadingParams;
+use nlbm_core::solver::operator::Form;
 use nlbm_core::solver::statics::{Method, Preconditioner, StaticParams};
-use nlbm_core::stability::TangentialForm;
 use toml::de::{DeTable, DeValue};
 use toml::Spanned;
 
@@ -1101,7 +1101,7 @@ fn read_static(r: &mut Reader, t: &Tab, events: bool) -> R<StaticParams> {
         EventParams::default().solver
     } else {
         StaticParams {
-            form: TangentialForm::Paper,
+            form: Form::Paper,
             method: Method::BiCgStab,
             preconditioner: Preconditioner::Multigrid,
             ..StaticParams::default()

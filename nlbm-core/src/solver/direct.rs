@@ -7,12 +7,12 @@
 //! [`Method::Direct`] on the paper's form, kept as the short name the
 //! fracture drivers use.
 
+use super::operator::Form;
 use super::statics::{self, Method, StaticParams};
 use super::SolveError;
 use crate::bc::Boundary;
 use crate::force::Model;
 use crate::space::{Dim, Space};
-use crate::stability::TangentialForm;
 use crate::state::State;
 
 /// What a direct solve did.
@@ -44,7 +44,7 @@ where
     Dim<D>: Space<D>,
 {
     let params = StaticParams {
-        form: TangentialForm::Paper,
+        form: Form::Paper,
         method: Method::Direct,
         ..StaticParams::default()
     };

@@ -74,6 +74,7 @@ use super::loading::{
     HistoryRow, Hooks, IncrementInfo, LoadingError, LoadingParams, LoadingReport, Snapshot, Stop,
     Timing,
 };
+use super::operator::Form;
 use super::statics::{StaticParams, StaticSolver};
 use super::{collect_in_order, SolveError, REDUCTION_BLOCK};
 use crate::bc::Boundary;
@@ -81,7 +82,6 @@ use crate::error::InvalidParameter;
 use crate::failure::{BrokenBond, Compression, Failure};
 use crate::force::Model;
 use crate::space::{Dim, Space, Tensor, Vector};
-use crate::stability::TangentialForm;
 use crate::state::State;
 use rayon::prelude::*;
 use std::time::Instant;
@@ -131,13 +131,13 @@ impl Default for EventParams {
     fn default() -> Self {
         Self {
             solver: StaticParams {
-                form: TangentialForm::Paper,
+                form: Form::Paper,
                 method: super::statics::Method::BiCgStab,
                 tolerance: 1e-8,
-                // Measured with examples/event_speed (nlbm-cases): a cheaper smoother and a
-                // larger direct coarsest level cost fewer CPU seconds per event on cracked
-                // lattices (beam 105x10x24: 116 -> 63 s; SEN 50x150: 2.91 -> 2.42 s) with the
-                // same events and loads.
+                // A cheaper smoother and a larger direct coarsest level cost fewer CPU
+                // seconds per event on cracked lattices, with the same events and loads
+                // (measured on the beam and the SEN plate with examples/event_speed,
+                // nlbm-cases).
                 smoother: super::multigrid::Smoother { degree: 2 },
                 coarsest: 600,
                 ..StaticParams::default()

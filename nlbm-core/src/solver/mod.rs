@@ -1,16 +1,27 @@
 //! Solvers for the quasi-static equilibrium `f_int(u) + b = 0` with the
-//! prescribed components held: adaptive dynamic relaxation (the paper's
-//! method, [`adr`]) and a direct sparse solve of the linear elastic system
-//! ([`direct`]). Each takes parameters in and returns information out:
-//! `Result<Info, SolveError>`.
+//! prescribed components held, and the loading schemes that drive them
+//! while bonds break. Each takes parameters in and returns information
+//! out: `Result<Info, SolveError>`.
+//!
+//! - [`adr`]: adaptive dynamic relaxation, the paper's method;
+//! - [`statics`]: the linear static solve `K_ff u_f = b_f - K_fc u_c`
+//!   through a linear backend ([`backend`]: Krylov methods preconditioned
+//!   by lattice multigrid ([`multigrid`], [`krylov`]), or a sparse
+//!   factorisation ([`sparse`])) of the operator of a tangential form
+//!   ([`operator`]); [`direct`] is its sparse LU on the paper's form;
+//! - [`loading`]: the loading schemes, and [`events`], the event-driven
+//!   one, whose every event is a static solve;
+//! - [`stiffness`]: the stiffness probed from the force kernel.
 
 pub mod adr;
+pub mod backend;
 pub mod direct;
 pub mod events;
 pub mod krylov;
 pub mod loading;
 pub mod multigrid;
-mod sparse;
+pub mod operator;
+pub mod sparse;
 pub mod statics;
 pub mod stiffness;
 
@@ -52,7 +63,10 @@ pub enum SolveError {
     },
     /// The linear system is singular (rigid-body modes not constrained, or a
     /// mechanism).
-    #[error("the stiffness matrix is singular ({detail}): constrain the rigid-body motions")]
+    #[error(
+        "the stiffness matrix is singular ({detail}): constrain the rigid-body motions, or check \
+         the lattice's stability"
+    )]
     Singular {
         /// Solver message.
         detail: String,

@@ -1,18 +1,22 @@
 //! Geometric multigrid on the lattice hierarchy, as a preconditioner for
-//! the Krylov solvers of [`super::statics`].
+//! the Krylov backend ([`super::backend::Krylov`]).
 //!
 //! Each coarser level is the same body re-discretised on a lattice of twice
-//! the spacing (`ceil(n/2)` cells per axis, a coarse cell present when any
-//! of its `2^D` fine cells holds a particle), with the bond constants
-//! recalibrated for that spacing (`kn ~ (2R)^-(D+2)`, `ks ~ (2R)^-D`,
-//! `V ~ (2R)^D` at fixed `E`, `nu`, Eqs. 12-17). A coarse component is
-//! constrained when any of its fine cells' particles has it constrained.
+//! the spacing (`ceil(n/2)` particles per axis). Coarse particle `I` sits on
+//! fine particle `2I` (grid indices, so a clamped outer layer stays a
+//! clamped outer layer); it is present when any fine particle of its `3^D`
+//! block `2I + {-1, 0, 1}^D` is, and a component is constrained on it when
+//! it is constrained on any of them. The bond constants are recalibrated
+//! for the spacing (`kn ~ (2R)^-(D+2)`, `ks ~ (2R)^-D`, `V ~ (2R)^D` at
+//! fixed `E`, `nu`, Eqs. 12-17). Broken fine bonds cut the coarse bonds a
+//! crack separates, and the interpolation does not reach across a crack.
 //!
-//! - prolongation: (multi)linear interpolation between cell centres: along
-//!   an axis a fine cell takes 3/4 of its parent and 1/4 of the parent's
-//!   neighbour on its side, renormalised over the coarse particles present;
-//!   restriction is its transpose, so the V-cycle is symmetric when the
-//!   operator is;
+//! - prolongation: (multi)linear interpolation between the coincident
+//!   particles: along an axis an even fine index takes its coincident
+//!   coarse particle with weight 1, an odd one its two coarse neighbours
+//!   with weight 1/2 each; the product over the axes, renormalised over the
+//!   coarse particles present. Restriction is `2^-D` times its transpose,
+//!   so the V-cycle is symmetric when the operator is;
 //! - smoother: Chebyshev polynomial of degree [`Smoother::degree`] in
 //!   `D^-1 A` on `[lmax / CHEBYSHEV_RATIO, lmax]`, `D` the diagonal of the
 //!   pairwise shear-spring stiffness (a positive proxy of `diag A` that costs
@@ -22,14 +26,13 @@
 //! - coarsest level: sparse LU of the probed stiffness (faer).
 
 use super::krylov::{axpy, dot};
-use super::sparse::{assemble, Factor, FreeDofs};
-use super::statics::Kernel;
+use super::operator::{Form, Operator};
+use super::sparse::{Factor, FreeDofs};
 use super::SolveError;
 use crate::force::Model;
 use crate::lattice::{Lattice, LatticeSpec, Shape};
 use crate::material::BondStiffness;
 use crate::space::{Dim, Space, Vector};
-use crate::stability::TangentialForm;
 use crate::strain::BondState;
 use rayon::prelude::*;
 
@@ -52,13 +55,11 @@ pub struct Smoother {
     pub degree: usize,
 }
 
-/// One level: a lattice, its kernel, constraints and smoother data.
+/// One level: a lattice, its operator and smoother data.
 pub(crate) struct Level<const D: usize> {
     pub model: Model<D>,
-    pub bonds: BondState<D>,
-    pub kernel: Kernel<D>,
-    /// Bit `d` set when component `d` is constrained.
-    pub cons: Vec<u8>,
+    /// Bond state, kernel and constraints.
+    pub op: Operator<D>,
     /// `1 / D_ii` per component, 0 on constrained components.
     pub inv_diag: Vec<Vector<D>>,
     lmax: f64,
@@ -68,14 +69,11 @@ impl<const D: usize> Level<D>
 where
     Dim<D>: Space<D>,
 {
-    pub fn new(model: Model<D>, bonds: BondState<D>, form: TangentialForm, cons: Vec<u8>) -> Self {
-        let kernel = Kernel::new(&model, &bonds, form);
-        let inv_diag = pairwise_inverse_diagonal(&model, &bonds, &cons);
+    pub fn new(model: Model<D>, op: Operator<D>) -> Self {
+        let inv_diag = pairwise_inverse_diagonal(&model, op.bonds(), op.constraints());
         Self {
             model,
-            bonds,
-            kernel,
-            cons,
+            op,
             inv_diag,
             lmax: 0.0,
         }
@@ -85,46 +83,32 @@ where
         self.model.len()
     }
 
+    pub fn bonds(&self) -> &BondState<D> {
+        self.op.bonds()
+    }
+
+    pub fn cons(&self) -> &[u8] {
+        self.op.constraints()
+    }
+
     /// Breaks `broken` (particle, stencil bond) and brings the kernel and
     /// the smoother's diagonal up to date for the particles that lost a
     /// bond. Bonds already broken are skipped.
     pub fn break_bonds(&mut self, broken: &[(usize, usize)]) {
-        let lat = &self.model.lattice;
-        let mut touched = Vec::with_capacity(2 * broken.len());
-        for &(i, k) in broken {
-            if self.bonds.is_intact(i, k) {
-                self.bonds.break_bond(lat, i, k);
-                touched.push(i);
-                touched.push(lat.partner(i, k));
-            }
-        }
-        if touched.is_empty() {
-            return;
-        }
-        touched.sort_unstable();
-        touched.dedup();
-        if let Kernel::Variational(v) = &mut self.kernel {
-            v.refresh(&self.model, &self.bonds, &touched);
-        }
-        for &i in &touched {
-            self.inv_diag[i] =
-                pairwise_inverse_diagonal_of(&self.model, &self.bonds, &self.cons, i);
+        for i in self.op.break_bonds(&self.model, broken) {
+            self.inv_diag[i] = pairwise_inverse_diagonal_of(
+                &self.model,
+                self.op.bonds(),
+                self.op.constraints(),
+                i,
+            );
         }
     }
 
     /// `y = A x = -f_int(x)` with constrained components of `y` zeroed (`x`
     /// must be zero there).
     pub fn apply(&mut self, x: &[Vector<D>], y: &mut [Vector<D>]) {
-        self.kernel.forces(&self.model, &self.bonds, x, y);
-        let cons = &self.cons;
-        y.par_iter_mut()
-            .with_min_len(1024)
-            .enumerate()
-            .for_each(|(i, y)| {
-                for d in 0..D {
-                    y[d] = if cons[i] >> d & 1 == 1 { 0.0 } else { -y[d] };
-                }
-            });
+        self.op.apply(&self.model, x, y);
     }
 
     pub fn jacobi(&self, r: &[Vector<D>], z: &mut [Vector<D>]) {
@@ -147,7 +131,7 @@ where
         let mut x: Vec<Vector<D>> = (0..n)
             .map(|i| {
                 std::array::from_fn(|d| {
-                    if self.cons[i] >> d & 1 == 1 {
+                    if self.cons()[i] >> d & 1 == 1 {
                         0.0
                     } else {
                         (((i * 7919 + d * 104_729) % 1013) as f64 / 1013.0) - 0.5
@@ -338,7 +322,7 @@ where
     let (Some(pa), Some(pb)) = (end(0), end(2)) else {
         return false;
     };
-    !joined_nearby(lat, fine.bonds.intact(), pa, pb) && joined_nearby(lat, lat.bonds(), pa, pb)
+    !joined_nearby(lat, fine.bonds().intact(), pa, pb) && joined_nearby(lat, lat.bonds(), pa, pb)
 }
 
 /// Whether fine particles `a` and `b` are joined by a chain of bonds of
@@ -457,7 +441,7 @@ impl Transfer {
                 let counts = match on {
                     None => true,
                     Some(q) => {
-                        joined_nearby(lat, fine.bonds.intact(), i, q)
+                        joined_nearby(lat, fine.bonds().intact(), i, q)
                             || !joined_nearby(lat, lat.bonds(), i, q)
                     }
                 };
@@ -534,10 +518,7 @@ impl Transfer {
 /// coarse particle is present when any fine particle of its `3^D` block
 /// `2I + {-1, 0, 1}^D` is (so every fine particle has a coarse source), and
 /// a component is constrained when it is constrained on any of them.
-fn coarsen<const D: usize>(
-    fine: &Level<D>,
-    form: TangentialForm,
-) -> Result<(Level<D>, Transfer), SolveError>
+fn coarsen<const D: usize>(fine: &Level<D>, form: Form) -> Result<(Level<D>, Transfer), SolveError>
 where
     Dim<D>: Space<D>,
 {
@@ -575,7 +556,7 @@ where
     let mut cons_cell = vec![0u8; s];
     for i in 0..lat.len() {
         let g = lat.grid(i);
-        let ci = fine.cons[i];
+        let ci = fine.cons()[i];
         blocks_of(g, &mut |cg| {
             present[cell(cg)] = true;
             cons_cell[cell(cg)] |= ci;
@@ -695,7 +676,7 @@ where
     let model = Model::new(coarse_lat, stiffness);
     let mut bonds = BondState::new(&model.lattice);
     // the fine level's cracks (pre-cracks, broken bonds), seen coarsely
-    let broken = broken_bonds(&fine.model.lattice, &fine.bonds);
+    let broken = broken_bonds(&fine.model.lattice, fine.bonds());
     for (c, kc) in coarse_cuts(fine, &model.lattice, &bonds, &broken) {
         bonds.break_bond(&model.lattice, c, kc);
     }
@@ -708,7 +689,8 @@ where
         r_of_p,
     };
     transfer.follow_cracks(fine, &model.lattice, &near_bonds(lat, &broken));
-    Ok((Level::new(model, bonds, form, cons), transfer))
+    let op = Operator::from_parts(&model, bonds, cons, form);
+    Ok((Level::new(model, op), transfer))
 }
 
 /// The factored stiffness of the coarsest level on its free components.
@@ -727,27 +709,15 @@ where
         let all = (1u8 << D) - 1;
         let cons: Vec<u8> = (0..level.len())
             .map(|i| {
-                if level.bonds.intact()[i] == 0 {
+                if level.bonds().intact()[i] == 0 {
                     all
                 } else {
-                    level.cons[i]
+                    level.cons()[i]
                 }
             })
             .collect();
         let dofs = FreeDofs::new(&cons);
-        let Level {
-            model,
-            bonds,
-            kernel,
-            ..
-        } = level;
-        let reach = kernel.reach();
-        let a = assemble(model, reach, &dofs, |u, f| {
-            kernel.forces(model, bonds, u, f)
-        })
-        .map_err(|e| SolveError::Singular {
-            detail: format!("coarsest level: {e}"),
-        })?;
+        let a = level.op.assemble_on(&level.model, &dofs);
         let factor = Factor::new(&a, false).map_err(|e| SolveError::Singular {
             detail: format!("coarsest level: {e}"),
         })?;
@@ -801,7 +771,7 @@ where
     /// coarsening when the finest has more).
     pub fn new(
         fine: Level<D>,
-        form: TangentialForm,
+        form: Form,
         kind: Kind,
         smoother: Smoother,
         coarsest: usize,
@@ -861,7 +831,7 @@ where
     pub fn break_fine_bonds(&mut self, broken: &[(usize, usize)]) -> Result<(), SolveError> {
         let mut now: Vec<(usize, usize)> = broken.to_vec();
         for l in 0..self.levels.len() {
-            now.retain(|&(i, k)| self.levels[l].bonds.is_intact(i, k));
+            now.retain(|&(i, k)| self.levels[l].bonds().is_intact(i, k));
             if now.is_empty() {
                 return Ok(());
             }
@@ -879,7 +849,7 @@ where
                 &coarse.model.lattice,
                 &near_bonds(&fine.model.lattice, &now),
             );
-            now = coarse_cuts(fine, &coarse.model.lattice, &coarse.bonds, &now);
+            now = coarse_cuts(fine, &coarse.model.lattice, coarse.bonds(), &now);
         }
         Ok(())
     }
@@ -919,13 +889,13 @@ where
                 }
             });
         let mut cbuf = std::mem::take(&mut self.bufs[l + 1]);
-        self.transfers[l].restrict(&buf.r, &mut cbuf.b, &self.levels[l + 1].cons);
+        self.transfers[l].restrict(&buf.r, &mut cbuf.b, self.levels[l + 1].cons());
         let cb = std::mem::take(&mut cbuf.b);
         let mut cx = std::mem::take(&mut cbuf.x);
         self.bufs[l + 1] = cbuf;
         self.vcycle(l + 1, &cb, &mut cx);
         self.bufs[l + 1].b = cb;
-        self.transfers[l].prolong_add(&cx, x, &self.levels[l].cons);
+        self.transfers[l].prolong_add(&cx, x, self.levels[l].cons());
         self.bufs[l + 1].x = cx;
         self.chebyshev(l, b, x, false, &mut buf);
         self.bufs[l] = buf;

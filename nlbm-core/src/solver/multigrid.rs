@@ -508,40 +508,48 @@ impl Transfer {
     }
 }
 
-/// The next coarser level of `fine` and the interpolation between them.
-///
-/// Coarse particle `I` sits on fine particle `2I` (grid indices), so a
-/// clamped outer layer of the fine lattice is a clamped outer layer of the
-/// coarse one (with cell-centred coarsening it would sit half a fine cell
-/// inside, and the coarse correction would be wrong next to every support).
-/// The coarse box therefore starts half a fine cell below the fine one. A
-/// coarse particle is present when any fine particle of its `3^D` block
-/// `2I + {-1, 0, 1}^D` is (so every fine particle has a coarse source), and
-/// a component is constrained when it is constrained on any of them.
-fn coarsen<const D: usize>(fine: &Level<D>, form: Form) -> Result<(Level<D>, Transfer), SolveError>
-where
-    Dim<D>: Space<D>,
-{
-    let lat = &fine.model.lattice;
-    let n = lat.counts();
-    let cn: [usize; D] = std::array::from_fn(|d| n[d].div_ceil(2));
-    let mut strides = [0usize; D];
-    let mut s = 1;
-    for d in 0..D {
-        strides[d] = s;
-        s *= cn[d];
+/// The grid of the next coarser level: `ceil(n/2)` cells per axis,
+/// numbered axis 0 fastest.
+struct CoarseGrid<const D: usize> {
+    counts: [usize; D],
+    strides: [usize; D],
+    cells: usize,
+}
+
+impl<const D: usize> CoarseGrid<D> {
+    fn of(fine_counts: [usize; D]) -> Self {
+        let counts: [usize; D] = std::array::from_fn(|d| fine_counts[d].div_ceil(2));
+        let mut strides = [0usize; D];
+        let mut cells = 1;
+        for d in 0..D {
+            strides[d] = cells;
+            cells *= counts[d];
+        }
+        Self {
+            counts,
+            strides,
+            cells,
+        }
     }
-    let cell = |g: [usize; D]| (0..D).map(|d| g[d] * strides[d]).sum::<usize>();
-    // coarse cells whose 3^D block holds fine particle i, with its mask
-    let blocks_of = |g: [usize; D], visit: &mut dyn FnMut([usize; D])| {
+
+    /// The number of the cell at grid index `g`.
+    fn cell(&self, g: [usize; D]) -> usize {
+        (0..D).map(|d| g[d] * self.strides[d]).sum::<usize>()
+    }
+
+    /// Calls `visit` with every coarse grid index `I` whose `3^D` block
+    /// `2I + {-1, 0, 1}^D` holds the fine grid index `g`: the coincident
+    /// `I` along an axis where `g` is even, the two neighbours where it is
+    /// odd.
+    fn blocks_of(&self, g: [usize; D], visit: &mut dyn FnMut([usize; D])) {
         for corner in 0..3usize.pow(D as u32) {
             let mut cg = [0usize; D];
             let mut ok = true;
             for d in 0..D {
-                let off = (corner / 3usize.pow(d as u32)) % 3; // 0, 1, 2 -> -1, 0, +1
-                                                               // fine g = 2I + delta with delta in {-1, 0, 1}
+                // g = 2I + delta, delta = off - 1 in {-1, 0, 1}
+                let off = (corner / 3usize.pow(d as u32)) % 3;
                 let twice = g[d] as i64 - (off as i64 - 1);
-                if twice < 0 || twice % 2 != 0 || twice / 2 >= cn[d] as i64 {
+                if twice < 0 || twice % 2 != 0 || twice / 2 >= self.counts[d] as i64 {
                     ok = false;
                     break;
                 }
@@ -551,24 +559,47 @@ where
                 visit(cg);
             }
         }
-    };
-    let mut present = vec![false; s];
-    let mut cons_cell = vec![0u8; s];
+    }
+}
+
+/// Which coarse cells hold a particle, and their constraint masks: a cell
+/// is present when any fine particle of its block is, and a component
+/// constrained when it is on any of them.
+fn occupied_cells<const D: usize>(fine: &Level<D>, grid: &CoarseGrid<D>) -> (Vec<bool>, Vec<u8>)
+where
+    Dim<D>: Space<D>,
+{
+    let lat = &fine.model.lattice;
+    let mut present = vec![false; grid.cells];
+    let mut cons_cell = vec![0u8; grid.cells];
     for i in 0..lat.len() {
         let g = lat.grid(i);
         let ci = fine.cons()[i];
-        blocks_of(g, &mut |cg| {
-            present[cell(cg)] = true;
-            cons_cell[cell(cg)] |= ci;
+        grid.blocks_of(g, &mut |cg| {
+            present[grid.cell(cg)] = true;
+            cons_cell[grid.cell(cg)] |= ci;
         });
     }
-    // absent coarse cells as boxes, one per run along axis 0 (each box
-    // spans its run's cell centres, well inside the cells)
-    let a = lat.spacing();
+    (present, cons_cell)
+}
+
+/// The coarse lattice: spacing `2a`, its box half a fine cell below the
+/// fine one, the absent cells removed as boxes, one per run along axis 0
+/// (each box spans its run's cell centres, well inside the cells).
+fn coarse_lattice<const D: usize>(
+    fine: &Lattice<D>,
+    grid: &CoarseGrid<D>,
+    present: &[bool],
+) -> Result<Lattice<D>, SolveError>
+where
+    Dim<D>: Space<D>,
+{
+    let cn = grid.counts;
+    let a = fine.spacing();
     let a2 = 2.0 * a;
-    let o: Vector<D> = std::array::from_fn(|d| lat.origin()[d] - 0.5 * a);
+    let o: Vector<D> = std::array::from_fn(|d| fine.origin()[d] - 0.5 * a);
     let mut removed = Vec::new();
-    let rows = s / cn[0];
+    let rows = grid.cells / cn[0];
     for row in 0..rows {
         let mut g = [0usize; D];
         let mut rest = row;
@@ -579,14 +610,14 @@ where
         let mut x = 0;
         while x < cn[0] {
             g[0] = x;
-            if present[cell(g)] {
+            if present[grid.cell(g)] {
                 x += 1;
                 continue;
             }
             let start = x;
             while x < cn[0] && {
                 g[0] = x;
-                !present[cell(g)]
+                !present[grid.cell(g)]
             } {
                 x += 1;
             }
@@ -607,41 +638,53 @@ where
         origin: o,
         removed,
     };
-    let coarse_lat = Lattice::new(&spec).map_err(|e| SolveError::Singular {
+    Lattice::new(&spec).map_err(|e| SolveError::Singular {
         detail: format!("coarse lattice: {e}"),
-    })?;
-    let k = &fine.model.stiffness;
+    })
+}
+
+/// The bond constants of `k` recalibrated for twice the spacing at the
+/// same `E` and `nu` (Eqs. 12-17).
+fn coarse_stiffness<const D: usize>(k: &BondStiffness) -> BondStiffness {
     let two = 2f64;
-    let stiffness = BondStiffness {
+    BondStiffness {
         kn1: k.kn1 * two.powi(-(D as i32 + 2)),
         kn2: k.kn2 * two.powi(-(D as i32 + 2)),
         ks: k.ks * two.powi(-(D as i32)),
         // a modulus [Pa]: the same at every spacing
         kv: k.kv,
         cell_volume: k.cell_volume * two.powi(D as i32),
-    };
-    let cons: Vec<u8> = (0..coarse_lat.len())
-        .map(|c| cons_cell[cell(coarse_lat.grid(c))])
-        .collect();
-    // interpolation: along an axis an even fine index takes its coincident
-    // coarse particle, an odd one the mean of its two coarse neighbours;
-    // renormalised over the coarse particles present
-    let mut p_start = Vec::with_capacity(lat.len() + 1);
+    }
+}
+
+/// The interpolation from `coarse` to `fine` on the unbroken lattice, and
+/// its transpose: along an axis an even fine index takes its coincident
+/// coarse particle (weight 1), an odd one the mean of its two coarse
+/// neighbours (1/2 each); renormalised over the coarse particles present.
+fn interpolation<const D: usize>(
+    fine: &Lattice<D>,
+    coarse: &Lattice<D>,
+    grid: &CoarseGrid<D>,
+) -> Transfer
+where
+    Dim<D>: Space<D>,
+{
+    let mut p_start = Vec::with_capacity(fine.len() + 1);
     let mut p_entries = Vec::new();
     let mut base = Vec::new();
     p_start.push(0);
-    for i in 0..lat.len() {
-        let g = lat.grid(i);
+    for i in 0..fine.len() {
+        let g = fine.grid(i);
         let mut taps: Vec<(usize, f64)> = Vec::new();
         let mut total = 0.0;
-        blocks_of(g, &mut |cg| {
+        grid.blocks_of(g, &mut |cg| {
             let w: f64 = (0..D)
                 .map(|d| if g[d] % 2 == 0 { 1.0 } else { 0.5 })
                 .product();
             // an even index has only its coincident coarse particle in reach
             // with weight 1; the block rule also lists its +-1 neighbours
             // (|2I - g| = 1 is impossible for even g), so no filter needed
-            if let Some(c) = coarse_lat.particle_at(cg) {
+            if let Some(c) = coarse.particle_at(cg) {
                 taps.push((c, w));
                 total += w;
             }
@@ -653,7 +696,7 @@ where
         }
         p_start.push(p_entries.len());
     }
-    let nc = coarse_lat.len();
+    let nc = coarse.len();
     let mut count = vec![0usize; nc + 1];
     for &(c, _) in &p_entries {
         count[c + 1] += 1;
@@ -665,7 +708,7 @@ where
     let mut fill = count;
     let mut r_entries = vec![(0usize, 0.0); p_entries.len()];
     let mut r_of_p = vec![0usize; p_entries.len()];
-    for i in 0..lat.len() {
+    for i in 0..fine.len() {
         for e in p_start[i]..p_start[i + 1] {
             let (c, w) = p_entries[e];
             r_entries[fill[c]] = (i, w);
@@ -673,21 +716,47 @@ where
             fill[c] += 1;
         }
     }
-    let model = Model::new(coarse_lat, stiffness);
-    let mut bonds = BondState::new(&model.lattice);
-    // the fine level's cracks (pre-cracks, broken bonds), seen coarsely
-    let broken = broken_bonds(&fine.model.lattice, fine.bonds());
-    for (c, kc) in coarse_cuts(fine, &model.lattice, &bonds, &broken) {
-        bonds.break_bond(&model.lattice, c, kc);
-    }
-    let mut transfer = Transfer {
+    Transfer {
         p_start,
         p_entries,
         base,
         r_start,
         r_entries,
         r_of_p,
-    };
+    }
+}
+
+/// The next coarser level of `fine` and the interpolation between them.
+///
+/// Coarse particle `I` sits on fine particle `2I` (grid indices), so a
+/// clamped outer layer of the fine lattice is a clamped outer layer of the
+/// coarse one (with cell-centred coarsening it would sit half a fine cell
+/// inside, and the coarse correction would be wrong next to every support).
+/// The coarse box therefore starts half a fine cell below the fine one. A
+/// coarse particle is present when any fine particle of its `3^D` block
+/// `2I + {-1, 0, 1}^D` is (so every fine particle has a coarse source), and
+/// a component is constrained when it is constrained on any of them. The
+/// fine level's cracks (pre-cracks, broken bonds) are seen coarsely: the
+/// coarse bonds they cut are broken ([`coarse_cuts`]) and the
+/// interpolation follows them ([`Transfer::follow_cracks`]).
+fn coarsen<const D: usize>(fine: &Level<D>, form: Form) -> Result<(Level<D>, Transfer), SolveError>
+where
+    Dim<D>: Space<D>,
+{
+    let lat = &fine.model.lattice;
+    let grid = CoarseGrid::of(lat.counts());
+    let (present, cons_cell) = occupied_cells(fine, &grid);
+    let coarse_lat = coarse_lattice(lat, &grid, &present)?;
+    let cons: Vec<u8> = (0..coarse_lat.len())
+        .map(|c| cons_cell[grid.cell(coarse_lat.grid(c))])
+        .collect();
+    let mut transfer = interpolation(lat, &coarse_lat, &grid);
+    let model = Model::new(coarse_lat, coarse_stiffness::<D>(&fine.model.stiffness));
+    let mut bonds = BondState::new(&model.lattice);
+    let broken = broken_bonds(lat, fine.bonds());
+    for (c, kc) in coarse_cuts(fine, &model.lattice, &bonds, &broken) {
+        bonds.break_bond(&model.lattice, c, kc);
+    }
     transfer.follow_cracks(fine, &model.lattice, &near_bonds(lat, &broken));
     let op = Operator::from_parts(&model, bonds, cons, form);
     Ok((Level::new(model, op), transfer))

@@ -9,8 +9,12 @@
 mod common;
 use common::*;
 use nlbm_core::prelude::*;
-use nlbm_core::solver::operator::Form;
-use nlbm_core::solver::statics::{self, Method, Preconditioner, StaticParams};
+use nlbm_core::solver::backend::{LinearBackend, LinearSolve};
+use nlbm_core::solver::operator::{Form, Operator};
+use nlbm_core::solver::sparse::CsrMatrix;
+use nlbm_core::solver::statics::{self, Method, Preconditioner, StaticParams, StaticSolver};
+use nlbm_core::stability::TangentialForm;
+use nlbm_core::strain::BondState;
 
 /// Clamped `x_min`, traction with shear on `x_max`, a body force, and a
 /// prescribed displacement on a patch of `x_max` (so that `K_fc u_c`
@@ -225,5 +229,252 @@ fn failures_are_errors() {
             "{form:?}: {r:?}"
         );
         assert!(s.u.iter().all(|u| u.iter().all(|c| c.is_finite())));
+    }
+}
+
+/// A test-only backend on the assembled matrix: dense LU with partial
+/// pivoting of `K_ff` ([`CsrMatrix`]), the way a PETSc or hypre backend
+/// would take the matrix and the free-DOF map.
+struct DenseLu<const D: usize> {
+    op: Operator<D>,
+    matrix: Option<CsrMatrix>,
+    /// Row-major `L U` of the row-permuted `K_ff`, and the row permutation.
+    lu: Option<(Vec<f64>, Vec<usize>)>,
+}
+
+impl<const D: usize> DenseLu<D> {
+    fn new(op: Operator<D>) -> Self {
+        Self {
+            op,
+            matrix: None,
+            lu: None,
+        }
+    }
+}
+
+fn dense_lu(k: &CsrMatrix) -> Result<(Vec<f64>, Vec<usize>), SolveError> {
+    let n = k.rows();
+    let mut a = vec![0.0; n * n];
+    for (r, c, v) in k.entries() {
+        a[r * n + c] = v;
+    }
+    let mut perm: Vec<usize> = (0..n).collect();
+    for j in 0..n {
+        let p = (j..n)
+            .max_by(|&x, &y| a[x * n + j].abs().total_cmp(&a[y * n + j].abs()))
+            .unwrap();
+        if a[p * n + j] == 0.0 {
+            return Err(SolveError::Singular {
+                detail: format!("dense LU: zero pivot in column {j}"),
+            });
+        }
+        if p != j {
+            for c in 0..n {
+                a.swap(p * n + c, j * n + c);
+            }
+            perm.swap(p, j);
+        }
+        for r in j + 1..n {
+            let l = a[r * n + j] / a[j * n + j];
+            a[r * n + j] = l;
+            if l != 0.0 {
+                for c in j + 1..n {
+                    a[r * n + c] -= l * a[j * n + c];
+                }
+            }
+        }
+    }
+    Ok((a, perm))
+}
+
+impl<const D: usize> LinearBackend<D> for DenseLu<D>
+where
+    Dim<D>: Space<D>,
+{
+    fn operator(&self) -> &Operator<D> {
+        &self.op
+    }
+
+    fn operator_mut(&mut self) -> &mut Operator<D> {
+        &mut self.op
+    }
+
+    fn break_bonds(
+        &mut self,
+        model: &Model<D>,
+        broken: &[(usize, usize)],
+    ) -> Result<(), SolveError> {
+        if !self.op.break_bonds(model, broken).is_empty() {
+            self.matrix = None;
+            self.lu = None;
+        }
+        Ok(())
+    }
+
+    fn prepare(&mut self, model: &Model<D>) -> Result<(), SolveError> {
+        if self.matrix.is_none() {
+            let k = self.op.assemble(model);
+            self.lu = Some(dense_lu(&k)?);
+            self.matrix = Some(k);
+        }
+        Ok(())
+    }
+
+    fn matrix(&self) -> Option<&CsrMatrix> {
+        self.matrix.as_ref()
+    }
+
+    fn is_direct(&self) -> bool {
+        true
+    }
+
+    fn solve(
+        &mut self,
+        model: &Model<D>,
+        rhs: &[Vector<D>],
+        x: &mut [Vector<D>],
+    ) -> Result<LinearSolve, SolveError> {
+        self.prepare(model)?;
+        let (a, perm) = self.lu.as_ref().unwrap();
+        let b = self.op.dofs().to_unknowns(rhs);
+        let n = b.len();
+        let mut y: Vec<f64> = perm.iter().map(|&p| b[p]).collect();
+        for r in 0..n {
+            for c in 0..r {
+                y[r] -= a[r * n + c] * y[c];
+            }
+        }
+        for r in (0..n).rev() {
+            for c in r + 1..n {
+                y[r] -= a[r * n + c] * y[c];
+            }
+            y[r] /= a[r * n + r];
+        }
+        self.op.dofs().to_field(&y, x);
+        Ok(LinearSolve {
+            iterations: 0,
+            krylov_residual: f64::NAN,
+            history: Vec::new(),
+            setup_seconds: 0.0,
+        })
+    }
+}
+
+fn max_rel_field<const D: usize>(a: &[Vector<D>], b: &[Vector<D>]) -> f64 {
+    let scale = b
+        .iter()
+        .flat_map(|v| v.iter().map(|c| c.abs()))
+        .fold(0.0, f64::max);
+    a.iter()
+        .zip(b)
+        .flat_map(|(x, y)| (0..D).map(move |d| (x[d] - y[d]).abs()))
+        .fold(0.0, f64::max)
+        / scale
+}
+
+/// A backend supplied by the user solves a 3D block through the static
+/// solver, before and after bonds break, and matches the built-in direct
+/// solve (sparse LU of the paper's form, sparse Cholesky of the
+/// variational one) to 1e-12 of the largest displacement: both factor the
+/// same `K_ff` with the same right-hand side exactly, in another
+/// elimination order, so they differ by round-off of order
+/// `cond(K_ff) * eps` (measured: 2.3e-14 at most, both forms, before and
+/// after the cut). The assembled matrix is `K` of the matrix-free operator:
+/// `K x` of both agree to 1e-13 of its largest entry (measured 1e-15; the
+/// sums differ only in order).
+#[test]
+fn a_user_backend_solves_a_block() {
+    let (m, bc) = scene([8, 5, 4]);
+    let bonds = BondState::new(&m.lattice);
+    for form in [Form::Paper, Form::Variational] {
+        let builtin = StaticParams {
+            form,
+            method: Method::Direct,
+            ..StaticParams::default()
+        };
+        let mut reference = State::new(&m);
+        let ri = statics::solve(&m, &bc, &mut reference, &builtin).unwrap();
+        let op = Operator::new(&m, &bonds, bc.constrained(), form);
+        let mut mine = State::new(&m);
+        let info =
+            statics::solve_with_backend(&m, &bc, &mut mine, Box::new(DenseLu::new(op))).unwrap();
+        let diff = max_rel_diff(&mine, &reference);
+        assert!(diff < 1e-12, "{form}: relative difference {diff:e}");
+        assert_eq!(info.unknowns, ri.unknowns);
+        assert_eq!(info.nonzeros, ri.nonzeros);
+        assert!(
+            info.residual < 1e-10,
+            "{form}: residual {:e}",
+            info.residual
+        );
+
+        // the CSR matrix is the operator: K x from both agree to round-off
+        let mut op = Operator::new(&m, &bonds, bc.constrained(), form);
+        let k = op.assemble(&m);
+        assert_eq!(k.rows(), op.dofs().unknowns());
+        for j in 0..k.rows() {
+            let (i, c) = k.dof(j);
+            assert_eq!(op.dofs().of(i, c), Some(j));
+        }
+        let x: Vec<Vector<3>> = (0..m.len())
+            .map(|i| {
+                std::array::from_fn(|d| {
+                    if bc.constrained()[i] >> d & 1 == 1 {
+                        0.0
+                    } else {
+                        ((i * 7 + d * 3) % 11) as f64 * 1e-6 - 5e-6
+                    }
+                })
+            })
+            .collect();
+        let mut y_free = vec![[0.0; 3]; m.len()];
+        op.apply(&m, &x, &mut y_free);
+        let mut y = vec![0.0; k.rows()];
+        k.mul(&op.dofs().to_unknowns(&x), &mut y);
+        let mut y_csr = vec![[0.0; 3]; m.len()];
+        op.dofs().to_field(&y, &mut y_csr);
+        let diff = max_rel_field(&y_csr, &y_free);
+        assert!(diff < 1e-13, "{form}: K x differs by {diff:e}");
+
+        // through a kept solver, after bonds break: the same cut in both
+        let mut builtin = StaticSolver::new(&m, &bonds, bc.constrained(), &builtin).unwrap();
+        let op = Operator::new(&m, &bonds, bc.constrained(), form);
+        let mut user = StaticSolver::with_backend(Box::new(DenseLu::new(op)));
+        let centre = m.len() / 2;
+        let cut: Vec<(usize, usize)> = (0..26)
+            .filter(|&k| bonds.is_intact(centre, k))
+            .take(4)
+            .map(|k| (centre, k))
+            .collect();
+        assert!(!cut.is_empty());
+        let mut uc = vec![[0.0; 3]; m.len()];
+        bc.impose(&mut uc);
+        for solver in [&mut builtin, &mut user] {
+            solver.break_bonds(&m, &cut).unwrap();
+        }
+        let mut xs = Vec::new();
+        for solver in [&mut builtin, &mut user] {
+            let rhs = solver.rhs(&m, &uc, bc.body_forces()).unwrap();
+            let mut x = vec![[0.0; 3]; m.len()];
+            solver.solve(&m, &rhs, &mut x).unwrap();
+            xs.push(x);
+        }
+        let diff = max_rel_field(&xs[1], &xs[0]);
+        assert!(diff < 1e-12, "{form}, cut: relative difference {diff:e}");
+        assert_eq!(user.bonds().intact(), builtin.bonds().intact());
+    }
+}
+
+/// The analysis forms map to the solver's: the pairwise one has no kernel.
+#[test]
+fn solver_forms_of_analysis_forms() {
+    assert_eq!(Form::try_from(TangentialForm::Paper), Ok(Form::Paper));
+    assert_eq!(
+        Form::try_from(TangentialForm::Variational),
+        Ok(Form::Variational)
+    );
+    assert!(Form::try_from(TangentialForm::Pairwise).is_err());
+    for f in [Form::Paper, Form::Variational] {
+        assert_eq!(TangentialForm::from(f).name(), f.name());
     }
 }

@@ -48,10 +48,10 @@ pub(crate) fn add_signed(s: &mut f64, o: i32, x: f64) {
     }
 }
 
-/// A region of material removed from the box (a hole or a notch).
-/// Coordinates are absolute [m]; a particle is removed when its centre lies
-/// inside the shape (strictly inside for balls and cylinders, within the
-/// closed box for boxes).
+/// A region of material removed from the box (a hole, a notch or the
+/// outside of a turned body). Coordinates are absolute [m]; a particle is
+/// removed when its centre lies inside the shape (strictly inside for
+/// balls, cylinders and half-spaces, within the closed box for boxes).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Shape<const D: usize> {
     /// A circle (2D) or sphere (3D).
@@ -78,11 +78,37 @@ pub enum Shape<const D: usize> {
         /// Upper corner [m].
         max: Vector<D>,
     },
+    /// A half-plane (2D) or half-space (3D): the centres `p` with
+    /// `(p - point) . normal > 0`; those on the plane stay.
+    HalfSpace {
+        /// A point on the plane [m].
+        point: Vector<D>,
+        /// The direction out of the kept material [-], of any nonzero
+        /// length: it is scaled by a power of two before use, which changes
+        /// no sign and no sum of the products but keeps them finite for a
+        /// very long or short normal.
+        normal: Vector<D>,
+    },
 }
 
 impl<const D: usize> Shape<D> {
     /// Whether point `x` [m] lies inside the shape.
     pub fn contains(&self, x: &Vector<D>) -> bool {
+        self.contains_with(x, &self.direction())
+    }
+
+    /// A half-space's normal scaled by a power of two (see
+    /// [`Shape::HalfSpace`]), computed once per shape rather than once per
+    /// cell; zero for the other shapes.
+    fn direction(&self) -> Vector<D> {
+        match self {
+            Shape::HalfSpace { normal, .. } => power_of_two_scaled(normal),
+            _ => [0.0; D],
+        }
+    }
+
+    /// [`Shape::contains`] with the shape's [`Shape::direction`] given.
+    fn contains_with(&self, x: &Vector<D>, dir: &Vector<D>) -> bool {
         match self {
             Shape::Ball { center, radius } => {
                 let d2: f64 = (0..D).map(|k| (x[k] - center[k]).powi(2)).sum();
@@ -100,6 +126,9 @@ impl<const D: usize> Shape<D> {
                 d2 < radius * radius
             }
             Shape::Box { min, max } => (0..D).all(|k| x[k] >= min[k] && x[k] <= max[k]),
+            Shape::HalfSpace { point, .. } => {
+                (0..D).map(|k| (x[k] - point[k]) * dir[k]).sum::<f64>() > 0.0
+            }
         }
     }
 
@@ -137,9 +166,26 @@ impl<const D: usize> Shape<D> {
                     ));
                 }
             }
+            Shape::HalfSpace { point, normal } => {
+                if !finite(point) || !finite(normal) || normal.iter().all(|&c| c == 0.0) {
+                    return Err(bad(
+                        "a half-space needs a finite point [m] and a finite normal, not all 0 [-]",
+                    ));
+                }
+            }
         }
         Ok(())
     }
+}
+
+/// `v` times the power of two that brings its largest component into
+/// `[1, 2)` (clamped to `2^-1000..2^1000`: `2^1024` is not a number), so
+/// that products with it neither overflow nor underflow while their signs
+/// and the sign of their sum stay those of `v`'s.
+fn power_of_two_scaled<const D: usize>(v: &Vector<D>) -> Vector<D> {
+    let largest = v.iter().fold(0.0f64, |m, c| m.max(c.abs()));
+    let scale = 2f64.powi((-(largest.log2().floor() as i32)).clamp(-1000, 1000));
+    std::array::from_fn(|d| v[d] * scale)
 }
 
 /// The geometry a lattice is built from.
@@ -269,9 +315,11 @@ where
         let ncells = cells as usize;
         let mut cell_particle = vec![NO_PARTICLE; ncells];
         let mut particle_cell = Vec::with_capacity(ncells);
+        let removed: Vec<(&Shape<D>, Vector<D>)> =
+            spec.removed.iter().map(|sh| (sh, sh.direction())).collect();
         for (c, slot) in cell_particle.iter_mut().enumerate() {
             let x = Self::cell_position(spec, &strides, c);
-            if !spec.removed.iter().any(|sh| sh.contains(&x)) {
+            if !removed.iter().any(|(sh, dir)| sh.contains_with(&x, dir)) {
                 *slot = particle_cell.len() as u32;
                 particle_cell.push(c as u32);
             }
@@ -499,6 +547,36 @@ mod tests {
         // cells with centres at distance < 2 from (5, 5): (4.5|5.5, 4.5|5.5)
         // at 0.71, 8 at 1.58, and 4 at 2.12 (kept) -> 12 removed
         assert_eq!(l.len(), 100 - 12);
+    }
+
+    #[test]
+    fn a_half_space_removes_the_centres_beyond_its_plane_only() {
+        // the plane x + y = 3 passes through three centres of a 4 x 4 box
+        // of 1 m cells: they stay, with the 3 below it
+        let cut = |normal: [f64; 2]| {
+            let spec = LatticeSpec::boxed(1.0, [4, 4]).remove(Shape::HalfSpace {
+                point: [2.5, 0.5],
+                normal,
+            });
+            let l = Lattice::<2>::new(&spec).unwrap();
+            (0..l.len()).map(|i| l.position(i)).collect::<Vec<_>>()
+        };
+        let kept = cut([1.0, 1.0]);
+        assert_eq!(kept.len(), 6);
+        assert!(kept.iter().all(|x| x[0] + x[1] <= 3.0), "{kept:?}");
+        // the normal's length does not matter, even where its products
+        // would overflow or underflow unscaled
+        assert_eq!(cut([1e-310, 1e-310]), kept);
+        assert_eq!(cut([1e308, 1e308]), kept);
+        assert_eq!(cut([3.0, 3.0]), kept);
+        for normal in [[0.0, 0.0], [f64::NAN, 1.0]] {
+            let e = Lattice::<2>::new(&LatticeSpec::boxed(1.0, [3, 3]).remove(Shape::HalfSpace {
+                point: [0.0, 0.0],
+                normal,
+            }))
+            .unwrap_err();
+            assert!(e.to_string().contains("normal"), "{e}");
+        }
     }
 
     #[test]

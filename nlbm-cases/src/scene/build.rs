@@ -278,7 +278,7 @@ impl Scene {
     }
 
     /// The lattice box less the removed shapes (each must hold a particle
-    /// centre). A half-space becomes the boxes of [`half_space_rows`].
+    /// centre).
     fn lattice_spec<const D: usize>(&self) -> Result<LatticeSpec<D>, SceneError>
     where
         Dim<D>: Space<D>,
@@ -290,24 +290,24 @@ impl Scene {
         let mut spec = LatticeSpec::boxed(a, counts);
         spec.origin = origin;
         for (i, s) in self.remove.iter().enumerate() {
-            let shapes = match s {
-                ShapeDef::Ball { center, radius } => vec![Shape::Ball {
+            let shape = match s {
+                ShapeDef::Ball { center, radius } => Shape::Ball {
                     center: arr(center),
                     radius: *radius,
-                }],
-                ShapeDef::Box { min, max } => vec![Shape::Box {
+                },
+                ShapeDef::Box { min, max } => Shape::Box {
                     min: arr(min),
                     max: arr(max),
-                }],
+                },
                 ShapeDef::Cylinder {
                     axis,
                     center,
                     radius,
-                } => vec![Shape::Cylinder {
+                } => Shape::Cylinder {
                     axis: *axis,
                     center: arr(center),
                     radius: *radius,
-                }],
+                },
                 ShapeDef::HalfSpace { point, normal } => {
                     let bad = |key: &str, (value, allowed): (String, String)| {
                         self.error(
@@ -322,10 +322,13 @@ impl Scene {
                             (format!("{point:?}"), format!("{D} finite numbers [m]")),
                         ));
                     }
-                    half_space_rows(&spec, &arr(point), &arr(normal))
+                    Shape::HalfSpace {
+                        point: arr(point),
+                        normal: arr(normal),
+                    }
                 }
             };
-            if !shapes.iter().any(|shape| holds_a_centre(&spec, shape)) {
+            if !holds_a_centre(&spec, &shape) {
                 return Err(self.error(
                     &format!("remove[{i}]"),
                     Problem::OutsideBody {
@@ -346,9 +349,7 @@ impl Scene {
                     },
                 ));
             }
-            for shape in shapes {
-                spec = spec.remove(shape);
-            }
+            spec = spec.remove(shape);
         }
         Ok(spec)
     }
@@ -653,6 +654,7 @@ where
             }),
         ),
         Shape::Box { min, max } => (*min, *max),
+        Shape::HalfSpace { .. } => ([f64::MIN; D], [f64::MAX; D]),
     };
     // cell index range whose centres may fall in [lo, hi]
     let mut first = [0usize; D];
@@ -691,104 +693,6 @@ where
     }
 }
 
-/// The cells of `spec`'s box whose centres `p` have `(p - point) .
-/// normal > 0`, as core boxes: one per run of such cells along a lattice
-/// row (axis 0), a half spacing thick about the row's centres, and one for
-/// each stack of neighbouring rows along axis 1 with the same run (a face
-/// of a box along axis 1 gives one box per layer). The core lattice
-/// removes boxes, not half-spaces; a plane at an angle to the axes costs a
-/// box per row it crosses (about `n^(D-1)` on a lattice of `n` cells per
-/// axis). `normal` is scaled by a power of two, which changes no sign and
-/// no sum but keeps the products of a very long or short normal finite.
-fn half_space_rows<const D: usize>(
-    spec: &LatticeSpec<D>,
-    point: &[f64; D],
-    normal: &[f64; D],
-) -> Vec<Shape<D>>
-where
-    Dim<D>: Space<D>,
-{
-    let (a, o, n) = (spec.spacing, spec.origin, spec.counts);
-    let largest = normal.iter().fold(0.0f64, |m, c| m.max(c.abs()));
-    // (clamped: 2^1024 is not a number)
-    let scale = 2f64.powi((-(largest.log2().floor() as i32)).clamp(-1000, 1000));
-    let dir: [f64; D] = std::array::from_fn(|d| normal[d] * scale);
-    let centre =
-        |g: &[usize; D]| -> [f64; D] { std::array::from_fn(|d| o[d] + (g[d] as f64 + 0.5) * a) };
-    let removed = |x: &[f64; D]| (0..D).map(|d| (x[d] - point[d]) * dir[d]).sum::<f64>() > 0.0;
-    // a box about the centres of cells lo..=hi (per axis), a quarter
-    // spacing beyond them: it holds those centres and no other
-    let boxed = |lo: &[usize; D], hi: &[usize; D]| Shape::Box {
-        min: std::array::from_fn(|d| o[d] + (lo[d] as f64 + 0.25) * a),
-        max: std::array::from_fn(|d| o[d] + (hi[d] as f64 + 0.75) * a),
-    };
-    // the runs of the row `g` (axis 0 from 0)
-    let runs = |mut g: [usize; D]| -> Vec<(usize, usize)> {
-        let mut out = Vec::new();
-        let mut start = None;
-        for i in 0..=n[0] {
-            g[0] = i;
-            match (i < n[0] && removed(&centre(&g)), start) {
-                (true, None) => start = Some(i),
-                (false, Some(s)) => {
-                    out.push((s, i - 1));
-                    start = None;
-                }
-                _ => {}
-            }
-        }
-        out
-    };
-    let mut boxes = Vec::new();
-    let mut close = |stack: Option<Stack<D>>| {
-        if let Some(st) = stack {
-            for (s, e) in st.runs {
-                let (mut lo, mut hi) = (st.first, st.last);
-                lo[0] = s;
-                hi[0] = e;
-                boxes.push(boxed(&lo, &hi));
-            }
-        }
-    };
-    let mut stack: Option<Stack<D>> = None;
-    let rows: usize = n.iter().skip(1).product();
-    for r in 0..rows {
-        // the row's indices on axes 1.., axis 1 fastest
-        let mut g = [0usize; D];
-        let mut rest = r;
-        for d in 1..D {
-            g[d] = rest % n[d];
-            rest /= n[d];
-        }
-        let here = runs(g);
-        match &mut stack {
-            Some(st)
-                if st.runs == here && D > 1 && g[1] == st.last[1] + 1 && g[2..] == st.last[2..] =>
-            {
-                st.last = g;
-            }
-            _ => close(stack.replace(Stack {
-                runs: here,
-                first: g,
-                last: g,
-            })),
-        }
-    }
-    close(stack);
-    boxes
-}
-
-/// Neighbouring rows along axis 1 with the same runs of removed cells
-/// ([`half_space_rows`]).
-struct Stack<const D: usize> {
-    /// First and last cell along axis 0 of each run.
-    runs: Vec<(usize, usize)>,
-    /// The first row's cell indices (axis 0 unused).
-    first: [usize; D],
-    /// The last row's.
-    last: [usize; D],
-}
-
 /// The core selection of a scene selection.
 fn selection<const D: usize>(s: &SelectDef) -> Selection<D> {
     match s {
@@ -811,4 +715,182 @@ fn selection<const D: usize>(s: &SelectDef) -> Selection<D> {
 
 fn describe(s: &SelectDef) -> String {
     select_text(s, fmt_num)
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)] // a failed unwrap is a failed test
+mod tests {
+    use super::*;
+
+    /// The cells of `spec`'s box whose centres `p` have `(p - point) .
+    /// normal > 0`, as core boxes: one per run of such cells along a lattice
+    /// row (axis 0), a half spacing thick about the row's centres, and one for
+    /// each stack of neighbouring rows along axis 1 with the same run. The
+    /// reference the core half-space is checked against, cell by cell.
+    fn half_space_rows<const D: usize>(
+        spec: &LatticeSpec<D>,
+        point: &[f64; D],
+        normal: &[f64; D],
+    ) -> Vec<Shape<D>>
+    where
+        Dim<D>: Space<D>,
+    {
+        let (a, o, n) = (spec.spacing, spec.origin, spec.counts);
+        let largest = normal.iter().fold(0.0f64, |m, c| m.max(c.abs()));
+        // (clamped: 2^1024 is not a number)
+        let scale = 2f64.powi((-(largest.log2().floor() as i32)).clamp(-1000, 1000));
+        let dir: [f64; D] = std::array::from_fn(|d| normal[d] * scale);
+        let centre = |g: &[usize; D]| -> [f64; D] {
+            std::array::from_fn(|d| o[d] + (g[d] as f64 + 0.5) * a)
+        };
+        let removed = |x: &[f64; D]| (0..D).map(|d| (x[d] - point[d]) * dir[d]).sum::<f64>() > 0.0;
+        // a box about the centres of cells lo..=hi (per axis), a quarter
+        // spacing beyond them: it holds those centres and no other
+        let boxed = |lo: &[usize; D], hi: &[usize; D]| Shape::Box {
+            min: std::array::from_fn(|d| o[d] + (lo[d] as f64 + 0.25) * a),
+            max: std::array::from_fn(|d| o[d] + (hi[d] as f64 + 0.75) * a),
+        };
+        // the runs of the row `g` (axis 0 from 0)
+        let runs = |mut g: [usize; D]| -> Vec<(usize, usize)> {
+            let mut out = Vec::new();
+            let mut start = None;
+            for i in 0..=n[0] {
+                g[0] = i;
+                match (i < n[0] && removed(&centre(&g)), start) {
+                    (true, None) => start = Some(i),
+                    (false, Some(s)) => {
+                        out.push((s, i - 1));
+                        start = None;
+                    }
+                    _ => {}
+                }
+            }
+            out
+        };
+        let mut boxes = Vec::new();
+        let mut close = |stack: Option<Stack<D>>| {
+            if let Some(st) = stack {
+                for (s, e) in st.runs {
+                    let (mut lo, mut hi) = (st.first, st.last);
+                    lo[0] = s;
+                    hi[0] = e;
+                    boxes.push(boxed(&lo, &hi));
+                }
+            }
+        };
+        let mut stack: Option<Stack<D>> = None;
+        let rows: usize = n.iter().skip(1).product();
+        for r in 0..rows {
+            // the row's indices on axes 1.., axis 1 fastest
+            let mut g = [0usize; D];
+            let mut rest = r;
+            for d in 1..D {
+                g[d] = rest % n[d];
+                rest /= n[d];
+            }
+            let here = runs(g);
+            match &mut stack {
+                Some(st)
+                    if st.runs == here
+                        && D > 1
+                        && g[1] == st.last[1] + 1
+                        && g[2..] == st.last[2..] =>
+                {
+                    st.last = g;
+                }
+                _ => close(stack.replace(Stack {
+                    runs: here,
+                    first: g,
+                    last: g,
+                })),
+            }
+        }
+        close(stack);
+        boxes
+    }
+
+    /// Neighbouring rows along axis 1 with the same runs of removed cells
+    /// ([`half_space_rows`]).
+    struct Stack<const D: usize> {
+        /// First and last cell along axis 0 of each run.
+        runs: Vec<(usize, usize)>,
+        /// The first row's cell indices (axis 0 unused).
+        first: [usize; D],
+        /// The last row's.
+        last: [usize; D],
+    }
+
+    /// The cells and bonds of the lattice of `spec` less `extra` (a
+    /// lattice with at least one particle).
+    fn cells_and_bonds<const D: usize>(
+        spec: &LatticeSpec<D>,
+        extra: Vec<Shape<D>>,
+    ) -> (Vec<[usize; D]>, Vec<u32>)
+    where
+        Dim<D>: Space<D>,
+    {
+        let mut s = spec.clone();
+        s.removed.extend(extra);
+        let l = Lattice::new(&s).unwrap();
+        assert!(l.len() < spec.counts.iter().product(), "the plane cuts");
+        (
+            (0..l.len()).map(|i| l.grid(i)).collect(),
+            l.bonds().to_vec(),
+        )
+    }
+
+    /// The core half-space removes the cells the row boxes remove, for
+    /// planes at angles to every axis, through centres and between them, on
+    /// spacings and origins that are not round in binary.
+    #[test]
+    fn the_core_half_space_removes_the_cells_of_the_row_boxes() {
+        let mut checked = 0;
+        for (spacing, origin) in [(1.0, 0.0), (0.001, -0.0123), (0.37, 1.1)] {
+            let spec2 = LatticeSpec {
+                origin: [origin, 0.5 * origin],
+                ..LatticeSpec::boxed(spacing, [13, 11])
+            };
+            let spec3 = LatticeSpec {
+                origin: [origin, -origin, 0.25 * origin],
+                ..LatticeSpec::boxed(spacing, [7, 6, 5])
+            };
+            for (p, n) in [
+                ([4.0, 3.0, 2.0], [1.0, 1.0, 1.0]),
+                ([4.5, 2.5, 2.5], [1.0, -2.0, 1.0]),
+                ([3.2, 2.1, 1.7], [-0.3, 0.7, 1e-3]),
+                ([6.0, 1.0, 2.0], [1e-300, -2e-300, 3e-300]),
+                ([2.0, 5.0, 3.5], [1e300, 1e300, -1e300]),
+                ([3.5, 3.5, 2.5], [0.0, 1.0, 1.0]),
+            ] {
+                let at = |k: usize, o: f64| o + p[k] * spacing;
+                let point2 = [at(0, spec2.origin[0]), at(1, spec2.origin[1])];
+                let normal2 = [n[0], n[1]];
+                assert_eq!(
+                    cells_and_bonds(&spec2, half_space_rows(&spec2, &point2, &normal2)),
+                    cells_and_bonds(
+                        &spec2,
+                        vec![Shape::HalfSpace {
+                            point: point2,
+                            normal: normal2,
+                        }]
+                    ),
+                    "2D {p:?} {n:?} at {spacing} m"
+                );
+                let point3 = std::array::from_fn(|k| at(k, spec3.origin[k]));
+                assert_eq!(
+                    cells_and_bonds(&spec3, half_space_rows(&spec3, &point3, &n)),
+                    cells_and_bonds(
+                        &spec3,
+                        vec![Shape::HalfSpace {
+                            point: point3,
+                            normal: n,
+                        }]
+                    ),
+                    "3D {p:?} {n:?} at {spacing} m"
+                );
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 18);
+    }
 }

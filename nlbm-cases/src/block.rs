@@ -139,7 +139,7 @@ impl BlockScene {
             2
         };
         if self.cells_x < 4 || self.cells_x % step != 0 {
-            return Err(Error::Invalid(nlbm_core::error::InvalidParameter {
+            return Err(Error::Invalid(crate::error::InvalidCaseParameter {
                 parameter: "cells_x",
                 value: self.cells_x as f64,
                 allowed: format!(

@@ -4,8 +4,20 @@
 
 use crate::scene::SceneError;
 use crate::solver::SolverError;
-use nlbm_core::error::InvalidParameter;
 use thiserror::Error;
+
+/// A case builder's parameter out of its range (a field of a case's
+/// parameter struct, such as `cells_x` or `beta`).
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("{parameter} = {value:e} is not allowed: {allowed}")]
+pub struct InvalidCaseParameter {
+    /// The field's name.
+    pub parameter: &'static str,
+    /// The rejected value.
+    pub value: f64,
+    /// The allowed range and why, in words.
+    pub allowed: String,
+}
 
 /// Why a case cannot be described, built or run.
 #[derive(Debug, Error)]
@@ -13,7 +25,7 @@ pub enum Error {
     /// A parameter of a case builder out of its range (the parameter, its
     /// value and what is allowed).
     #[error(transparent)]
-    Invalid(#[from] InvalidParameter),
+    Invalid(#[from] InvalidCaseParameter),
     /// The scene of a case does not build (a builder bug: the scene names
     /// the key).
     #[error(transparent)]
@@ -53,7 +65,7 @@ pub(crate) fn positive_rate(rate: f64) -> Result<(), Error> {
 
 /// A builder parameter out of range: `parameter` = `value`, `allowed`.
 pub(crate) fn invalid(parameter: &'static str, value: f64, allowed: &str) -> Error {
-    Error::Invalid(InvalidParameter {
+    Error::Invalid(InvalidCaseParameter {
         parameter,
         value,
         allowed: allowed.into(),

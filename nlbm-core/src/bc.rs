@@ -5,7 +5,7 @@
 //! no particle is an error, never a silent no-op, and so is a second
 //! condition on a component that is already constrained.
 
-use crate::error::InvalidParameter;
+use crate::invalid::{InvalidParameter, Parameter};
 use crate::lattice::Lattice;
 use crate::space::{Dim, Space, Vector};
 use thiserror::Error;
@@ -199,7 +199,7 @@ where
             }
             Selection::Box { min, max } => {
                 for &c in min.iter().chain(max.iter()) {
-                    InvalidParameter::finite("select.box", c, "m")?;
+                    InvalidParameter::finite(Parameter::SelectBox, c, "m")?;
                 }
                 let tol = 1e-9 * lattice.spacing();
                 (0..n)
@@ -211,7 +211,7 @@ where
             }
             Selection::Nearest(p) => {
                 for &c in p {
-                    InvalidParameter::finite("select.nearest", c, "m")?;
+                    InvalidParameter::finite(Parameter::SelectNearest, c, "m")?;
                 }
                 let d2 = |i: usize| {
                     let x = lattice.position(i);
@@ -222,9 +222,9 @@ where
             }
             Selection::Ball { center, radius } => {
                 for &c in center {
-                    InvalidParameter::finite("select.center", c, "m")?;
+                    InvalidParameter::finite(Parameter::SelectCenter, c, "m")?;
                 }
-                InvalidParameter::positive("select.radius", *radius, "m")?;
+                InvalidParameter::positive(Parameter::SelectRadius, *radius, "m")?;
                 let r2 = radius * radius;
                 (0..n)
                     .filter(|&i| {
@@ -298,8 +298,8 @@ where
             if component >= D {
                 return Err(BoundaryError::BadComponent { component, dim: D });
             }
-            InvalidParameter::finite("displacement", value, "m")?;
-            InvalidParameter::finite("rate", rate, "m/step")?;
+            InvalidParameter::finite(Parameter::Displacement, value, "m")?;
+            InvalidParameter::finite(Parameter::Rate, rate, "m/step")?;
         }
         let picked = Self::select(lattice, sel)?;
         let mut mask = 0u8;
@@ -354,7 +354,7 @@ where
     ) -> Result<usize, BoundaryError> {
         let b: Vector<D> = std::array::from_fn(|d| traction[d] / lattice.spacing());
         for &t in &traction {
-            InvalidParameter::finite("traction", t, "Pa")?;
+            InvalidParameter::finite(Parameter::Traction, t, "Pa")?;
         }
         self.body_force(lattice, &Selection::Face(face), b)
     }
@@ -371,7 +371,7 @@ where
         b: Vector<D>,
     ) -> Result<usize, BoundaryError> {
         for &c in &b {
-            InvalidParameter::finite("body_force", c, "N/m^3")?;
+            InvalidParameter::finite(Parameter::BodyForce, c, "N/m^3")?;
         }
         let picked = Self::select(lattice, sel)?;
         for &p in &picked {

@@ -36,7 +36,7 @@
 //! cross at every cell boundary from `x0` to `x0 + L a`, tips included):
 //! `3 L + 2`; starting at the body's edge, `3 L`.
 
-use crate::error::InvalidParameter;
+use crate::invalid::{InvalidParameter, Parameter};
 use crate::lattice::Lattice;
 use crate::space::{dot, Dim, Space, Vector};
 use crate::strain::BondState;
@@ -111,7 +111,7 @@ where
 {
     fn surface(&self, spacing: f64) -> Result<Surface<D>, CrackError> {
         let tol = TOL * spacing;
-        let finite = |name: &'static str, v: &Vector<D>| -> Result<(), CrackError> {
+        let finite = |name: Parameter, v: &Vector<D>| -> Result<(), CrackError> {
             for &c in v {
                 InvalidParameter::finite(name, c, "m")?;
             }
@@ -126,8 +126,8 @@ where
                         dim: D,
                     });
                 }
-                finite("crack.start", start)?;
-                finite("crack.end", end)?;
+                finite(Parameter::CrackStart, start)?;
+                finite(Parameter::CrackEnd, end)?;
                 let e: Vector<D> = std::array::from_fn(|d| end[d] - start[d]);
                 let len = dot(&e, &e).sqrt();
                 if len <= tol {
@@ -160,9 +160,9 @@ where
                         dim: D,
                     });
                 }
-                finite("crack.corner", corner)?;
-                finite("crack.edge_a", edge_a)?;
-                finite("crack.edge_b", edge_b)?;
+                finite(Parameter::CrackCorner, corner)?;
+                finite(Parameter::CrackEdgeA, edge_a)?;
+                finite(Parameter::CrackEdgeB, edge_b)?;
                 let (la, lb) = (dot(edge_a, edge_a).sqrt(), dot(edge_b, edge_b).sqrt());
                 // D == 3 here: the indices below stay in range
                 let cross: Vector<D> = std::array::from_fn(|d| {

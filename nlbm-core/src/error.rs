@@ -1,54 +1,12 @@
 //! Error types. Each module that can fail on user input has one small enum;
 //! [`Error`] gathers them for callers that do not care which stage failed.
 //! Every message names the offending field, its value and what is allowed.
+//! [`InvalidParameter`] lives in [`crate::invalid`] (re-exported here), so
+//! that the modules that raise it do not import the type that gathers them.
 
 use thiserror::Error;
 
-/// A parameter that is not a finite number or lies outside its allowed range.
-#[derive(Debug, Clone, PartialEq, Error)]
-#[error("{parameter} = {value:e} is not allowed: {allowed}")]
-pub struct InvalidParameter {
-    /// Name of the parameter, as in the scene file or struct field.
-    pub parameter: &'static str,
-    /// The rejected value.
-    pub value: f64,
-    /// The allowed range and why, in words.
-    pub allowed: String,
-}
-
-impl InvalidParameter {
-    /// Checks that `value` is finite and strictly positive.
-    ///
-    /// # Errors
-    /// [`InvalidParameter`] naming `parameter` when it is not.
-    pub fn positive(parameter: &'static str, value: f64, unit: &str) -> Result<f64, Self> {
-        if value.is_finite() && value > 0.0 {
-            Ok(value)
-        } else {
-            Err(Self {
-                parameter,
-                value,
-                allowed: format!("must be a finite number > 0 [{unit}]"),
-            })
-        }
-    }
-
-    /// Checks that `value` is finite.
-    ///
-    /// # Errors
-    /// [`InvalidParameter`] naming `parameter` when it is NaN or infinite.
-    pub fn finite(parameter: &'static str, value: f64, unit: &str) -> Result<f64, Self> {
-        if value.is_finite() {
-            Ok(value)
-        } else {
-            Err(Self {
-                parameter,
-                value,
-                allowed: format!("must be a finite number [{unit}]"),
-            })
-        }
-    }
-}
+pub use crate::invalid::{InvalidParameter, Parameter};
 
 /// Any error of this crate.
 #[derive(Debug, Error)]

@@ -66,8 +66,8 @@
 //! breaks at the same strain as an uncorrected one (the criterion reads the
 //! energy without factors), and dissipates its factors' worth.
 
-use crate::error::InvalidParameter;
 use crate::force::{Model, Screen};
+use crate::invalid::{InvalidParameter, Parameter};
 use crate::material::{critical_bond_energy, MaterialError, Section};
 use crate::solver::collect_in_order;
 use crate::space::{Dim, Space, Tensor, Vector};
@@ -102,7 +102,7 @@ impl Failure {
     /// [`InvalidParameter`] naming `critical_energy` when `w0` is not a
     /// positive finite number.
     pub fn new(critical_energy: f64) -> Result<Self, InvalidParameter> {
-        InvalidParameter::positive("critical_energy", critical_energy, "J/m^6")?;
+        InvalidParameter::positive(Parameter::CriticalEnergy, critical_energy, "J/m^6")?;
         Ok(Self {
             critical_energy,
             compression: Compression::default(),
@@ -134,7 +134,7 @@ impl Failure {
     /// # Errors
     /// As [`Failure::new`].
     pub fn validate(&self) -> Result<(), InvalidParameter> {
-        InvalidParameter::positive("critical_energy", self.critical_energy, "J/m^6")?;
+        InvalidParameter::positive(Parameter::CriticalEnergy, self.critical_energy, "J/m^6")?;
         Ok(())
     }
 
@@ -387,12 +387,12 @@ where
 pub fn energy_balance(dissipated: f64, gc: f64, crack_area: f64) -> Result<f64, InvalidParameter> {
     if !(dissipated.is_finite() && dissipated >= 0.0) {
         return Err(InvalidParameter {
-            parameter: "dissipated",
+            parameter: Parameter::Dissipated,
             value: dissipated,
             allowed: "must be a finite number >= 0 [J]".into(),
         });
     }
-    InvalidParameter::positive("fracture_energy", gc, "J/m^2")?;
-    InvalidParameter::positive("crack_area", crack_area, "m^2")?;
+    InvalidParameter::positive(Parameter::FractureEnergy, gc, "J/m^2")?;
+    InvalidParameter::positive(Parameter::CrackArea, crack_area, "m^2")?;
     Ok(dissipated / (gc * crack_area))
 }

@@ -8,7 +8,7 @@
 //! particle `i` exists when bit `k` of [`Lattice::bonds`]`[i]` is set, and
 //! its partner is `cell_particle[cell[i] + offset[k]]`.
 
-use crate::error::InvalidParameter;
+use crate::invalid::{InvalidParameter, Parameter};
 use crate::space::{Dim, Space, Vector};
 use thiserror::Error;
 
@@ -289,9 +289,9 @@ where
     /// zero count, more than `u32::MAX - 1` cells, a malformed shape, or a
     /// body with no particle left.
     pub fn new(spec: &LatticeSpec<D>) -> Result<Self, LatticeError> {
-        InvalidParameter::positive("spacing", spec.spacing, "m")?;
+        InvalidParameter::positive(Parameter::Spacing, spec.spacing, "m")?;
         for c in spec.origin {
-            InvalidParameter::finite("origin", c, "m")?;
+            InvalidParameter::finite(Parameter::Origin, c, "m")?;
         }
         for (axis, &n) in spec.counts.iter().enumerate() {
             if n == 0 {

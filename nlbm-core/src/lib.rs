@@ -33,6 +33,7 @@ pub mod crack;
 pub mod error;
 pub mod failure;
 pub mod force;
+pub mod invalid;
 pub mod lattice;
 pub mod material;
 pub mod solver;

@@ -12,7 +12,7 @@
 //! Mixing the two silently gives wrong moduli (plane stress, nu = 0.2 would
 //! read nu = 0.263); the calibration test in this module guards it.
 
-use crate::error::InvalidParameter;
+use crate::invalid::{InvalidParameter, Parameter};
 use crate::space::{Dim, Space};
 use thiserror::Error;
 
@@ -154,7 +154,7 @@ fn check_nu(nu: f64, lo: f64, lo_reason: &str) -> Result<f64, InvalidParameter> 
         Ok(nu)
     } else {
         Err(InvalidParameter {
-            parameter: "poisson_ratio",
+            parameter: Parameter::PoissonRatio,
             value: nu,
             allowed: format!(
                 "the lattice is defined for {lo} < nu < 0.5 ({lo_reason}; at nu -> 0.5 \
@@ -165,9 +165,9 @@ fn check_nu(nu: f64, lo: f64, lo_reason: &str) -> Result<f64, InvalidParameter> 
 }
 
 fn check_common(e: &Elastic, spacing: f64) -> Result<(), MaterialError> {
-    InvalidParameter::positive("youngs_modulus", e.youngs_modulus, "Pa")?;
-    InvalidParameter::positive("density", e.density, "kg/m^3")?;
-    InvalidParameter::positive("spacing", spacing, "m")?;
+    InvalidParameter::positive(Parameter::YoungsModulus, e.youngs_modulus, "Pa")?;
+    InvalidParameter::positive(Parameter::Density, e.density, "kg/m^3")?;
+    InvalidParameter::positive(Parameter::Spacing, spacing, "m")?;
     Ok(())
 }
 
@@ -208,12 +208,12 @@ where
             "in 3D kn2 = E(1+2nu)/(192 R^5 (1+nu)(1-2nu)) must be > 0",
         ),
         (2, Section::PlaneStress { thickness }) => (
-            InvalidParameter::positive("thickness", thickness, "m")?,
+            InvalidParameter::positive(Parameter::Thickness, thickness, "m")?,
             -1.0,
             "plane-stress stiffnesses carry 1/(1 - nu^2)",
         ),
         (2, Section::PlaneStrain { thickness }) => (
-            InvalidParameter::positive("thickness", thickness, "m")?,
+            InvalidParameter::positive(Parameter::Thickness, thickness, "m")?,
             -1.0,
             "plane-strain stiffnesses carry 1/(1 + nu)",
         ),
@@ -311,13 +311,13 @@ pub fn critical_bond_energy<const D: usize>(
 where
     Dim<D>: Space<D>,
 {
-    InvalidParameter::positive("fracture_energy", gc, "J/m^2")?;
-    InvalidParameter::positive("spacing", spacing, "m")?;
+    InvalidParameter::positive(Parameter::FractureEnergy, gc, "J/m^2")?;
+    InvalidParameter::positive(Parameter::Spacing, spacing, "m")?;
     let r = spacing / 2.0;
     match (D, section) {
         (3, Section::Solid) => Ok(gc / (160.0 * r.powi(4))),
         (2, Section::PlaneStress { thickness } | Section::PlaneStrain { thickness }) => {
-            let h = InvalidParameter::positive("thickness", thickness, "m")?;
+            let h = InvalidParameter::positive(Parameter::Thickness, thickness, "m")?;
             Ok(gc / (48.0 * r.powi(3) * h))
         }
         (d, s) => Err(MaterialError::SectionMismatch {

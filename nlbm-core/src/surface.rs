@@ -203,7 +203,7 @@ pub enum SurfaceError {
     },
     /// A fit parameter out of range.
     #[error(transparent)]
-    Invalid(#[from] crate::error::InvalidParameter),
+    Invalid(#[from] crate::invalid::InvalidParameter),
     /// The least-squares fit did not converge.
     #[error(
         "the surface fit did not converge: relative residual {residual:e} after {iterations} \
@@ -669,9 +669,9 @@ fn fit<const D: usize>(
 where
     Dim<D>: Space<D>,
 {
-    use crate::error::InvalidParameter;
-    InvalidParameter::positive("regularisation", params.regularisation, "-")?;
-    InvalidParameter::positive("tolerance", params.tolerance, "-")?;
+    use crate::invalid::{InvalidParameter, Parameter};
+    InvalidParameter::positive(Parameter::FitRegularisation, params.regularisation, "-")?;
+    InvalidParameter::positive(Parameter::FitTolerance, params.tolerance, "-")?;
     let n = lattice.len();
     let full = Lattice::<D>::full_mask();
     let nb = <Dim<D> as Space<D>>::STENCIL.len();

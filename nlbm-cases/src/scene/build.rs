@@ -2,13 +2,14 @@
 //! constructors; what they refuse is reported on the scene key it came
 //! from.
 
+use super::keys::scene_key;
 use super::read::fmt_num;
 use super::write::select_text;
 use super::*;
 use crate::preload::{elastic_start, Preload};
 use nlbm_core::bc::{BoundaryError, Face};
 use nlbm_core::crack::CrackError;
-use nlbm_core::error::InvalidParameter;
+use nlbm_core::invalid::InvalidParameter;
 use nlbm_core::lattice::LatticeError;
 use nlbm_core::material::{BondStiffness, MaterialError};
 use nlbm_core::prelude::*;
@@ -116,20 +117,6 @@ fn arr<const D: usize>(v: &[f64]) -> [f64; D] {
     std::array::from_fn(|d| v.get(d).copied().unwrap_or(0.0))
 }
 
-/// The scene key a core parameter name comes from.
-fn key_of(parameter: &str) -> &'static str {
-    match parameter {
-        "youngs_modulus" => "material.youngs_modulus",
-        "poisson_ratio" => "material.poisson_ratio",
-        "density" => "material.density",
-        "fracture_energy" => "material.fracture_energy",
-        "critical_energy" => "material.critical_energy",
-        "thickness" => "lattice.thickness",
-        "spacing" => "lattice.spacing",
-        _ => "lattice",
-    }
-}
-
 impl Scene {
     /// Builds the model, boundary conditions, initial state and failure
     /// criterion, and applies the elastic start of `[loading]
@@ -203,7 +190,7 @@ impl Scene {
 
     fn invalid(&self, e: &InvalidParameter) -> SceneError {
         self.error(
-            key_of(e.parameter),
+            &scene_key(e.parameter).path(),
             Problem::OutOfRange {
                 value: fmt_num(e.value),
                 allowed: e.allowed.clone(),

@@ -105,6 +105,7 @@
 mod build;
 pub mod builtin;
 mod error;
+mod keys;
 mod read;
 mod write;
 

@@ -3,8 +3,9 @@
 //! the line and the key path.
 
 use super::error::suggest;
+use super::keys::scene_key;
 use super::*;
-use nlbm_core::error::InvalidParameter;
+use nlbm_core::invalid::{InvalidParameter, Parameter};
 use nlbm_core::solver::loading::LoadingParams;
 use nlbm_core::solver::statics::{Method, Preconditioner, StaticParams};
 use nlbm_core::stability::TangentialForm;
@@ -241,9 +242,9 @@ impl<'s> Reader<'s> {
 
     fn positive(&self, v: &V, key: &str, unit: &str) -> R<f64> {
         let x = self.num(v, key, unit)?;
-        // the core's own check, so that the message is the library's
-        if let Err(e) = InvalidParameter::positive("x", x, unit) {
-            return Err(self.range(v, key, fmt_num(x), e.allowed));
+        // the core's own wording, so that the message is the library's
+        if !(x.is_finite() && x > 0.0) {
+            return Err(self.range(v, key, fmt_num(x), InvalidParameter::positive_range(unit)));
         }
         Ok(x)
     }
@@ -1079,11 +1080,10 @@ fn read_solver(
     }
     // the solver's own validation, reported on the key it names
     if let Err(e) = p.validate() {
-        let k = e.parameter.trim_start_matches("adr.");
-        let line = t.get(k).map(|v| r.line(v.span())).unwrap_or(t.line);
+        let (line, key) = located(r, t, e.parameter);
         return Err(r.err(
             line,
-            &t.key(k),
+            &key,
             Problem::OutOfRange {
                 value: fmt_num(e.value),
                 allowed: e.allowed,
@@ -1124,15 +1124,15 @@ fn read_static(r: &mut Reader, t: &Tab, events: bool) -> R<StaticParams> {
     }
     // the solver's own validation, reported on the key of the scene file
     if let Err(e) = p.validate() {
-        let (k, value) = match e.parameter {
-            "static.method" => ("krylov", "\"cg\" with form = \"paper\"".to_string()),
-            "static.max_iterations" => ("max_iterations", fmt_num(e.value)),
-            _ => ("tolerance", fmt_num(e.value)),
+        let value = match e.parameter {
+            // the method is refused with the form, not for a number
+            Parameter::StaticMethod => "\"cg\" with form = \"paper\"".to_string(),
+            _ => fmt_num(e.value),
         };
-        let line = t.get(k).map(|v| r.line(v.span())).unwrap_or(t.line);
+        let (line, key) = located(r, t, e.parameter);
         return Err(r.err(
             line,
-            &t.key(k),
+            &key,
             Problem::OutOfRange {
                 value,
                 allowed: e.allowed,
@@ -1140,6 +1140,19 @@ fn read_static(r: &mut Reader, t: &Tab, events: bool) -> R<StaticParams> {
         ));
     }
     Ok(p)
+}
+
+/// The line and key path in `t` of the key that sets core parameter `p`
+/// ([`scene_key`]): the key's own line when the file has it, else the
+/// table's (a default out of range, or a parameter no key sets).
+fn located(r: &Reader, t: &Tab, p: Parameter) -> (usize, String) {
+    match scene_key(p).key {
+        Some(k) => (
+            t.get(k).map(|v| r.line(v.span())).unwrap_or(t.line),
+            t.key(k),
+        ),
+        None => (t.line, t.path.clone()),
+    }
 }
 
 fn read_loading(r: &mut Reader, t: &Tab, fractures: bool) -> R<LoadingDef> {

@@ -27,9 +27,9 @@
 use super::stiffness::{local_row_abs_sum, row_abs_sums, Probe};
 use super::{residual, SolveError, REDUCTION_BLOCK};
 use crate::bc::Boundary;
-use crate::error::InvalidParameter;
 use crate::failure::{BrokenBond, Failure, FusedCheck};
 use crate::force::Model;
+use crate::invalid::{InvalidParameter, Parameter};
 use crate::space::{Dim, Space, Vector};
 use crate::state::State;
 use rayon::prelude::*;
@@ -71,25 +71,25 @@ impl AdrParams {
     /// # Errors
     /// [`InvalidParameter`] naming the first field out of range.
     pub fn validate(&self) -> Result<(), InvalidParameter> {
-        InvalidParameter::positive("adr.tolerance", self.tolerance, "-")?;
-        InvalidParameter::positive("adr.divergence_limit", self.divergence_limit, "-")?;
+        InvalidParameter::positive(Parameter::AdrTolerance, self.tolerance, "-")?;
+        InvalidParameter::positive(Parameter::AdrDivergenceLimit, self.divergence_limit, "-")?;
         if !(self.damping_cap.is_finite() && self.damping_cap > 0.0 && self.damping_cap < 2.0) {
             return Err(InvalidParameter {
-                parameter: "adr.damping_cap",
+                parameter: Parameter::AdrDampingCap,
                 value: self.damping_cap,
                 allowed: "must lie in (0, 2): c >= 2 overdamps the central difference".into(),
             });
         }
         if !(self.density_safety.is_finite() && self.density_safety >= 1.0) {
             return Err(InvalidParameter {
-                parameter: "adr.density_safety",
+                parameter: Parameter::AdrDensitySafety,
                 value: self.density_safety,
                 allowed: "must be >= 1 (below 1 the explicit scheme may be unstable)".into(),
             });
         }
         if self.history_every == 0 {
             return Err(InvalidParameter {
-                parameter: "adr.history_every",
+                parameter: Parameter::AdrHistoryEvery,
                 value: 0.0,
                 allowed: "must be >= 1 [steps]".into(),
             });
@@ -264,14 +264,14 @@ where
         params.validate()?;
         if lambda.len() != model.len() {
             return Err(InvalidParameter {
-                parameter: "adr.density.len",
+                parameter: Parameter::AdrDensityLen,
                 value: lambda.len() as f64,
                 allowed: format!("must equal the number of particles, {}", model.len()),
             }
             .into());
         }
         for &l in &lambda {
-            InvalidParameter::positive("adr.density", l, "N/m^4 step^2")?;
+            InvalidParameter::positive(Parameter::AdrDensity, l, "N/m^4 step^2")?;
         }
         Ok(Self {
             params: params.clone(),
@@ -350,7 +350,7 @@ where
         let n = model.len();
         if s.lambda.len() != n || s.f_old.len() != n || s.affected.iter().any(|&p| p >= n) {
             return Err(InvalidParameter {
-                parameter: "adr.state.len",
+                parameter: Parameter::AdrStateLen,
                 value: s.lambda.len() as f64,
                 allowed: format!("a saved stepper of this model's {n} particles"),
             }

@@ -157,7 +157,7 @@ impl EventParams {
         self.solver.validate()?;
         if !(self.group_tolerance.is_finite() && (0.0..=0.1).contains(&self.group_tolerance)) {
             return Err(InvalidParameter {
-                parameter: "loading.group_tolerance",
+                parameter: crate::invalid::Parameter::LoadingGroupTolerance,
                 value: self.group_tolerance,
                 allowed: "must lie in [0, 0.1] (a relative distance of critical \
                           displacements; 0 breaks one bond per event)"
@@ -549,7 +549,7 @@ where
         Some(c) => {
             let Some(e) = c.events.clone() else {
                 return Err(InvalidParameter {
-                    parameter: "checkpoint",
+                    parameter: crate::invalid::Parameter::Checkpoint,
                     value: c.increment as f64,
                     allowed: "a checkpoint of the event-driven scheme (this one was written \
                               by a relaxation scheme)"

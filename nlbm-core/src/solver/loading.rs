@@ -135,14 +135,14 @@ impl LoadingParams {
         self.adr.validate()?;
         if !(self.drop_fraction.is_finite() && (0.0..1.0).contains(&self.drop_fraction)) {
             return Err(InvalidParameter {
-                parameter: "loading.drop_fraction",
+                parameter: crate::invalid::Parameter::LoadingDropFraction,
                 value: self.drop_fraction,
                 allowed: "must lie in [0, 1) (0 disables the post-peak stop)".into(),
             });
         }
         if self.record_every == 0 {
             return Err(InvalidParameter {
-                parameter: "loading.record_every",
+                parameter: crate::invalid::Parameter::LoadingRecordEvery,
                 value: 0.0,
                 allowed: "must be >= 1 [increments]".into(),
             });
@@ -775,7 +775,7 @@ where
         Ok(())
     } else {
         Err(InvalidParameter {
-            parameter: "checkpoint",
+            parameter: crate::invalid::Parameter::Checkpoint,
             value: c.increment as f64,
             allowed: "a checkpoint of this scene (same lattice, pre-cracks and parameters)".into(),
         }
@@ -812,7 +812,7 @@ where
     }
     if resume.as_ref().is_some_and(|c| c.events.is_some()) {
         return Err(InvalidParameter {
-            parameter: "checkpoint",
+            parameter: crate::invalid::Parameter::Checkpoint,
             value: f64::NAN,
             allowed: "a checkpoint of this relaxation scheme (this one was written by the \
                       event-driven scheme)"

@@ -59,7 +59,7 @@ pub enum SolveError {
     },
     /// A solver parameter out of range.
     #[error(transparent)]
-    Invalid(#[from] crate::error::InvalidParameter),
+    Invalid(#[from] crate::invalid::InvalidParameter),
 }
 
 /// Particles per block of the fixed-order reductions. Sums are formed per

@@ -183,17 +183,21 @@ impl StaticParams {
     /// [`InvalidParameter`] naming the first field out of range or the
     /// combination that is not supported.
     pub fn validate(&self) -> Result<(), InvalidParameter> {
-        InvalidParameter::positive("static.tolerance", self.tolerance, "-")?;
+        InvalidParameter::positive(
+            crate::invalid::Parameter::StaticTolerance,
+            self.tolerance,
+            "-",
+        )?;
         if self.form == TangentialForm::Pairwise {
             return Err(InvalidParameter {
-                parameter: "static.form",
+                parameter: crate::invalid::Parameter::StaticForm,
                 value: f64::NAN,
                 allowed: "Paper or Variational (the pairwise form has no force kernel)".into(),
             });
         }
         if self.method == Method::Cg && self.form == TangentialForm::Paper {
             return Err(InvalidParameter {
-                parameter: "static.method",
+                parameter: crate::invalid::Parameter::StaticMethod,
                 value: f64::NAN,
                 allowed: "conjugate gradients need a symmetric stiffness: use the \
                           variational form, or BiCGSTAB / Direct for the paper's"
@@ -202,21 +206,21 @@ impl StaticParams {
         }
         if self.max_iterations == 0 {
             return Err(InvalidParameter {
-                parameter: "static.max_iterations",
+                parameter: crate::invalid::Parameter::StaticMaxIterations,
                 value: 0.0,
                 allowed: ">= 1".into(),
             });
         }
         if self.smoother.degree == 0 {
             return Err(InvalidParameter {
-                parameter: "static.smoother.degree",
+                parameter: crate::invalid::Parameter::StaticSmootherDegree,
                 value: 0.0,
                 allowed: ">= 1".into(),
             });
         }
         if self.coarsest == 0 {
             return Err(InvalidParameter {
-                parameter: "static.coarsest",
+                parameter: crate::invalid::Parameter::StaticCoarsest,
                 value: 0.0,
                 allowed: ">= 1 particle".into(),
             });

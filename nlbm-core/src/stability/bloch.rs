@@ -5,8 +5,8 @@
 
 use super::operator::{flush_tiny, stiffness_matrix, FLUSH};
 use super::{StabilityError, TangentialForm, Verdict};
-use crate::error::InvalidParameter;
 use crate::force::Model;
+use crate::invalid::{InvalidParameter, Parameter};
 use crate::lattice::{Lattice, LatticeSpec};
 use crate::material::{calibrate, BondModel, Elastic, Section};
 use crate::space::{Dim, Space, Tensor, Vector};
@@ -247,7 +247,7 @@ impl BlochParams {
         let max_grid = if d == 3 { 64 } else { 512 };
         if self.grid < 2 || self.grid % 2 != 0 || self.grid > max_grid {
             return Err(InvalidParameter {
-                parameter: "grid",
+                parameter: Parameter::Grid,
                 value: self.grid as f64,
                 allowed: format!(
                     "an even number of points per axis from 2 to {max_grid} (in {d}D)"
@@ -256,7 +256,7 @@ impl BlochParams {
         }
         if self.ray_halvings > 30 {
             return Err(InvalidParameter {
-                parameter: "ray_halvings",
+                parameter: Parameter::RayHalvings,
                 value: self.ray_halvings as f64,
                 allowed: "0 to 30 (q a = pi 2^-30 is already round-off dominated)".into(),
             });
@@ -581,7 +581,7 @@ pub fn threshold<const D: usize>(
 where
     Dim<D>: Space<D>,
 {
-    InvalidParameter::positive("tolerance", tolerance, "-")?;
+    InvalidParameter::positive(Parameter::BlochTolerance, tolerance, "-")?;
     let ratio = |nu: f64| bloch::<D>(section, nu, form, params).map(|r| r.min_ratio);
     let (rs, ru) = (ratio(stable_nu)?, ratio(unstable_nu)?);
     if !(rs > 0.0 && ru <= 0.0) {

@@ -3,8 +3,8 @@
 
 use super::operator::{flush_tiny, general_eigenvalues, stiffness_matrix, FLUSH};
 use super::{StabilityError, TangentialForm};
-use crate::error::InvalidParameter;
 use crate::force::Model;
+use crate::invalid::{InvalidParameter, Parameter};
 use crate::space::{Dim, Space};
 use crate::strain::BondState;
 use faer::{Mat, Side};
@@ -90,11 +90,11 @@ pub fn spectrum<const D: usize>(
 where
     Dim<D>: Space<D>,
 {
-    InvalidParameter::positive("youngs_modulus", youngs_modulus, "Pa")?;
+    InvalidParameter::positive(Parameter::YoungsModulus, youngs_modulus, "Pa")?;
     let tol = params.zero_tolerance;
     if !(tol > 0.0 && tol < 1.0) {
         return Err(InvalidParameter {
-            parameter: "zero_tolerance",
+            parameter: Parameter::ZeroTolerance,
             value: tol,
             allowed: "a fraction of the largest eigenvalue, 0 < zero_tolerance < 1".into(),
         }

@@ -152,7 +152,7 @@ pub mod finite;
 pub mod operator;
 pub mod validity;
 
-use crate::error::InvalidParameter;
+use crate::invalid::InvalidParameter;
 use crate::lattice::LatticeError;
 use crate::material::MaterialError;
 use std::fmt;

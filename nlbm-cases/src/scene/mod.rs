@@ -10,6 +10,9 @@
 //!
 //! # Keys (units in brackets)
 //!
+//! The keys of each table, their units, ranges and defaults: [`KEYS`]
+//! (the reader's source for key names, units and range messages).
+//!
 //! ```toml
 //! [lattice]
 //! dim = 2                    # 2 or 3
@@ -111,6 +114,7 @@ mod write;
 
 pub use build::{memory_estimate, BuiltScene, Specimen, PRELOAD_UNIT_INCREMENTS};
 pub use error::{Loc, Problem, SceneError};
+pub use keys::{KeyDoc, KEYS};
 pub use write::typed;
 
 use nlbm_core::failure::Compression;

@@ -3,7 +3,7 @@
 //! the line and the key path.
 
 use super::error::suggest;
-use super::keys::scene_key;
+use super::keys::{doc, keys_of, scene_key};
 use super::*;
 use nlbm_core::invalid::{InvalidParameter, Parameter};
 use nlbm_core::solver::loading::LoadingParams;
@@ -264,6 +264,30 @@ impl<'a, 'i> Tab<'a, 'i> {
     fn key(&self, key: &str) -> String {
         join(&self.path, key)
     }
+
+    /// The unit of `key` in this table ([`super::KEYS`]; empty for a key
+    /// the table does not list).
+    fn unit(&self, key: &str) -> &'static str {
+        self.doc(key).map_or("", |d| d.unit)
+    }
+
+    /// The allowed range of `key` in this table, in words ([`super::KEYS`]).
+    fn range(&self, key: &str) -> String {
+        self.doc(key).map_or(String::new(), |d| d.range.to_string())
+    }
+
+    /// What a missing `key` of this table must be: its help and unit
+    /// ([`super::KEYS`]).
+    fn required(&self, key: &str) -> String {
+        self.doc(key)
+            .map_or(String::new(), |d| format!("{} [{}]", d.help, d.unit))
+    }
+
+    fn doc(&self, key: &str) -> Option<&'static super::KeyDoc> {
+        // `boundary[2]` is a `boundary` table
+        let table = self.path.split('[').next().unwrap_or_default();
+        doc(table, key)
+    }
 }
 
 fn join(path: &str, key: &str) -> String {
@@ -430,29 +454,17 @@ fn read_schedule(
 }
 
 fn read_lattice(r: &mut Reader, t: &Tab) -> R<LatticeDef> {
-    r.keys(
-        t,
-        &[
-            "dim",
-            "spacing",
-            "extent",
-            "origin",
-            "plane",
-            "thickness",
-            "bonds",
-            "surface",
-        ],
-    )?;
+    r.keys(t, &keys_of("lattice"))?;
     let req = |k: &str, what: &str| t.get(k).ok_or_else(|| r.missing(t, k, what));
-    let dv = req("dim", "2 or 3")?;
+    let dv = req("dim", &t.range("dim"))?;
     let dim = r.count(dv, &t.key("dim"), 2)?;
     if dim != 2 && dim != 3 {
-        return Err(r.range(dv, &t.key("dim"), dim.to_string(), "2 or 3".into()));
+        return Err(r.range(dv, &t.key("dim"), dim.to_string(), t.range("dim")));
     }
-    let sv = req("spacing", "the lattice spacing 2R [m]")?;
-    let spacing = r.positive(sv, &t.key("spacing"), "m")?;
+    let sv = req("spacing", &t.required("spacing"))?;
+    let spacing = r.positive(sv, &t.key("spacing"), t.unit("spacing"))?;
     let ev = req("extent", &format!("the body size, {dim} numbers [m]"))?;
-    let extent = r.vec(ev, &t.key("extent"), dim, "m")?;
+    let extent = r.vec(ev, &t.key("extent"), dim, t.unit("extent"))?;
     let mut counts = Vec::with_capacity(dim);
     for (a, &e) in extent.iter().enumerate() {
         let key = format!("{}[{a}]", t.key("extent"));
@@ -485,7 +497,7 @@ fn read_lattice(r: &mut Reader, t: &Tab) -> R<LatticeDef> {
         counts.push(k as usize);
     }
     let origin = match t.get("origin") {
-        Some(v) => r.vec(v, &t.key("origin"), dim, "m")?,
+        Some(v) => r.vec(v, &t.key("origin"), dim, t.unit("origin"))?,
         None => vec![0.0; dim],
     };
     let section = if dim == 3 {
@@ -504,7 +516,7 @@ fn read_lattice(r: &mut Reader, t: &Tab) -> R<LatticeDef> {
         let pv = req("plane", "\"stress\" or \"strain\" (2D)")?;
         let plane = r.choice(pv, &t.key("plane"), &["stress", "strain"])?;
         let hv = req("thickness", "the plate thickness [m] (2D)")?;
-        let thickness = r.positive(hv, &t.key("thickness"), "m")?;
+        let thickness = r.positive(hv, &t.key("thickness"), t.unit("thickness"))?;
         if plane == "stress" {
             Section::PlaneStress { thickness }
         } else {
@@ -531,34 +543,24 @@ fn read_lattice(r: &mut Reader, t: &Tab) -> R<LatticeDef> {
 }
 
 fn read_material(r: &mut Reader, t: &Tab) -> R<MaterialDef> {
-    r.keys(
-        t,
-        &[
-            "youngs_modulus",
-            "poisson_ratio",
-            "density",
-            "fracture_energy",
-            "critical_energy",
-            "compression",
-        ],
-    )?;
+    r.keys(t, &keys_of("material"))?;
     let req = |k: &str, what: &str| t.get(k).ok_or_else(|| r.missing(t, k, what));
     let e = r.positive(
-        req("youngs_modulus", "Young's modulus E [Pa]")?,
+        req("youngs_modulus", &t.required("youngs_modulus"))?,
         &t.key("youngs_modulus"),
-        "Pa",
+        t.unit("youngs_modulus"),
     )?;
     // nu's range depends on dimension, plane and form: checked at build
     // time by the stability module, with its reason
     let nu = r.num(
-        req("poisson_ratio", "Poisson's ratio nu [-]")?,
+        req("poisson_ratio", &t.required("poisson_ratio"))?,
         &t.key("poisson_ratio"),
-        "-",
+        t.unit("poisson_ratio"),
     )?;
     let rho = r.positive(
-        req("density", "the mass density [kg/m^3]")?,
+        req("density", &t.required("density"))?,
         &t.key("density"),
-        "kg/m^3",
+        t.unit("density"),
     )?;
     let failure = match (t.get("fracture_energy"), t.get("critical_energy")) {
         (Some(_), Some(v)) => {
@@ -573,12 +575,12 @@ fn read_material(r: &mut Reader, t: &Tab) -> R<MaterialDef> {
         (Some(v), None) => Some(FailureDef::FractureEnergy(r.positive(
             v,
             &t.key("fracture_energy"),
-            "J/m^2",
+            t.unit("fracture_energy"),
         )?)),
         (None, Some(v)) => Some(FailureDef::CriticalEnergy(r.positive(
             v,
             &t.key("critical_energy"),
-            "J/m^6",
+            t.unit("critical_energy"),
         )?)),
         (None, None) => None,
     };
@@ -760,17 +762,7 @@ fn read_fix(r: &Reader, v: &V, key: &str, d: usize) -> R<Vec<usize>> {
 }
 
 fn read_boundary(r: &mut Reader, t: &Tab, d: usize) -> R<BoundaryDef> {
-    r.keys(
-        t,
-        &[
-            "select",
-            "fix",
-            "displacement",
-            "rate",
-            "traction",
-            "body_force",
-        ],
-    )?;
+    r.keys(t, &keys_of("boundary"))?;
     let sv = t
         .get("select")
         .ok_or_else(|| r.missing(t, "select", SELECTIONS))?;
@@ -780,11 +772,11 @@ fn read_boundary(r: &mut Reader, t: &Tab, d: usize) -> R<BoundaryDef> {
         None => Vec::new(),
     };
     let disp = match t.get("displacement") {
-        Some(v) => read_components(r, v, &t.key("displacement"), d, "m")?,
+        Some(v) => read_components(r, v, &t.key("displacement"), d, t.unit("displacement"))?,
         None => Vec::new(),
     };
     let rate = match t.get("rate") {
-        Some(v) => read_components(r, v, &t.key("rate"), d, "m/increment")?,
+        Some(v) => read_components(r, v, &t.key("rate"), d, t.unit("rate"))?,
         None => Vec::new(),
     };
     let mut prescribe: Vec<(usize, f64, f64)> = Vec::new();
@@ -829,12 +821,12 @@ fn read_boundary(r: &mut Reader, t: &Tab, d: usize) -> R<BoundaryDef> {
                         .into(),
                 ));
             }
-            Some(r.vec(v, &t.key("traction"), d, "Pa")?)
+            Some(r.vec(v, &t.key("traction"), d, t.unit("traction"))?)
         }
         None => None,
     };
     let body_force = match t.get("body_force") {
-        Some(v) => Some(r.vec(v, &t.key("body_force"), d, "N/m^3")?),
+        Some(v) => Some(r.vec(v, &t.key("body_force"), d, t.unit("body_force"))?),
         None => None,
     };
     if fix.is_empty() && prescribe.is_empty() && traction.is_none() && body_force.is_none() {
@@ -992,21 +984,7 @@ fn read_solver(
     breaks: bool,
     events: bool,
 ) -> R<(AdrParams, Option<StaticParams>)> {
-    r.keys(
-        t,
-        &[
-            "method",
-            "tolerance",
-            "max_steps",
-            "damping_cap",
-            "density_safety",
-            "divergence_limit",
-            "krylov",
-            "preconditioner",
-            "form",
-            "max_iterations",
-        ],
-    )?;
+    r.keys(t, &keys_of("solver"))?;
     let method = match t.get("method") {
         Some(v) => r.choice(v, &t.key("method"), &["adr", "static"])?,
         None if events => "static",
@@ -1064,19 +1042,19 @@ fn read_solver(
     }
     let mut p = defaults;
     if let Some(v) = t.get("tolerance") {
-        p.tolerance = r.num(v, &t.key("tolerance"), "-")?;
+        p.tolerance = r.num(v, &t.key("tolerance"), t.unit("tolerance"))?;
     }
     if let Some(v) = t.get("max_steps") {
         p.max_steps = r.count(v, &t.key("max_steps"), 1)?;
     }
     if let Some(v) = t.get("damping_cap") {
-        p.damping_cap = r.num(v, &t.key("damping_cap"), "-")?;
+        p.damping_cap = r.num(v, &t.key("damping_cap"), t.unit("damping_cap"))?;
     }
     if let Some(v) = t.get("density_safety") {
-        p.density_safety = r.num(v, &t.key("density_safety"), "-")?;
+        p.density_safety = r.num(v, &t.key("density_safety"), t.unit("density_safety"))?;
     }
     if let Some(v) = t.get("divergence_limit") {
-        p.divergence_limit = r.num(v, &t.key("divergence_limit"), "-")?;
+        p.divergence_limit = r.num(v, &t.key("divergence_limit"), t.unit("divergence_limit"))?;
     }
     // the solver's own validation, reported on the key it names
     if let Err(e) = p.validate() {
@@ -1117,7 +1095,7 @@ fn read_static(r: &mut Reader, t: &Tab, events: bool) -> R<StaticParams> {
         p.form = r.named(v, &t.key("form"), &FORMS)?;
     }
     if let Some(v) = t.get("tolerance") {
-        p.tolerance = r.num(v, &t.key("tolerance"), "-")?;
+        p.tolerance = r.num(v, &t.key("tolerance"), t.unit("tolerance"))?;
     }
     if let Some(v) = t.get("max_iterations") {
         p.max_iterations = r.count(v, &t.key("max_iterations"), 1)?;
@@ -1156,18 +1134,7 @@ fn located(r: &Reader, t: &Tab, p: Parameter) -> (usize, String) {
 }
 
 fn read_loading(r: &mut Reader, t: &Tab, fractures: bool) -> R<LoadingDef> {
-    r.keys(
-        t,
-        &[
-            "scheme",
-            "increments",
-            "drop_fraction",
-            "record_every",
-            "preload_fraction",
-            "group_tolerance",
-            "avalanche",
-        ],
-    )?;
+    r.keys(t, &keys_of("loading"))?;
     let names: Vec<&str> = SCHEMES.iter().map(|(n, _)| *n).collect();
     let sv = t
         .get("scheme")
@@ -1179,13 +1146,13 @@ fn read_loading(r: &mut Reader, t: &Tab, fractures: bool) -> R<LoadingDef> {
     let increments = r.count(iv, &t.key("increments"), 1)?;
     let drop_fraction = match t.get("drop_fraction") {
         Some(v) => {
-            let x = r.num(v, &t.key("drop_fraction"), "-")?;
+            let x = r.num(v, &t.key("drop_fraction"), t.unit("drop_fraction"))?;
             if !(0.0..1.0).contains(&x) {
                 return Err(r.range(
                     v,
                     &t.key("drop_fraction"),
                     fmt_num(x),
-                    "must lie in [0, 1) (0 disables the post-peak stop)".into(),
+                    t.range("drop_fraction"),
                 ));
             }
             x
@@ -1199,7 +1166,7 @@ fn read_loading(r: &mut Reader, t: &Tab, fractures: bool) -> R<LoadingDef> {
     let preload_fraction = match t.get("preload_fraction") {
         Some(v) => {
             let key = t.key("preload_fraction");
-            let x = r.num(v, &key, "-")?;
+            let x = r.num(v, &key, t.unit("preload_fraction"))?;
             if !fractures {
                 return Err(r.range(
                     v,
@@ -1211,14 +1178,7 @@ fn read_loading(r: &mut Reader, t: &Tab, fractures: bool) -> R<LoadingDef> {
                 ));
             }
             if !(x > 0.0 && x < 1.0) {
-                return Err(r.range(
-                    v,
-                    &key,
-                    fmt_num(x),
-                    "0 < preload_fraction < 1 (a fraction of the first-break load; remove the key \
-                     to start at rest)"
-                        .into(),
-                ));
+                return Err(r.range(v, &key, fmt_num(x), t.range("preload_fraction")));
             }
             Some(x)
         }
@@ -1254,7 +1214,7 @@ fn read_event_keys(r: &mut Reader, t: &Tab, def: &mut LoadingDef) -> R<()> {
         return Ok(());
     }
     if let Some(v) = t.get("preload_fraction") {
-        let x = r.num(v, &t.key("preload_fraction"), "-")?;
+        let x = r.num(v, &t.key("preload_fraction"), t.unit("preload_fraction"))?;
         return Err(r.range(
             v,
             &t.key("preload_fraction"),
@@ -1266,16 +1226,9 @@ fn read_event_keys(r: &mut Reader, t: &Tab, def: &mut LoadingDef) -> R<()> {
     }
     if let Some(v) = t.get("group_tolerance") {
         let key = t.key("group_tolerance");
-        let x = r.num(v, &key, "-")?;
+        let x = r.num(v, &key, t.unit("group_tolerance"))?;
         if !(x.is_finite() && (0.0..=0.1).contains(&x)) {
-            return Err(r.range(
-                v,
-                &key,
-                fmt_num(x),
-                "0 <= group_tolerance <= 0.1 (a relative distance of critical displacements; \
-                 0 breaks only exact ties together)"
-                    .into(),
-            ));
+            return Err(r.range(v, &key, fmt_num(x), t.range("group_tolerance")));
         }
         def.group_tolerance = x;
     }
@@ -1286,16 +1239,7 @@ fn read_event_keys(r: &mut Reader, t: &Tab, def: &mut LoadingDef) -> R<()> {
 }
 
 fn read_output(r: &mut Reader, t: &Tab, loaded: bool) -> R<OutputDef> {
-    r.keys(
-        t,
-        &[
-            "fields",
-            "vtk",
-            "checkpoint_every",
-            "checkpoint_minutes",
-            "series_every",
-        ],
-    )?;
+    r.keys(t, &keys_of("output"))?;
     let names = ["displacement", "damage", "strain", "stress"];
     let mut fields = Vec::new();
     match t.get("fields") {
@@ -1337,7 +1281,11 @@ fn read_output(r: &mut Reader, t: &Tab, loaded: bool) -> R<OutputDef> {
         None => 0,
     };
     let checkpoint_minutes = match t.get("checkpoint_minutes") {
-        Some(v) => Some(r.positive(v, &t.key("checkpoint_minutes"), "min")?),
+        Some(v) => Some(r.positive(
+            v,
+            &t.key("checkpoint_minutes"),
+            t.unit("checkpoint_minutes"),
+        )?),
         None => None,
     };
     let series_every = match t.get("series_every") {

@@ -127,14 +127,14 @@ pub const LOAD_AXIS: [f64; 2] = [
 pub enum Orientation {
     /// The plate's edges along the lattice axes (a `cells x cells` box),
     /// the load along the lattice diagonal `(1, 1) / sqrt 2`: the rate
-    /// study's plate and the lattice-orientation record (issue 14).
+    /// study's plate and the lattice-orientation record.
     #[default]
     EdgesOnAxes,
     /// The same plate at the same spacing turned by +45 deg about its
     /// centre, so that the load runs along the lattice's +y axis: a diamond
     /// cut from a larger box by four half-planes (one per plate edge), its
     /// edges staircases (far from the crack tips). The gated plate and the
-    /// scene files' (issue 14, decision 1).
+    /// scene files' (the paper loads the pins along y).
     LoadOnAxis,
 }
 
@@ -539,8 +539,8 @@ impl Placement {
     }
 
     /// The cells of the box outside the turned plate as removed boxes row
-    /// by row: the construction before the half-planes, kept to test that
-    /// both remove the same particles.
+    /// by row, from [`Placement::inside`]: an independent construction, to
+    /// test that the half-planes remove the same particles.
     #[cfg(test)]
     fn outside_rows(&self) -> Vec<ShapeDef> {
         let (a, nb) = (self.spacing, self.box_cells);
@@ -589,7 +589,7 @@ pub fn choices() -> Vec<Choice> {
         Choice {
             name: "loading axis",
             value: "the plate's diagonal through both holes, along the lattice's y axis: the plate is turned 45 deg on the lattice (Orientation::LoadOnAxis, a diamond cut from a larger box by four half-planes, staircase edges), 2R = 1 mm at the paper's fidelity (150 particles along each edge). The gates judge this plate, and the scene files hold it; the plate with its edges on the lattice axes (Orientation::EdgesOnAxes, the load along the lattice diagonal) is the rate study's and the lattice-orientation record".into(),
-            why: "the paper: 'the velocity ... is applied to the lattices confined to the two holes in the y direction' (issue 14, decision 1). With the edges on the lattice axes the cracks follow the lattice rows, 45 deg off the perpendicular to the load (analysis.md, the aa_probe example), so the orientation moves the angles",
+            why: "the paper: 'the velocity ... is applied to the lattices confined to the two holes in the y direction'. With the edges on the lattice axes the cracks follow the lattice rows, 45 deg off the perpendicular to the load (analysis.md, the aa_probe example), so the orientation moves the angles",
         },
         Choice {
             name: "holes",

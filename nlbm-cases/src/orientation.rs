@@ -1,4 +1,4 @@
-//! The lattice-orientation study (issue 14): how far the square lattice
+//! The lattice-orientation study: how far the square lattice
 //! bends a crack that continuum fracture mechanics says grows straight.
 //!
 //! A square plate whose outer particle layer follows the affine field of a

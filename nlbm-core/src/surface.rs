@@ -1,5 +1,5 @@
 //! Free-surface correction: per-bond stiffness factors that undo the
-//! softening of a coarse lattice at its free surfaces (issue 15).
+//! softening of a coarse lattice at its free surfaces.
 //!
 //! # Why a surface is soft
 //!
@@ -79,10 +79,10 @@
 //! gradients on the normal equations, sequentially in a fixed order (the
 //! factors do not depend on the thread count).
 //!
-//! # Which method: measured (issue 15)
+//! # Which method: measured
 //!
 //! [`Method::LineEnd`] is the one to use: it meets every target of the
-//! issue, has no parameter, is local and costs nothing to compute. The
+//! table below, has no parameter, is local and costs nothing to compute. The
 //! others are kept to reproduce the comparison. Measured with the paper's
 //! form (`cargo run --release -p nlbm-core --example surface_probe`, `nlbm-verify`
 //! example `surface_blocks`):

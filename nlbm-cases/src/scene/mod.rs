@@ -169,8 +169,8 @@ pub const BONDS: [(&str, BondModel); 3] = [
     ("nlbm-dilatation", BondModel::NlbmDilatation),
 ];
 /// The surface corrections by their scene name (`[lattice] surface`):
-/// none, or the line-end factors (the one measured to meet issue 15's
-/// targets; the other methods of [`nlbm_core::surface`] are for studies).
+/// none, or the line-end factors (the one measured to meet the
+/// surface-correction targets of `nlbm_core::surface`; the other methods of [`nlbm_core::surface`] are for studies).
 pub const SURFACES: [(&str, Option<SurfaceMethod>); 2] =
     [("none", None), ("line-end", Some(SurfaceMethod::LineEnd))];
 

@@ -120,7 +120,7 @@
 //!   variational form is stable: non-symmetric boundary rows. Its
 //!   finite-lattice eigenvalues are complex, so undamped dynamics flutters.
 //!
-//! # Toward nu = 1/2 (issue 15)
+//! # Toward nu = 1/2
 //!
 //! The normal bonds of the cubic (square) lattice give a Cauchy solid,
 //! `lambda = mu` (nu = 1/4; plane stress 1/3), and a tangential term of

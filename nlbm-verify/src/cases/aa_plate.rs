@@ -158,7 +158,7 @@ const SNAPSHOT_EVERY: usize = 2000;
 const EVENT_SNAPSHOTS: usize = 5000;
 /// The gated plate: turned so that the load runs along the lattice's y
 /// axis, the paper's "applied ... to the lattices confined to the two
-/// holes in the y direction" (issue 14, decision 1). The plate with its
+/// holes in the y direction". The plate with its
 /// edges on the lattice axes is the rate study's.
 const GATED: Orientation = Orientation::LoadOnAxis;
 /// Pin displacement of the unit elastic solve [m] (any value: the elastic

@@ -125,7 +125,7 @@ pub(crate) struct RateQuantity<'a> {
     pub rate_free: f64,
 }
 
-/// The rate study as one figure per quantity (issue 14, decision 2): the
+/// The rate study as one figure per quantity: the
 /// quantity against the loading rate [m/step, plotted in mm/step, log
 /// scale] of the paper's one-step-per-increment scheme, the paper's rate
 /// marked by a vertical line and the rate-free value as the horizontal

@@ -1,4 +1,4 @@
-//! Lattice-orientation bias (issue 14): a mode-I crack under uniaxial
+//! Lattice-orientation bias: a mode-I crack under uniaxial
 //! strain at angle `phi` to the lattice, which continuum fracture mechanics
 //! says grows straight on; the measured turn is what a user should expect
 //! of any crack path on this lattice. Rate-free (event-driven) runs.

@@ -1,4 +1,4 @@
-//! Numerical stability at the extremes (issue 7): the Bloch-wave table of
+//! Numerical stability at the extremes: the Bloch-wave table of
 //! the infinite lattice with bisected thresholds, spectra of small finite
 //! lattices, and the EXTREMES table: Poisson's ratio, scale, resolution and
 //! loading pushed to their edges, each run ending with the right answer or
@@ -215,7 +215,7 @@ const SCALE: Gate = Gate {
 /// Few particles across a section: a finite result or a message.
 const ENDS_CLEANLY: Gate = yes(
     "{}: ends cleanly (finite result or an error message)",
-    "issue 7: never NaN, never a hang (step limit 20000)",
+    "never NaN, never a hang (step limit 20000)",
 );
 /// One increment of 100 breaking displacements.
 const HUGE_INCREMENT: Gate = yes(

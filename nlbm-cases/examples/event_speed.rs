@@ -21,23 +21,10 @@ use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::LoadingReport;
 use std::time::Instant;
 
-/// Process CPU time [s] (user + system), from /proc/self/stat.
+/// Process CPU time [s] ([`nlbm_core::cputime`]); NaN where `/proc` has
+/// no schedstat.
 fn cpu_seconds() -> f64 {
-    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
-    let fields: Vec<&str> = stat
-        .rsplit(')')
-        .next()
-        .unwrap_or("")
-        .split_whitespace()
-        .collect();
-    let tick = 100.0; // USER_HZ on Linux
-    let f = |i: usize| {
-        fields
-            .get(i)
-            .and_then(|v| v.parse::<f64>().ok())
-            .unwrap_or(0.0)
-    };
-    (f(11) + f(12)) / tick
+    nlbm_core::cputime::process_cpu_seconds().unwrap_or(f64::NAN)
 }
 
 /// The event scheme's defaults; the environment variables `PROBE_DEGREE`

@@ -20,18 +20,11 @@ fn status_bytes(field: &str) -> Option<u64> {
     Some(kib * 1024)
 }
 
-/// CPU time of the whole process [ns] (every thread's time on a CPU, from
-/// `/proc/self/task/*/schedstat`), so that the rate can be judged on a
-/// loaded machine; 0 where `/proc` has no schedstat.
+/// CPU time of the whole process [ns] ([`nlbm_core::cputime`]), so that
+/// the rate can be judged on a loaded machine; 0 where `/proc` has no
+/// schedstat.
 fn process_cpu_ns() -> u64 {
-    let Ok(tasks) = std::fs::read_dir("/proc/self/task") else {
-        return 0;
-    };
-    tasks
-        .filter_map(|t| t.ok())
-        .filter_map(|t| std::fs::read_to_string(t.path().join("schedstat")).ok())
-        .filter_map(|s| s.split_whitespace().next()?.parse::<u64>().ok())
-        .sum()
+    nlbm_core::cputime::process_cpu_ns().unwrap_or(0)
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

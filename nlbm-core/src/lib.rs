@@ -29,6 +29,7 @@
 
 pub mod analysis;
 pub mod bc;
+pub mod cputime;
 pub mod crack;
 pub mod error;
 pub mod failure;

@@ -211,20 +211,8 @@ pub fn load_average() -> Option<f64> {
         .ok()
 }
 
-/// CPU time of this process so far [s]: every thread's time on a CPU, from
-/// `/proc/self/task/*/schedstat` (ns). On a loaded machine it counts the
-/// work, where wall time also counts the time other processes held the
-/// cores; threads that have exited are not counted, and idle rayon workers
-/// spin briefly between jobs, which counts. `None` where `/proc` has no
-/// schedstat.
-pub fn process_cpu_seconds() -> Option<f64> {
-    let ns: Vec<u64> = std::fs::read_dir("/proc/self/task")
-        .ok()?
-        .filter_map(|t| std::fs::read_to_string(t.ok()?.path().join("schedstat")).ok())
-        .filter_map(|s| s.split_whitespace().next()?.parse().ok())
-        .collect();
-    (!ns.is_empty()).then(|| ns.iter().sum::<u64>() as f64 * 1e-9)
-}
+/// CPU time of this process so far [s], from the one reader in nlbm-core.
+pub use nlbm_core::cputime::process_cpu_seconds;
 
 /// Results to test the reading and rendering of: no runs, tables or files.
 #[cfg(test)]

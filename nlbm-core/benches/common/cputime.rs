@@ -1,5 +1,5 @@
 //! A criterion measurement of process CPU time (every thread's time on a
-//! CPU, from `/proc/self/task/*/schedstat`, in ns), for timing on a loaded
+//! CPU, [`nlbm_core::cputime`], in ns), for timing on a loaded
 //! machine: wall time then counts the time other processes held the cores,
 //! CPU time does not (cache sharing with them still slows the code). With
 //! `NLBM_BENCH_CLOCK=cpu` the benches use it and name their groups
@@ -10,16 +10,10 @@
 use criterion::measurement::{Measurement, ValueFormatter};
 use criterion::Throughput;
 
-/// CPU time of the whole process [ns]; 0 where `/proc` has no schedstat.
+/// CPU time of the whole process [ns] ([`nlbm_core::cputime`]); 0 where
+/// `/proc` has no schedstat.
 pub fn process_cpu_ns() -> u64 {
-    let Ok(tasks) = std::fs::read_dir("/proc/self/task") else {
-        return 0;
-    };
-    tasks
-        .filter_map(|t| t.ok())
-        .filter_map(|t| std::fs::read_to_string(t.path().join("schedstat")).ok())
-        .filter_map(|s| s.split_whitespace().next()?.parse::<u64>().ok())
-        .sum()
+    nlbm_core::cputime::process_cpu_ns().unwrap_or(0)
 }
 
 /// Whether the benches should measure CPU time (`NLBM_BENCH_CLOCK=cpu`).

@@ -29,10 +29,12 @@
 
 pub mod analysis;
 pub mod bc;
+pub mod cputime;
 pub mod crack;
 pub mod error;
 pub mod failure;
 pub mod force;
+pub mod invalid;
 pub mod lattice;
 pub mod material;
 pub mod solver;

@@ -1,5 +1,5 @@
 //! Free-surface correction: per-bond stiffness factors that undo the
-//! softening of a coarse lattice at its free surfaces (issue 15).
+//! softening of a coarse lattice at its free surfaces.
 //!
 //! # Why a surface is soft
 //!
@@ -79,10 +79,10 @@
 //! gradients on the normal equations, sequentially in a fixed order (the
 //! factors do not depend on the thread count).
 //!
-//! # Which method: measured (issue 15)
+//! # Which method: measured
 //!
 //! [`Method::LineEnd`] is the one to use: it meets every target of the
-//! issue, has no parameter, is local and costs nothing to compute. The
+//! table below, has no parameter, is local and costs nothing to compute. The
 //! others are kept to reproduce the comparison. Measured with the paper's
 //! form (`cargo run --release -p nlbm-core --example surface_probe`, `nlbm-verify`
 //! example `surface_blocks`):
@@ -203,7 +203,7 @@ pub enum SurfaceError {
     },
     /// A fit parameter out of range.
     #[error(transparent)]
-    Invalid(#[from] crate::error::InvalidParameter),
+    Invalid(#[from] crate::invalid::InvalidParameter),
     /// The least-squares fit did not converge.
     #[error(
         "the surface fit did not converge: relative residual {residual:e} after {iterations} \
@@ -669,9 +669,9 @@ fn fit<const D: usize>(
 where
     Dim<D>: Space<D>,
 {
-    use crate::error::InvalidParameter;
-    InvalidParameter::positive("regularisation", params.regularisation, "-")?;
-    InvalidParameter::positive("tolerance", params.tolerance, "-")?;
+    use crate::invalid::{InvalidParameter, Parameter};
+    InvalidParameter::positive(Parameter::FitRegularisation, params.regularisation, "-")?;
+    InvalidParameter::positive(Parameter::FitTolerance, params.tolerance, "-")?;
     let n = lattice.len();
     let full = Lattice::<D>::full_mask();
     let nb = <Dim<D> as Space<D>>::STENCIL.len();

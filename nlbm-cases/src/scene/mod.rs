@@ -10,6 +10,9 @@
 //!
 //! # Keys (units in brackets)
 //!
+//! The keys of each table, their units, ranges and defaults: [`KEYS`]
+//! (the reader's source for key names, units and range messages).
+//!
 //! ```toml
 //! [lattice]
 //! dim = 2                    # 2 or 3
@@ -105,11 +108,13 @@
 mod build;
 pub mod builtin;
 mod error;
+mod keys;
 mod read;
 mod write;
 
 pub use build::{memory_estimate, BuiltScene, Specimen, PRELOAD_UNIT_INCREMENTS};
 pub use error::{Loc, Problem, SceneError};
+pub use keys::{KeyDoc, KEYS};
 pub use write::typed;
 
 use nlbm_core::failure::Compression;
@@ -161,8 +166,8 @@ pub const BONDS: [(&str, BondModel); 3] = [
     ("nlbm-dilatation", BondModel::NlbmDilatation),
 ];
 /// The surface corrections by their scene name (`[lattice] surface`):
-/// none, or the line-end factors (the one measured to meet issue 15's
-/// targets; the other methods of [`nlbm_core::surface`] are for studies).
+/// none, or the line-end factors (the one measured to meet the
+/// surface-correction targets of `nlbm_core::surface`; the other methods of [`nlbm_core::surface`] are for studies).
 pub const SURFACES: [(&str, Option<SurfaceMethod>); 2] =
     [("none", None), ("line-end", Some(SurfaceMethod::LineEnd))];
 

@@ -24,7 +24,7 @@
 //! [`Failure`], the paper's critical bond energy, is the criterion every
 //! scene uses.
 
-use crate::error::InvalidParameter;
+use crate::invalid::{InvalidParameter, Parameter};
 use crate::material::{critical_bond_energy, MaterialError, Section};
 use crate::space::{Dim, Space};
 
@@ -56,7 +56,7 @@ impl Failure {
     /// [`InvalidParameter`] naming `critical_energy` when `w0` is not a
     /// positive finite number.
     pub fn new(critical_energy: f64) -> Result<Self, InvalidParameter> {
-        InvalidParameter::positive("critical_energy", critical_energy, "J/m^6")?;
+        InvalidParameter::positive(Parameter::CriticalEnergy, critical_energy, "J/m^6")?;
         Ok(Self {
             critical_energy,
             compression: Compression::default(),
@@ -88,7 +88,7 @@ impl Failure {
     /// # Errors
     /// As [`Failure::new`].
     pub fn validate(&self) -> Result<(), InvalidParameter> {
-        InvalidParameter::positive("critical_energy", self.critical_energy, "J/m^6")?;
+        InvalidParameter::positive(Parameter::CriticalEnergy, self.critical_energy, "J/m^6")?;
         Ok(())
     }
 }

@@ -72,8 +72,8 @@ pub use criterion::{
     BondLoad, BrokenBond, Compression, Critical, Failure, FailureCriterion, ScreenBound,
 };
 
-use crate::error::InvalidParameter;
 use crate::force::{Model, Screen};
+use crate::invalid::{InvalidParameter, Parameter};
 use crate::solver::{collect_in_order, REDUCTION_BLOCK};
 use crate::space::{Dim, Space, Tensor, Vector};
 use crate::state::State;
@@ -335,12 +335,12 @@ where
 pub fn energy_balance(dissipated: f64, gc: f64, crack_area: f64) -> Result<f64, InvalidParameter> {
     if !(dissipated.is_finite() && dissipated >= 0.0) {
         return Err(InvalidParameter {
-            parameter: "dissipated",
+            parameter: Parameter::Dissipated,
             value: dissipated,
             allowed: "must be a finite number >= 0 [J]".into(),
         });
     }
-    InvalidParameter::positive("fracture_energy", gc, "J/m^2")?;
-    InvalidParameter::positive("crack_area", crack_area, "m^2")?;
+    InvalidParameter::positive(Parameter::FractureEnergy, gc, "J/m^2")?;
+    InvalidParameter::positive(Parameter::CrackArea, crack_area, "m^2")?;
     Ok(dissipated / (gc * crack_area))
 }

@@ -165,10 +165,14 @@ impl KrylovSettings {
     /// [`InvalidParameter`] naming the first field out of range, or
     /// conjugate gradients on the paper's (non-symmetric) form.
     pub fn validate(&self, form: Form) -> Result<(), InvalidParameter> {
-        InvalidParameter::positive("static.tolerance", self.tolerance, "-")?;
+        InvalidParameter::positive(
+            crate::invalid::Parameter::StaticTolerance,
+            self.tolerance,
+            "-",
+        )?;
         if self.method == KrylovMethod::Cg && !form.is_symmetric() {
             return Err(InvalidParameter {
-                parameter: "static.method",
+                parameter: crate::invalid::Parameter::StaticMethod,
                 value: f64::NAN,
                 allowed: "conjugate gradients need a symmetric stiffness: use the \
                           variational form, or BiCGSTAB / Direct for the paper's"
@@ -177,21 +181,21 @@ impl KrylovSettings {
         }
         if self.max_iterations == 0 {
             return Err(InvalidParameter {
-                parameter: "static.max_iterations",
+                parameter: crate::invalid::Parameter::StaticMaxIterations,
                 value: 0.0,
                 allowed: ">= 1".into(),
             });
         }
         if self.smoother.degree == 0 {
             return Err(InvalidParameter {
-                parameter: "static.smoother.degree",
+                parameter: crate::invalid::Parameter::StaticSmootherDegree,
                 value: 0.0,
                 allowed: ">= 1".into(),
             });
         }
         if self.coarsest == 0 {
             return Err(InvalidParameter {
-                parameter: "static.coarsest",
+                parameter: crate::invalid::Parameter::StaticCoarsest,
                 value: 0.0,
                 allowed: ">= 1 particle".into(),
             });

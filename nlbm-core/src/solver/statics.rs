@@ -404,7 +404,7 @@ where
 {
     if backend.operator().constraints() != bc.constrained() {
         return Err(SolveError::Invalid(InvalidParameter {
-            parameter: "static.backend",
+            parameter: crate::invalid::Parameter::StaticBackend,
             value: f64::NAN,
             allowed: "a backend whose operator was built with the constraint masks of the \
                       boundary conditions (Boundary::constrained)"

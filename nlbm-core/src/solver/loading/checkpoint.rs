@@ -3,8 +3,8 @@
 
 use super::params::LoadingError;
 use super::report::LoadingReport;
-use crate::error::InvalidParameter;
 use crate::force::Model;
+use crate::invalid::{InvalidParameter, Parameter};
 use crate::solver::adr::AdrState;
 use crate::space::{Dim, Space, Tensor, Vector};
 use crate::state::State;
@@ -73,7 +73,7 @@ where
             Ok(())
         } else {
             Err(InvalidParameter {
-                parameter: "checkpoint",
+                parameter: Parameter::Checkpoint,
                 value: self.increment as f64,
                 allowed: "a checkpoint of this scene (same lattice, pre-cracks and parameters)"
                     .into(),
@@ -84,7 +84,7 @@ where
 
     fn wrong_scheme(&self, written_by: &str, wanted: &str) -> LoadingError {
         InvalidParameter {
-            parameter: "checkpoint",
+            parameter: Parameter::Checkpoint,
             value: self.increment as f64,
             allowed: format!(
                 "a checkpoint of the {wanted} scheme (this one was written by {written_by})"

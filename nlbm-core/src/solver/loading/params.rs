@@ -1,11 +1,11 @@
 //! What a loading run is asked to do: the scheme, its limits and its
 //! solvers' settings, and why a run cannot start.
 
-use crate::error::InvalidParameter;
+use crate::invalid::{InvalidParameter, Parameter};
 use crate::solver::adr::AdrParams;
+use crate::solver::operator::Form;
 use crate::solver::statics::StaticParams;
 use crate::solver::SolveError;
-use crate::stability::TangentialForm;
 use thiserror::Error;
 
 /// How loading and relaxation interleave.
@@ -72,14 +72,14 @@ impl LoadingParams {
         self.adr.validate()?;
         if !(self.drop_fraction.is_finite() && (0.0..1.0).contains(&self.drop_fraction)) {
             return Err(InvalidParameter {
-                parameter: "loading.drop_fraction",
+                parameter: Parameter::LoadingDropFraction,
                 value: self.drop_fraction,
                 allowed: "must lie in [0, 1) (0 disables the post-peak stop)".into(),
             });
         }
         if self.record_every == 0 {
             return Err(InvalidParameter {
-                parameter: "loading.record_every",
+                parameter: Parameter::LoadingRecordEvery,
                 value: 0.0,
                 allowed: "must be >= 1 [increments]".into(),
             });
@@ -160,7 +160,7 @@ impl Default for EventParams {
     fn default() -> Self {
         Self {
             solver: StaticParams {
-                form: TangentialForm::Paper,
+                form: Form::Paper,
                 method: crate::solver::statics::Method::BiCgStab,
                 tolerance: 1e-8,
                 // a cheaper smoother and a larger direct coarsest level cost fewer CPU
@@ -185,7 +185,7 @@ impl EventParams {
         self.solver.validate()?;
         if !(self.group_tolerance.is_finite() && (0.0..=0.1).contains(&self.group_tolerance)) {
             return Err(InvalidParameter {
-                parameter: "loading.group_tolerance",
+                parameter: Parameter::LoadingGroupTolerance,
                 value: self.group_tolerance,
                 allowed: "must lie in [0, 0.1] (a relative distance of critical \
                           displacements; 0 breaks one bond per event)"

@@ -13,6 +13,11 @@
 //! of the harness, of `nlbm run` and of the tests, goes through the one
 //! [`solver::Solver`].
 //!
+//! [`runner`] runs a scene to its result files (`summary.json`,
+//! `particles.csv`, `history.csv`, `.vtu`, checkpoints) on a chosen number
+//! of threads, with progress and stopping through a caller's callback:
+//! `nlbm run` and any other front end.
+//!
 //! Fidelity changes only the resolution (and, in the harness, the
 //! tolerances), never the physics.
 
@@ -23,6 +28,7 @@ pub mod jenq_shah;
 pub mod orientation;
 pub mod path;
 pub mod preload;
+pub mod runner;
 pub mod scene;
 pub mod sen;
 pub mod solver;

@@ -112,14 +112,10 @@ pub enum Error {
         /// What is wrong with the frame.
         problem: String,
     },
-    /// A `.vtu` file that could not be written.
-    #[error("{path}: {message}")]
-    Vtk {
-        /// The file.
-        path: String,
-        /// What the VTK writer said.
-        message: String,
-    },
+    /// A result file (of the runner's writers: an atomic write, a `.vtu`
+    /// file or series) that could not be written.
+    #[error(transparent)]
+    Write(#[from] nlbm_cases::runner::outputs::WriteError),
     /// The plotting library refused (its own words).
     #[error("{0}")]
     Draw(String),
@@ -186,7 +182,7 @@ pub enum Error {
     Usage(#[from] crate::stability::UsageError),
     /// A checkpoint file that cannot be read.
     #[error(transparent)]
-    Checkpoint(#[from] crate::checkpoint::CheckpointError),
+    Checkpoint(#[from] nlbm_cases::runner::checkpoint::CheckpointError),
     /// A case builder or the case registry refused.
     #[error(transparent)]
     Case(#[from] nlbm_cases::Error),

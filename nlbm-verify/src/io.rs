@@ -1,27 +1,16 @@
-//! Files written whole or not at all: every output goes to a temporary file
-//! in the same directory and is renamed into place.
+//! The harness's files: written whole or not at all (the runner's
+//! [`nlbm_cases::runner::outputs::write_atomic`]), and CSV tables.
 
 use crate::error::Error;
-use std::io::Write;
 use std::path::Path;
 
-/// Writes `bytes` to `path` atomically (temporary file, then rename).
+/// Writes `bytes` to `path` atomically (temporary file, then rename), as
+/// the runner writes its result files.
 ///
 /// # Errors
-/// Any I/O error, with the path in the message.
+/// Any I/O error, with the path in the message ([`Error::Write`]).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
-    let dir = path.parent().unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().to_string())
-        .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.partial"));
-    let mut f = std::fs::File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
-    f.write_all(bytes)
-        .and_then(|_| f.sync_all())
-        .map_err(|e| Error::io(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+    Ok(nlbm_cases::runner::outputs::write_atomic(path, bytes)?)
 }
 
 /// A table of named numeric columns, written as CSV.

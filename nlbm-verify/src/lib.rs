@@ -10,25 +10,26 @@
 //! - [`crack_trace`]: crack paths traced from a damage field in any direction.
 //! - [`reference`]: reference data with provenance from `reference-data/`.
 //! - [`sample`]: lattice fields evaluated at arbitrary points.
-//! - [`cases`]: the verification of each paper case.
+//! - [`cases`]: the verification of each paper case, each in a
+//!   [`context::Context`]; [`run`]: the `verify` driver over them.
 //! - [`results`]: the machine-readable results and how they are written.
 //! - [`report`], [`plot`]: rendering.
-//! - [`vtk`]: ParaView output.
-//! - [`scene`]: `nlbm run` and `nlbm case`, one scene to its result files.
+//! - [`meter`]: the terminal progress of `nlbm run` and `nlbm case`, whose
+//!   runs are [`nlbm_cases::runner`]'s (result files, ParaView output,
+//!   checkpoints).
 //! - [`stability`]: the Bloch-wave stability tool (`nlbm stability`).
 
 pub mod cases;
-pub mod checkpoint;
 pub mod compare;
+pub mod context;
 pub mod crack_trace;
 pub mod error;
 pub mod io;
+pub mod meter;
 pub mod plot;
 pub mod reference;
 pub mod report;
 pub mod results;
 pub mod run;
 pub mod sample;
-pub mod scene;
 pub mod stability;
-pub mod vtk;

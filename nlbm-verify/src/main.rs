@@ -8,8 +8,9 @@
 //!   on bad usage.
 //! - `nlbm render DIR` re-renders `report.md` from a finished run.
 //! - `nlbm run SCENE.toml --out DIR [--threads N] [--quiet]` runs one scene
-//!   file (`nlbm_cases::scene`), `nlbm case NAME --fidelity F --out DIR`
-//!   a built-in case as a scene: exit 0 done, 1 solver failure, 2 bad input
+//!   file (`nlbm_cases::scene`, run by `nlbm_cases::runner`),
+//!   `nlbm case NAME --fidelity F --out DIR` a built-in case as a scene:
+//!   exit 0 done, 1 solver failure, 2 bad input
 //!   (nothing written), 130 interrupted.
 //! - `nlbm stability --dim 2|3 [--plane stress|strain] --nu V [--form F]...`
 //!   Bloch-wave analysis of the infinite lattice: the minimum of
@@ -23,6 +24,7 @@ use nlbm_cases::Fidelity;
 use nlbm_core::material::Section;
 use nlbm_core::stability::{BlochParams, TangentialForm, Verdict};
 use nlbm_verify::error::Error;
+use nlbm_verify::meter::Meter;
 use nlbm_verify::report::render;
 use nlbm_verify::run::{verify, Progress, VerifyOptions};
 use nlbm_verify::stability::{self as stab, LatticeChoice, UsageError};
@@ -272,7 +274,8 @@ enum Input {
 }
 
 /// `nlbm run` and `nlbm case`: read and build (exit 2 on bad input, before
-/// anything is written), then run and write.
+/// anything is written), then run and write ([`nlbm_cases::runner`]) with
+/// progress on stderr ([`Meter`]).
 fn scene_command(
     cmd: &str,
     input: Input,
@@ -280,26 +283,18 @@ fn scene_command(
     threads: Option<usize>,
     quiet: bool,
 ) -> ExitCode {
+    use nlbm_cases::runner::{self, Outcome, RunOptions};
     use nlbm_cases::scene::{builtin, Scene};
-    use nlbm_verify::scene as sc;
     use std::sync::atomic::AtomicBool;
     use std::sync::Arc;
     let fail = |e: &dyn std::fmt::Display| {
         eprintln!("nlbm {cmd}: {e}");
         ExitCode::from(2)
     };
-    if let Some(n) = threads {
-        if n == 0 {
-            return fail(&"--threads 0: give at least 1 thread");
-        }
-        if let Err(e) = rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build_global()
-        {
-            return fail(&e);
-        }
+    if threads == Some(0) {
+        return fail(&"--threads 0: give at least 1 thread");
     }
-    let limit = sc::memory_limit();
+    let limit = runner::memory_limit();
     let scene = match &input {
         Input::File(p) => Scene::read(p),
         Input::Resume(dir) => Scene::read(&dir.join("scene.toml")),
@@ -326,28 +321,27 @@ fn scene_command(
             eprintln!("nlbm {cmd}: warning: cannot handle signal {sig}: {e}");
         }
     }
-    let opts = sc::RunOptions {
-        out: out.to_path_buf(),
-        quiet,
+    let opts = RunOptions {
+        threads,
         memory_limit: Some(limit),
-        interrupt,
         resume: matches!(input, Input::Resume(_)),
+        ..RunOptions::new(out)
     };
-    match sc::run(&scene, built, &opts) {
-        Ok(sc::Outcome::Done) => {
+    match runner::run(&scene, built, &opts, &mut Meter::new(quiet, interrupt)) {
+        Ok(Outcome::Done) => {
             if !quiet {
                 println!("wrote {}", out.display());
             }
             ExitCode::SUCCESS
         }
-        Ok(sc::Outcome::Failed(e)) => {
+        Ok(Outcome::Failed(e)) => {
             eprintln!(
                 "nlbm {cmd}: {e} (results of the last finite state in {})",
                 out.display()
             );
             ExitCode::from(1)
         }
-        Ok(sc::Outcome::Interrupted) => {
+        Ok(Outcome::Interrupted) => {
             eprintln!(
                 "nlbm {cmd}: interrupted; results so far in {}",
                 out.display()

@@ -7,9 +7,9 @@
 
 #![allow(clippy::unwrap_used)]
 
+use nlbm_cases::runner::vtk::write_vtu;
 use nlbm_core::material::{Elastic, Section};
 use nlbm_core::prelude::*;
-use nlbm_verify::vtk::write_vtu;
 use std::io::Write;
 use std::process::Command;
 
@@ -108,8 +108,8 @@ print(len(m.points), repr(float(d[int(sys.argv[2])][0])), repr(float(m.point_dat
 /// damage and displacement that were kept.
 #[test]
 fn series_lists_frames_that_read_back() {
+    use nlbm_cases::runner::vtk::{write_series, Frame};
     use nlbm_core::solver::loading::Snapshot;
-    use nlbm_verify::vtk::{write_series, Frame};
     let lattice = Lattice::<2>::new(&LatticeSpec::boxed(1e-3, [4, 3])).unwrap();
     let e = Elastic {
         youngs_modulus: 70e9,

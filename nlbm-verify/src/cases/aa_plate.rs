@@ -7,12 +7,12 @@
 
 use super::{history_table, loading_of, VerifyCase};
 use crate::compare::{Bound, Gate, KnownGap, Tolerance};
+use crate::context::Context;
 use crate::crack_trace::{trace, CrackTrace};
 use crate::error::Error;
 use crate::io::Table;
 use crate::plot::{Figure, Panel, Series, Style};
 use crate::reference;
-use crate::run::Context;
 use nlbm_cases::aa_plate::{self, AaScene, Orientation};
 use nlbm_cases::preload::elastic_start;
 use nlbm_cases::scene::{name_of, SCHEMES};

@@ -4,11 +4,11 @@
 
 use super::VerifyCase;
 use crate::compare::{observed_order, relative_l2, Bound, Check, Gate, KnownGap, Tolerance};
+use crate::context::Context;
 use crate::error::Error;
 use crate::io::Table;
 use crate::plot::{Figure, Panel, Series, Style};
 use crate::reference::{point_field, PointField};
-use crate::run::Context;
 use crate::sample::interpolate;
 use nlbm_cases::block::{self, BlockScene, Hole, Support};
 use nlbm_cases::solver::{Solved, Solver, SolverError};

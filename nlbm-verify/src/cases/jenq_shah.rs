@@ -10,10 +10,10 @@
 
 use super::{history_table, loading_of, rate_figures, RateQuantity, VerifyCase};
 use crate::compare::{Bound, Check, Gate, KnownGap, Tolerance};
+use crate::context::Context;
 use crate::error::Error;
 use crate::io::Table;
 use crate::plot::{Figure, Panel, Series, Style};
-use crate::run::Context;
 use nlbm_cases::jenq_shah::{self as js, BeamPath, BeamScene};
 use nlbm_cases::scene::{name_of, SCHEMES};
 use nlbm_cases::{Fidelity, Specimen};

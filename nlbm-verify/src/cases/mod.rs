@@ -13,10 +13,10 @@ mod sen;
 mod stability;
 
 use crate::compare::KnownGap;
+use crate::context::Context;
 use crate::error::Error;
 use crate::io::Table;
 use crate::plot::{Figure, Series, Style};
-use crate::run::Context;
 use nlbm_cases::solver::SolverError;
 use nlbm_cases::Specimen;
 use nlbm_core::solver::loading::{HistoryRow, LoadingParams, LoadingReport, Scheme};

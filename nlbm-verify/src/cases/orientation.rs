@@ -5,11 +5,11 @@
 
 use super::VerifyCase;
 use crate::compare::{Bound, Gate, KnownGap, Tolerance};
+use crate::context::Context;
 use crate::crack_trace::{trace, CrackTrace};
 use crate::error::Error;
 use crate::io::Table;
 use crate::plot::{Figure, Series, Style};
-use crate::run::Context;
 use nlbm_cases::orientation::{self as orient, OrientationScene};
 use nlbm_cases::Fidelity;
 

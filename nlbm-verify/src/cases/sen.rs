@@ -10,10 +10,10 @@
 
 use super::{history_table, loading_of, VerifyCase};
 use crate::compare::{Bound, Check, Gate, Tolerance};
+use crate::context::Context;
 use crate::error::Error;
 use crate::io::Table;
 use crate::plot::{Figure, Panel, Series, Style};
-use crate::run::Context;
 use nlbm_cases::scene::{name_of, SCHEMES};
 use nlbm_cases::sen::{self, CrackPath, SenScene};
 use nlbm_cases::{Fidelity, Specimen};

@@ -29,9 +29,9 @@
 
 use super::VerifyCase;
 use crate::compare::{Bound, Gate, Tolerance};
+use crate::context::Context;
 use crate::error::Error;
 use crate::io::Table;
-use crate::run::Context;
 use crate::stability::{ratio_figure, stem, sweep_table};
 use nlbm_cases::solver::{Solved, Solver, SolverError};
 use nlbm_cases::{Fidelity, Specimen};

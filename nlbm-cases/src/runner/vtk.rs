@@ -5,8 +5,7 @@
 //! `.vtu` per kept increment, with `displacement` and `damage`). 2D lattices
 //! are written in the z = 0 plane.
 
-use crate::error::Error;
-use crate::io::write_atomic;
+use super::outputs::{write_atomic, WriteError};
 use nlbm_core::material::{hooke_stress, Elastic, Section};
 use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::Snapshot;
@@ -26,7 +25,7 @@ fn write_points<const D: usize>(
     path: &Path,
     model: &Model<D>,
     point: Vec<Attribute>,
-) -> Result<(), Error>
+) -> Result<(), WriteError>
 where
     Dim<D>: Space<D>,
 {
@@ -55,7 +54,7 @@ where
         }),
     };
     let mut buf = Vec::new();
-    vtk.write_xml(&mut buf).map_err(|e| Error::Vtk {
+    vtk.write_xml(&mut buf).map_err(|e| WriteError::Vtk {
         path: path.display().to_string(),
         message: format!("{e:?}"),
     })?;
@@ -72,7 +71,7 @@ pub fn write_vtu<const D: usize>(
     state: &State<D>,
     elastic: &Elastic,
     section: Section,
-) -> Result<(), Error>
+) -> Result<(), WriteError>
 where
     Dim<D>: Space<D>,
 {
@@ -129,7 +128,7 @@ pub fn write_series<const D: usize>(
     stem: &str,
     model: &Model<D>,
     frames: &[Frame<'_, D>],
-) -> Result<std::path::PathBuf, Error>
+) -> Result<std::path::PathBuf, WriteError>
 where
     Dim<D>: Space<D>,
 {
@@ -138,7 +137,7 @@ where
     for f in frames {
         let s = f.snapshot;
         if s.displacement.len() != n || s.damage.len() != n {
-            return Err(Error::Series {
+            return Err(WriteError::Series {
                 stem: stem.to_string(),
                 problem: format!(
                     "frame at increment {} holds {} displacements and {} damage values for {n} particles",
@@ -152,7 +151,7 @@ where
             && s.damage.iter().all(|d| d.is_finite())
             && s.displacement.iter().flatten().all(|u| u.is_finite());
         if !finite {
-            return Err(Error::Series {
+            return Err(WriteError::Series {
                 stem: stem.to_string(),
                 problem: format!(
                     "frame at increment {} holds a non-finite value; not written",

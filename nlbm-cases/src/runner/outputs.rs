@@ -1,0 +1,485 @@
+//! The result files of a run, each written whole or not at all
+//! ([`write_atomic`]): `summary.json`, `particles.csv`, `history.csv`,
+//! `particles.vtu` and the series of `[output] series_every`.
+
+use super::vtk::{write_series, write_vtu, Frame};
+use super::{solver_of, Ran, RunError};
+use crate::scene::{name_of, Field, Scene, Specimen, FORMS, KRYLOV, PRECONDITIONERS, SCHEMES};
+use crate::solver::{Solved, Solver};
+use nlbm_core::material::hooke_stress;
+use nlbm_core::prelude::*;
+use nlbm_core::solver::loading::{LoadingReport, Snapshot};
+use serde_json::{json, Value};
+use std::io::Write;
+use std::path::Path;
+
+/// Why a result file could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum WriteError {
+    /// A file or folder could not be made or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file or folder.
+        path: String,
+        /// What the system said.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A JSON file that could not be serialised.
+    #[error("{path}: {source}")]
+    Json {
+        /// The file.
+        path: String,
+        /// What serde_json said.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// A `.vtu` file that could not be serialised.
+    #[error("{path}: {message}")]
+    Vtk {
+        /// The file.
+        path: String,
+        /// What the VTK writer said.
+        message: String,
+    },
+    /// A ParaView series frame that cannot be written.
+    #[error("series {stem}: {problem}")]
+    Series {
+        /// The series.
+        stem: String,
+        /// What is wrong with the frame.
+        problem: String,
+    },
+}
+
+impl WriteError {
+    /// An I/O error on `path`.
+    pub fn io(path: &Path, source: std::io::Error) -> Self {
+        Self::Io {
+            path: path.display().to_string(),
+            source,
+        }
+    }
+}
+
+/// Writes `bytes` to `path` atomically: to a temporary file in the same
+/// folder (made if missing), synced, then renamed into place, so a reader
+/// never sees half a file.
+///
+/// # Errors
+/// [`WriteError::Io`], with the path: the folder cannot be made, the
+/// temporary file cannot be written or renamed. Check the folder's
+/// permissions and free space.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).map_err(|e| WriteError::io(dir, e))?;
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_default();
+    let tmp = dir.join(format!(".{name}.partial"));
+    let mut f = std::fs::File::create(&tmp).map_err(|e| WriteError::io(&tmp, e))?;
+    f.write_all(bytes)
+        .and_then(|_| f.sync_all())
+        .map_err(|e| WriteError::io(&tmp, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| WriteError::io(path, e))
+}
+
+/// Writes `history.csv`, `particles.csv` and `particles.vtu` (when the
+/// final state is finite), the series and `summary.json` to `out`; a
+/// non-finite final state is the run's error.
+pub(super) fn write_results<const D: usize>(
+    scene: &Scene,
+    b: &mut Specimen<D>,
+    ran: &mut Ran<D>,
+    wall: f64,
+    out: &Path,
+) -> Result<(), RunError>
+where
+    Dim<D>: Space<D>,
+{
+    b.state.update_fields(&b.model);
+    // every number particles.csv and particles.vtu would hold: a diverged
+    // state can have finite displacements whose stress overflows
+    let finite = (0..b.model.len()).all(|i| {
+        b.state.u[i].iter().all(|x| x.is_finite())
+            && b.state.strain[i].iter().flatten().all(|x| x.is_finite())
+            && hooke_stress(&b.elastic, b.section, &b.state.strain[i])
+                .iter()
+                .flatten()
+                .all(|x| x.is_finite())
+    });
+    if !finite && ran.error.is_none() {
+        ran.error = Some("the final state holds a non-finite number".into());
+    }
+    let mut summary = summary(scene, b, ran, wall);
+    let mut files = vec!["summary.json", "history.csv"];
+    write_atomic(&out.join("history.csv"), ran.history.as_bytes())?;
+    if finite {
+        write_atomic(
+            &out.join("particles.csv"),
+            particles_csv(b, &scene.output.fields).as_bytes(),
+        )?;
+        files.push("particles.csv");
+        if scene.output.vtk {
+            write_vtu(
+                &out.join("particles.vtu"),
+                &b.model,
+                &b.state,
+                &b.elastic,
+                b.section,
+            )?;
+            files.push("particles.vtu");
+        }
+    }
+    if let (Some(r), true) = (&ran.solved.loading, scene.output.series_every > 0) {
+        // the displacement applied before the first increment [m]: that of
+        // an elastic start ([loading] preload_fraction), else 0
+        let start = b.preload.map_or(0.0, |p| p.displacement);
+        let last_is_good = ran.error.is_none() && !ran.mid_increment;
+        write_run_series(b, r, start, last_is_good, out)?;
+        files.push("series.pvd");
+    }
+    summary["files"] = json!(files);
+    let text = serde_json::to_string_pretty(&summary).map_err(|source| WriteError::Json {
+        path: out.join("summary.json").display().to_string(),
+        source,
+    })?;
+    write_atomic(&out.join("summary.json"), text.as_bytes())?;
+    Ok(())
+}
+
+/// `history.csv`'s columns for the event scheme: `increment` is the event
+/// (0: the unit solve before the first break), `steps` the Krylov
+/// iterations so far, then the event's own: the reaction just before its
+/// breaks, the bonds it broke, whether it was an avalanche (1) or the next
+/// critical bond (0), the secant envelope's next critical point
+/// (displacement [m], reaction [N]; empty when nothing can break) and its
+/// iterations.
+const EVENT_COLUMNS: &str = "increment,steps,displacement,reaction,broken_bonds,stored_energy,\
+dissipated_energy,residual,reaction_before,broken_now,avalanche,critical_displacement,\
+critical_reaction,iterations";
+
+/// `history.csv`: per recorded increment of a loading run (nothing when
+/// it could not start), else per residual of the relaxations or the
+/// Krylov solve.
+pub(super) fn history_csv<const D: usize>(solver: &Solver, s: &Solved<D>, start: f64) -> String {
+    if let Solver::Loading(_) = solver {
+        let Some(r) = &s.loading else {
+            return String::new();
+        };
+        let events = r.history.iter().any(|h| h.event.is_some());
+        let mut t = String::from(if events {
+            EVENT_COLUMNS
+        } else {
+            "increment,steps,displacement,reaction,broken_bonds,stored_energy,dissipated_energy,residual"
+        });
+        t.push('\n');
+        for h in &r.history {
+            t.push_str(&format!(
+                "{},{},{:e},{:e},{},{:e},{:e},{:e}",
+                h.increment,
+                h.steps,
+                start + h.displacement,
+                h.reaction,
+                h.broken,
+                h.stored_energy,
+                h.dissipated_energy,
+                h.residual
+            ));
+            if let Some(e) = &h.event {
+                // an event that leaves nothing to break has no next
+                // critical point: empty cells, not inf
+                let (cd, cr) = if e.critical_displacement.is_finite() {
+                    (
+                        format!("{:e}", start + e.critical_displacement),
+                        format!("{:e}", e.critical_reaction),
+                    )
+                } else {
+                    (String::new(), String::new())
+                };
+                t.push_str(&format!(
+                    ",{:e},{},{},{cd},{cr},{}",
+                    e.reaction_before,
+                    e.broken_now,
+                    u8::from(e.avalanche),
+                    e.iterations
+                ));
+            }
+            t.push('\n');
+        }
+        return t;
+    }
+    let mut t = String::from("relaxation,step,residual,broken_bonds\n");
+    for r in &s.history {
+        t.push_str(&format!(
+            "{},{},{:e},{}\n",
+            r.round, r.step, r.residual, r.broken
+        ));
+    }
+    t
+}
+
+/// Which solver ran, for summary.json.
+fn solver_summary<const D: usize>(b: &Specimen<D>, s: &Solved<D>) -> Value {
+    match &b.statics {
+        None => json!({
+            "method": "adr",
+            "tolerance": b.adr.tolerance,
+            "tolerance_measure": "|F_free| / max(|b|, |reactions|)",
+        }),
+        Some(p) => json!({
+            "method": "static",
+            "krylov": name_of(&KRYLOV, &p.method),
+            "preconditioner": name_of(&PRECONDITIONERS, &p.preconditioner),
+            "form": name_of(&FORMS, &p.form),
+            "tolerance": p.tolerance,
+            "tolerance_measure": "|b_f - K_ff u_f| / |b_f - K_fc u_c| (Krylov); `residual` is ADR's measure",
+            "iterations": s.steps(),
+            "multigrid_levels": s.levels,
+        }),
+    }
+}
+
+/// Writes `DIR/series.pvd` and `DIR/series/series_<increment>.vtu`: the
+/// frames kept every `series_every` increments and, when the run ended at
+/// the end of an increment without a solver failure, its last state; the time of a frame is its
+/// applied displacement [m]: `start` plus the increment times the largest
+/// rate.
+fn write_run_series<const D: usize>(
+    b: &Specimen<D>,
+    r: &LoadingReport<D>,
+    start: f64,
+    last_is_good: bool,
+    out: &Path,
+) -> Result<(), RunError>
+where
+    Dim<D>: Space<D>,
+{
+    let r_ref = b.bc.reference_rate();
+    let last = (last_is_good
+        && r.increments > 0
+        && r.snapshots.last().map(|s| s.increment) != Some(r.increments))
+    .then(|| Snapshot {
+        increment: r.increments,
+        displacement: b.state.u.clone(),
+        damage: (0..b.model.len())
+            .map(|i| b.state.damage(&b.model, i))
+            .collect(),
+    });
+    let frames: Vec<Frame<'_, D>> = r
+        .snapshots
+        .iter()
+        .chain(last.as_ref())
+        .map(|s| Frame {
+            applied: start + s.increment as f64 * r_ref,
+            snapshot: s,
+        })
+        .collect();
+    write_series(out, "series", &b.model, &frames)?;
+    Ok(())
+}
+
+fn axes<const D: usize>() -> &'static [&'static str]
+where
+    Dim<D>: Space<D>,
+{
+    <Dim<D> as Space<D>>::AXES
+}
+
+/// Strain and stress component index pairs in the order written.
+fn components<const D: usize>() -> Vec<(usize, usize)> {
+    if D == 2 {
+        vec![(0, 0), (1, 1), (0, 1)]
+    } else {
+        vec![(0, 0), (1, 1), (2, 2), (1, 2), (0, 2), (0, 1)]
+    }
+}
+
+/// Column names and units of `particles.csv`.
+fn columns<const D: usize>(fields: &[Field]) -> Vec<(String, &'static str)>
+where
+    Dim<D>: Space<D>,
+{
+    let ax = axes::<D>();
+    let mut c: Vec<(String, &str)> = ax.iter().map(|a| (a.to_string(), "m")).collect();
+    for f in fields {
+        match f {
+            Field::Displacement => c.extend(ax.iter().map(|a| (format!("u{a}"), "m"))),
+            Field::Damage => c.push(("damage".into(), "-")),
+            Field::Strain => c.extend(
+                components::<D>()
+                    .into_iter()
+                    .map(|(p, q)| (format!("e{}{}", ax[p], ax[q]), "-")),
+            ),
+            Field::Stress => c.extend(
+                components::<D>()
+                    .into_iter()
+                    .map(|(p, q)| (format!("s{}{}", ax[p], ax[q]), "Pa")),
+            ),
+        }
+    }
+    c
+}
+
+fn particles_csv<const D: usize>(b: &Specimen<D>, fields: &[Field]) -> String
+where
+    Dim<D>: Space<D>,
+{
+    let cols = columns::<D>(fields);
+    let mut s = cols
+        .iter()
+        .map(|c| c.0.as_str())
+        .collect::<Vec<_>>()
+        .join(",");
+    s.push('\n');
+    let comps = components::<D>();
+    let mut row = Vec::with_capacity(cols.len());
+    for i in 0..b.model.len() {
+        row.clear();
+        row.extend(b.model.lattice.position(i));
+        for f in fields {
+            match f {
+                Field::Displacement => row.extend(b.state.u[i]),
+                Field::Damage => row.push(b.state.damage(&b.model, i)),
+                Field::Strain => row.extend(comps.iter().map(|&(p, q)| b.state.strain[i][p][q])),
+                Field::Stress => {
+                    let st = hooke_stress(&b.elastic, b.section, &b.state.strain[i]);
+                    row.extend(comps.iter().map(|&(p, q)| st[p][q]));
+                }
+            }
+        }
+        let cells: Vec<String> = row.iter().map(|v| format!("{v:e}")).collect();
+        s.push_str(&cells.join(","));
+        s.push('\n');
+    }
+    s
+}
+
+/// Support reaction: minus the internal force times the cell volume,
+/// summed over the constrained components, per axis [N].
+fn support_reaction<const D: usize>(b: &Specimen<D>) -> Vec<f64>
+where
+    Dim<D>: Space<D>,
+{
+    let v = b.model.stiffness.cell_volume;
+    let mut r = vec![0.0; D];
+    for p in b.bc.prescribed() {
+        r[p.component] -= b.state.force[p.particle][p.component] * v;
+    }
+    r
+}
+
+/// The status word of `summary.json`. The specimen's word is kept apart
+/// from the run's: a loading run whose specimen broke as intended (its
+/// reaction fell below the stop fraction of the peak, or no load path is
+/// left) is `fractured`; `failed` is for a run that failed (the solver's
+/// error, a failed increment, a checkpoint not written).
+fn status<const D: usize>(ran: &Ran<D>) -> &'static str {
+    let s = &ran.solved;
+    match &s.loading {
+        _ if s.interrupted => "interrupted",
+        _ if ran.error.is_some() => "failed",
+        Some(r) if matches!(r.stop, Stop::Failed { .. } | Stop::Separated) => "fractured",
+        Some(_) => "loaded",
+        None if s.converged => "converged",
+        None => "not converged",
+    }
+}
+
+fn summary<const D: usize>(scene: &Scene, b: &Specimen<D>, ran: &Ran<D>, wall: f64) -> Value
+where
+    Dim<D>: Space<D>,
+{
+    let s = &ran.solved;
+    let bonds = b.model.lattice.bond_count();
+    let broken = bonds - b.state.bonds.intact_count();
+    let num = |x: f64| if x.is_finite() { json!(x) } else { Value::Null };
+    let loading = s.loading.as_ref().map(|r| {
+        json!({
+            "scheme": b.loading.as_ref().map(|l| name_of(&SCHEMES, &l.scheme)),
+            "increments": r.increments,
+            "stop": r.stop.to_string(),
+            "peak_reaction": num(r.peak_reaction),
+            "dissipated_energy": num(r.dissipated_energy),
+            "preload": b.preload.map(|p| json!({
+                "fraction": scene.loading.as_ref().and_then(|l| l.preload_fraction),
+                "increments": p.increments,
+                "displacement": p.displacement,
+                "first_break_increments": p.scale * crate::scene::PRELOAD_UNIT_INCREMENTS,
+            })),
+        })
+    });
+    let mut units = serde_json::Map::new();
+    for (c, u) in columns::<D>(&scene.output.fields) {
+        units.insert(format!("particles.csv:{c}"), json!(u));
+    }
+    let history: &[(&str, &str)] = if b.loading.is_some() {
+        &[
+            ("history.csv:displacement", "m"),
+            ("history.csv:reaction", "N"),
+            ("history.csv:stored_energy", "J"),
+            ("history.csv:dissipated_energy", "J"),
+            ("history.csv:residual", "-"),
+            ("history.csv:reaction_before", "N"),
+            ("history.csv:critical_displacement", "m"),
+            ("history.csv:critical_reaction", "N"),
+            ("peak_reaction", "N"),
+            ("loading.dissipated_energy", "J"),
+            ("loading.preload.displacement", "m"),
+        ]
+    } else {
+        &[("history.csv:residual", "-")]
+    };
+    for &(c, u) in [
+        ("residual", "-"),
+        ("tolerance", "-"),
+        ("wall_seconds", "s"),
+        ("support_reaction", "N"),
+        ("physics.thickness", "m"),
+        ("physics.critical_energy", "J/m^6"),
+        ("physics.dilatation_modulus", "Pa"),
+    ]
+    .iter()
+    .chain(history)
+    {
+        units.insert(c.into(), json!(u));
+    }
+    json!({
+        "scene": scene.file,
+        "status": status(ran),
+        "interrupted": s.interrupted,
+        "resumed_from_increment": ran.resumed_from,
+        "checkpoints": { "written": ran.checkpoints, "last_increment": ran.last_checkpoint },
+        "error": ran.error,
+        "particles": b.model.len(),
+        "bonds": bonds,
+        "broken_bonds": broken,
+        "pre_crack_bonds": b.crack_bonds,
+        "broken_in_run": s.broken,
+        "steps": s.steps(),
+        "converged": s.converged && ran.error.is_none() && !s.interrupted,
+        "residual": num(s.residual),
+        "tolerance": solver_of(b, &scene.output).tolerance(),
+        "solver": solver_summary(b, s),
+        "wall_seconds": wall,
+        "threads": rayon::current_num_threads(),
+        "physics": {
+            "dimension": D,
+            "section": b.section.name(),
+            "thickness": if D == 2 { json!(b.section.thickness()) } else { Value::Null },
+            "tangential_bonds": b.model.has_tangential(),
+            "dilatation_modulus": b.model.stiffness.kv,
+            "surface_correction": b.model.surface().map_or("none", |f| f.method().name()),
+            "corrected_particles": b.model.surface().map_or(0, |f| f.corrected_particles()),
+            "fracture": b.failure.is_some(),
+            "critical_energy": b.failure.map(|f| f.critical_energy),
+            "loaded": b.loading.is_some(),
+        },
+        "support_reaction": support_reaction(b).into_iter().map(num).collect::<Vec<_>>(),
+        "peak_reaction": s.loading.as_ref().map(|r| num(r.peak_reaction)).unwrap_or(Value::Null),
+        "loading": loading,
+        "warnings": b.warnings,
+        "units": units,
+    })
+}

@@ -90,7 +90,8 @@ pub struct Solved<const D: usize> {
     pub residual: f64,
     /// Whether the final state is an equilibrium to the tolerance (a
     /// loading run: its last state; one ADR step per increment leaves it
-    /// out of balance).
+    /// out of balance; an event run's last solve is one, exactly when
+    /// direct).
     pub converged: bool,
     /// Stopped by [`Hooks::stop_now`] or [`Hooks::observe`].
     pub interrupted: bool,
@@ -249,11 +250,13 @@ impl Solver {
         }
     }
 
-    /// The stopping tolerance [-] (a loading run: of its relaxations).
+    /// The stopping tolerance [-] (a loading run: of its relaxations; of
+    /// the event scheme: of its Krylov solves, unused by a direct one).
     pub fn tolerance(&self) -> f64 {
         match self {
             Self::Relaxation(p) => p.tolerance,
             Self::Static(p) => p.tolerance,
+            Self::Loading(p) if p.scheme == Scheme::Events => p.events.solver.tolerance,
             Self::Loading(p) => p.adr.tolerance,
         }
     }
@@ -451,6 +454,13 @@ where
     match &r.stop {
         Stop::SolverFailed(_) => {}
         Stop::Interrupted => s.interrupted = true,
+        // every event ends in a linear solve of the current bonds: a direct
+        // one is exact (it has no residual, NaN), a Krylov one met its
+        // tolerance or the run failed
+        _ if p.scheme == Scheme::Events => {
+            s.converged =
+                p.events.solver.method == Method::Direct || s.residual <= p.events.solver.tolerance;
+        }
         // the last state is an equilibrium only if it relaxed to the
         // tolerance
         _ => s.converged = s.residual <= p.adr.tolerance,

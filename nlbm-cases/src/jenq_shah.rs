@@ -23,6 +23,7 @@ use crate::scene::{
 use crate::{Choice, Error, Fidelity, Specimen};
 use nlbm_core::material::critical_bond_energy;
 use nlbm_core::prelude::*;
+use nlbm_core::solver::events::EventParams;
 
 /// Beam length `L` [m] (the paper's 304.8 mm, 12 in).
 pub const LENGTH: f64 = 0.3048;
@@ -326,6 +327,30 @@ impl BeamScene {
             preload_fraction: None,
             ..LoadingDef::new(Scheme::StepPerIncrement, MAX_INCREMENTS)
         });
+        Ok(s)
+    }
+
+    /// The beam as the harness gates it: [`BeamScene::scene`] loaded
+    /// rate-free ([`Scheme::Events`]: one static solve per event, the event
+    /// solver's `[solver]`) with the same increments (the event limit),
+    /// stop fraction and records. `nlbm case jenq-shah-beam` runs it and
+    /// `nlbm-cases/scenes/jenq-shah-beam.toml` is it written; the paper's scheme
+    /// is [`BeamScene::scene`].
+    ///
+    /// # Errors
+    /// As [`BeamScene::scene`].
+    pub fn rate_free(&self) -> Result<Scene, Error> {
+        let mut s = self.scene()?;
+        s.solver = LoadingParams::default().adr;
+        s.statics = Some(EventParams::default().solver);
+        if let Some(l) = s.loading.as_mut() {
+            l.scheme = Scheme::Events;
+        }
+        s.comment(
+            "loading",
+            "rate-free: one static solve per event, as the harness's gated runs (nlbm-verify \
+             jenq-shah-beam); the paper's scheme: docs/scenes.md, built-in scenes",
+        );
         Ok(s)
     }
 

@@ -20,6 +20,7 @@ use crate::scene::{
 use crate::{Choice, Error, Fidelity, Specimen};
 use nlbm_core::material::critical_bond_energy;
 use nlbm_core::prelude::*;
+use nlbm_core::solver::events::EventParams;
 
 /// Lattice spacing `2R` [m] at the paper's 100 x 300 lattice. The paper
 /// does not give it; 1 mm makes the plate 100 mm x 300 mm and, with
@@ -267,6 +268,30 @@ impl SenScene {
             preload_fraction: None,
             ..LoadingDef::new(Scheme::StepPerIncrement, MAX_INCREMENTS)
         });
+        Ok(s)
+    }
+
+    /// The plate as the harness gates it: [`SenScene::scene`] loaded
+    /// rate-free ([`Scheme::Events`]: one static solve per event, the event
+    /// solver's `[solver]`) with the same increments (the event limit),
+    /// stop fraction and records. `nlbm case sen-plate` runs it and
+    /// `nlbm-cases/scenes/sen-plate.toml` is it written; the paper's scheme
+    /// is [`SenScene::scene`].
+    ///
+    /// # Errors
+    /// As [`SenScene::scene`].
+    pub fn rate_free(&self) -> Result<Scene, Error> {
+        let mut s = self.scene()?;
+        s.solver = LoadingParams::default().adr;
+        s.statics = Some(EventParams::default().solver);
+        if let Some(l) = s.loading.as_mut() {
+            l.scheme = Scheme::Events;
+        }
+        s.comment(
+            "loading",
+            "rate-free: one static solve per event, as the harness's gated runs (nlbm-verify \
+             sen-plate); the paper's scheme: docs/scenes.md, built-in scenes",
+        );
         Ok(s)
     }
 

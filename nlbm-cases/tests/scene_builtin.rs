@@ -175,14 +175,90 @@ fn the_block_hole_file_solves_like_the_builder() {
     block("block-hole");
 }
 
+/// The paper-rate variant of a rate-free built-in file, as docs/scenes.md
+/// gives it: the `[solver]` table (the event solver's) and the event-only
+/// `group_tolerance` and `avalanche` deleted, `scheme = "event_driven"`
+/// set to `"step_per_increment"`.
+fn paper_variant(text: &str) -> String {
+    let i = text.find("[solver]").unwrap();
+    let j = text[i..].find("\n[").map_or(text.len(), |j| i + j + 1);
+    let t: String = format!("{}{}", &text[..i], &text[j..])
+        .lines()
+        .filter(|l| !l.starts_with("group_tolerance =") && !l.starts_with("avalanche ="))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    assert!(t.contains("scheme = \"event_driven\""));
+    t.replacen(
+        "scheme = \"event_driven\"",
+        "scheme = \"step_per_increment\"",
+        1,
+    )
+}
+
+/// The committed file of `name` with the paper-rate edit, read.
+fn paper_file(name: &str) -> Scene {
+    let text = std::fs::read_to_string(path(name)).unwrap();
+    Scene::parse(name, &paper_variant(&text)).unwrap()
+}
+
+/// The harness's gated run of a builder's specimen (nlbm-verify's
+/// `loading_of`): its scene's loading run with the event scheme.
+fn gated<const D: usize>(built: &Specimen<D>) -> LoadingParams {
+    let mut p = built.loading.clone().unwrap();
+    p.scheme = Scheme::Events;
+    p
+}
+
+/// The two loading runs' results, compared exactly, apart from
+/// `converged`: the paper's scheme ends out of balance either way, judged
+/// against ADR tolerances the variant leaves at their defaults.
+fn same_loading<const D: usize>(a: &Specimen<D>, b: &Specimen<D>, ra: &Solved<D>, rb: &Solved<D>)
+where
+    Dim<D>: Space<D>,
+{
+    assert!(ra.loading.is_some());
+    assert_eq!(ra.loading, rb.loading, "the loading runs differ");
+    assert_eq!((ra.iterations, ra.broken), (rb.iterations, rb.broken));
+    assert!(a.state.u == b.state.u, "displacements differ");
+}
+
 #[test]
-fn the_sen_plate_file_runs_like_the_builder() {
-    // the whole loading run to separation, bit for bit
+fn the_sen_plate_file_is_the_gated_run() {
+    // the file against the harness's gated run (nlbm-verify sen-plate): the
+    // builder's plate loaded by the event scheme; the whole quick run to
+    // separation, bit for bit
     let mut file = two(&read("sen-plate"));
+    let mut built = SenScene::at(Fidelity::Quick).build().unwrap();
+    let Solver::Loading(q) = Solver::of(&file) else {
+        panic!("the plate is loaded");
+    };
+    assert_eq!(q.scheme, Scheme::Events, "the file is rate-free");
+    assert!(file.preload.is_none());
+    let ra = Solver::Loading(gated(&built)).solve(&mut built).unwrap();
+    let rb = Solver::Loading(q).solve(&mut file).unwrap();
+    let r = ra.loading.as_ref().unwrap();
+    assert!(
+        matches!(r.stop, Stop::Separated | Stop::Failed { .. }),
+        "quick SEN plate ended {:?}",
+        r.stop
+    );
+    same_run(&built, &file, &ra, &rb);
+    eprintln!(
+        "sen-plate: {} events, {} bonds broke, stop {:?}",
+        r.increments,
+        r.breakages.len(),
+        r.stop
+    );
+}
+
+#[test]
+fn the_sen_plate_files_paper_variant_runs_like_the_builder() {
+    // the documented edit gives the builder's paper-rate run, bit for bit
+    let mut file = two(&paper_file("sen-plate"));
     let mut built = SenScene::at(Fidelity::Quick).build().unwrap();
     let solver = Solver::of(&built);
     let ra = solver.solve(&mut built).unwrap();
-    let rb = solver.solve(&mut file).unwrap();
+    let rb = Solver::of(&file).solve(&mut file).unwrap();
     // The paper-rate run is chaotic after the peak (the kernel's round-off decides whether
     // the last rows separate or the reaction drops first); this test is about the file
     // equalling the builder, so either end is accepted and the two runs agree bit for bit.
@@ -191,29 +267,66 @@ fn the_sen_plate_file_runs_like_the_builder() {
         matches!(stop, Stop::Separated | Stop::Failed { .. }),
         "quick SEN plate ended {stop:?}"
     );
-    same_run(&built, &file, &ra, &rb);
+    same_loading(&built, &file, &ra, &rb);
 }
 
 #[test]
-fn the_jenq_shah_beam_file_runs_like_the_builder() {
-    // the first 400 increments of the paper's scheme, bit for bit (the
-    // whole run to failure is the harness's job)
-    let mut file = three(&read("jenq-shah-beam"));
-    let mut built = BeamScene::at(Fidelity::Quick).build().unwrap();
+fn the_jenq_shah_beam_file_is_the_gated_run_and_its_paper_variant_the_builders() {
+    // the first events of the harness's gated run and the first 400
+    // increments of the paper's scheme, bit for bit (the whole runs to
+    // failure are the harness's job)
+    let file_scene = read("jenq-shah-beam");
+    let mut file = three(&file_scene);
+    let scene = BeamScene::at(Fidelity::Quick);
+    let mut built = scene.build().unwrap();
     assert!(file.preload.is_none());
+    let Solver::Loading(q) = Solver::of(&file) else {
+        panic!("the beam is loaded");
+    };
+    assert_eq!(q.scheme, Scheme::Events, "the file is rate-free");
+    let events = 20;
+    let ra = Solver::Loading(LoadingParams {
+        increments: events,
+        ..gated(&built)
+    })
+    .solve(&mut built)
+    .unwrap();
+    let rb = Solver::Loading(LoadingParams {
+        increments: events,
+        ..q
+    })
+    .solve(&mut file)
+    .unwrap();
+    let r = ra.loading.as_ref().unwrap();
+    assert_eq!(r.increments, events);
+    assert!(r.peak_reaction > 0.0 && !r.breakages.is_empty());
+    same_run(&built, &file, &ra, &rb);
+
+    let mut file = three(&paper_file("jenq-shah-beam"));
+    let mut built = scene.build().unwrap();
     let Solver::Loading(p) = Solver::of(&built) else {
         panic!("the beam is loaded");
     };
-    let solver = Solver::Loading(LoadingParams {
+    let Solver::Loading(q) = Solver::of(&file) else {
+        panic!("the beam is loaded");
+    };
+    assert_eq!(q.scheme, Scheme::StepPerIncrement);
+    let ra = Solver::Loading(LoadingParams {
         increments: 400,
         ..p
-    });
-    let ra = solver.solve(&mut built).unwrap();
-    let rb = solver.solve(&mut file).unwrap();
+    })
+    .solve(&mut built)
+    .unwrap();
+    let rb = Solver::Loading(LoadingParams {
+        increments: 400,
+        ..q
+    })
+    .solve(&mut file)
+    .unwrap();
     let r = ra.loading.as_ref().unwrap();
     assert_eq!(r.increments, 400);
     assert!(r.peak_reaction > 0.0);
-    same_run(&built, &file, &ra, &rb);
+    same_loading(&built, &file, &ra, &rb);
 }
 
 /// Pin travel of the harness's unit solve [m] (nlbm-verify's AA case,

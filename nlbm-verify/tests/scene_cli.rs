@@ -257,6 +257,8 @@ vtk = false
 
 #[test]
 fn a_loaded_fracturing_case_reports_its_peak_and_history() {
+    // `nlbm case sen-plate`: the rate-free run the harness gates; then the
+    // paper's scheme (the builder's scene) as a file
     let d = tmp("sen");
     let out = d.join("out");
     let o = nlbm()
@@ -279,47 +281,81 @@ fn a_loaded_fracturing_case_reports_its_peak_and_history() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    let s = summary(&out);
-    assert_eq!(s["physics"]["fracture"], true);
-    assert_eq!(s["loading"]["scheme"], "step_per_increment");
-    // the notch of a/W = 1/2 on a 24-cell plate spans 12 columns: 12
-    // vertical bonds and 2 x 12 diagonals (the two diagonals between
-    // columns 11 and 12 cross the line at the tip itself, which counts)
-    assert_eq!(s["pre_crack_bonds"], 12 + 2 * 12);
-    assert!(s["broken_in_run"].as_u64().unwrap() > 0);
-    // since the kernel16 merge this run may end Failed (reaction below the
-    // stop fraction) as well as Separated, as scene_builtin accepts; both
-    // are the specimen breaking as intended: its word, not the run's "failed"
-    let stop = s["loading"]["stop"].as_str().unwrap();
-    assert!(
-        stop == "separated" || stop.starts_with("fractured: the reaction fell to "),
-        "{stop}"
-    );
-    assert_eq!(s["status"], "fractured");
-    // one ADR step per increment: the separated plate is not an equilibrium
-    // (residual of order 1e-1), and the summary must not claim it is
-    assert_eq!(s["converged"], false);
-    assert!(s["residual"].as_f64().unwrap() > s["tolerance"].as_f64().unwrap());
-    assert_eq!(s["threads"], 1);
-    let peak = s["peak_reaction"].as_f64().unwrap();
-    let (header, rows) = read_csv(&out.join("history.csv"));
+    let paper = d.join("paper.toml");
+    std::fs::write(&paper, sen_paper()).unwrap();
+    let out_paper = d.join("paper");
+    let o = nlbm()
+        .args(["run", "--quiet", "--threads", "1", "--out"])
+        .arg(&out_paper)
+        .arg(&paper)
+        .output()
+        .unwrap();
     assert_eq!(
-        header,
-        [
-            "increment",
-            "steps",
-            "displacement",
-            "reaction",
-            "broken_bonds",
-            "stored_energy",
-            "dissipated_energy",
-            "residual"
-        ]
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
     );
-    let max = rows.iter().map(|r| r[3]).fold(f64::MIN, f64::max);
-    assert_eq!(max, peak, "the summary's peak is the history's maximum");
-    let (_, p) = read_csv(&out.join("particles.csv"));
-    assert!(p.iter().any(|r| r[4] > 0.3), "a cracked particle");
+    for (dir, scheme) in [(&out, "event_driven"), (&out_paper, "step_per_increment")] {
+        let s = summary(dir);
+        assert_eq!(s["physics"]["fracture"], true);
+        assert_eq!(s["loading"]["scheme"], scheme);
+        // the notch of a/W = 1/2 on a 24-cell plate spans 12 columns: 12
+        // vertical bonds and 2 x 12 diagonals (the two diagonals between
+        // columns 11 and 12 cross the line at the tip itself, which counts)
+        assert_eq!(s["pre_crack_bonds"], 12 + 2 * 12);
+        assert!(s["broken_in_run"].as_u64().unwrap() > 0);
+        // the run may end Failed (reaction below the stop fraction) as
+        // well as Separated, as scene_builtin accepts; both are the
+        // specimen breaking as intended: its word, not the run's "failed"
+        let stop = s["loading"]["stop"].as_str().unwrap();
+        assert!(
+            stop == "separated" || stop.starts_with("fractured: the reaction fell to "),
+            "{scheme}: {stop}"
+        );
+        assert_eq!(s["status"], "fractured");
+        assert_eq!(s["threads"], 1);
+        let residual = s["residual"].as_f64().unwrap();
+        let tolerance = s["tolerance"].as_f64().unwrap();
+        let events = scheme == "event_driven";
+        if events {
+            // every event ends in a Krylov solve to its tolerance: the
+            // last state is an equilibrium
+            assert_eq!(s["converged"], true);
+            assert!(residual <= tolerance, "{residual:e}");
+        } else {
+            // one ADR step per increment: the separated plate is not an
+            // equilibrium (residual of order 1e-1), and the summary must
+            // not claim it is
+            assert_eq!(s["converged"], false);
+            assert!(residual > tolerance, "{residual:e}");
+        }
+        let peak = s["peak_reaction"].as_f64().unwrap();
+        let (header, rows) = read_csv(&dir.join("history.csv"));
+        assert_eq!(
+            header[..8],
+            [
+                "increment",
+                "steps",
+                "displacement",
+                "reaction",
+                "broken_bonds",
+                "stored_energy",
+                "dissipated_energy",
+                "residual"
+            ]
+        );
+        assert_eq!(header.len(), if events { 14 } else { 8 });
+        // the event scheme's peak can be the reaction just before an
+        // event's breaks (column 8)
+        let max = rows
+            .iter()
+            .map(|r| if events { r[3].max(r[8]) } else { r[3] })
+            .fold(f64::MIN, f64::max);
+        assert_eq!(max, peak, "the summary's peak is the history's maximum");
+        let (_, p) = read_csv(&dir.join("particles.csv"));
+        assert!(p.iter().any(|r| r[4] > 0.3), "a cracked particle");
+    }
     std::fs::remove_dir_all(&d).unwrap();
 }
 
@@ -353,8 +389,7 @@ fn sigint_writes_an_interrupted_summary_and_exits_130() {
     let scene = d.join("slow.toml");
     // the SEN plate loaded quasi-statically with a tight tolerance and a
     // small rate: thousands of increments, many seconds
-    let text = nlbm_cases::scene::builtin::scene_text("sen-plate", nlbm_cases::Fidelity::Quick)
-        .unwrap()
+    let text = sen_paper()
         .replace(
             "scheme = \"step_per_increment\"",
             "scheme = \"quasi_static\"",
@@ -728,8 +763,7 @@ fn error_not_toml_and_unknown_case() {
 #[test]
 fn a_run_resumed_from_its_checkpoint_is_bit_identical_to_an_uninterrupted_one() {
     let d = tmp("resume");
-    let text =
-        nlbm_cases::scene::builtin::scene_text("sen-plate", nlbm_cases::Fidelity::Quick).unwrap();
+    let text = sen_paper();
     let plain = d.join("plain.toml");
     std::fs::write(&plain, &text).unwrap();
     let ck = d.join("ck.toml");
@@ -1228,7 +1262,16 @@ fn sigint_during_a_long_relaxation_stops_it_at_once_and_resumes_bit_identically(
 /// The quick SEN plate scene (fracturing and loaded), the base of the
 /// error tests of `[[unbreakable]]` and `preload_fraction`.
 fn sen() -> String {
-    nlbm_cases::scene::builtin::scene_text("sen-plate", nlbm_cases::Fidelity::Quick).unwrap()
+    sen_paper()
+}
+
+/// The quick SEN plate on the paper's scheme (one ADR step per increment):
+/// the builder's scene, of which the built-in file is the rate-free run.
+fn sen_paper() -> String {
+    nlbm_cases::sen::SenScene::at(nlbm_cases::Fidelity::Quick)
+        .scene()
+        .unwrap()
+        .to_toml()
 }
 
 /// Line (1-based) of the first occurrence of `needle` in `text`.
@@ -1547,8 +1590,7 @@ fn error_cg_with_the_paper_form() {
 
 #[test]
 fn error_static_solver_in_a_loading_scene() {
-    let text =
-        nlbm_cases::scene::builtin::scene_text("sen-plate", nlbm_cases::Fidelity::Quick).unwrap();
+    let text = sen_paper();
     let i = text.find("[solver]").unwrap();
     let line = text[..i].lines().count() + 2;
     let j = text[i..].find("\n[").map_or(text.len(), |j| i + j);
@@ -1569,8 +1611,7 @@ fn error_static_solver_in_a_loading_scene() {
 /// The quick SEN plate's scene file on the event scheme: `[solver]` left
 /// to its defaults (the event solver's static solve), `extra` appended.
 fn sen_events(extra: &str) -> String {
-    let text =
-        nlbm_cases::scene::builtin::scene_text("sen-plate", nlbm_cases::Fidelity::Quick).unwrap();
+    let text = sen_paper();
     let solver = "[solver]\ntolerance = 1e-5    # relative residual [-]\nmax_steps = 200000\n";
     assert!(text.contains(solver), "the SEN scene's [solver] changed");
     let text = text

@@ -50,8 +50,9 @@ pub enum Outcome {
     /// The solver failed; results of the last finite state were written
     /// (exit 1).
     Failed(String),
-    /// SIGINT or SIGTERM: results written, summary marked interrupted
-    /// (exit 130).
+    /// Stopped by the caller's [`Progress`] (Ctrl-C or SIGTERM for the
+    /// command line): results written, summary marked interrupted (exit
+    /// 130).
     Interrupted,
 }
 

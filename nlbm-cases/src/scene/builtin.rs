@@ -1,8 +1,9 @@
 //! The built-in cases by name: the scene each case builder yields
 //! ([`crate::block`], [`crate::sen`], [`crate::jenq_shah`],
 //! [`crate::aa_plate`], the AA plate once per crack angle of
-//! [`crate::aa_plate::BETAS_DEG`], as the harness gates it: turned 45 deg
-//! on the lattice, rate-free). `nlbm case NAME --fidelity F` runs and
+//! [`crate::aa_plate::BETAS_DEG`]), as the harness gates it: the fracture
+//! cases rate-free (the event scheme), the AA plate turned 45 deg on the
+//! lattice. `nlbm case NAME --fidelity F` runs and
 //! writes it, and `nlbm-cases/scenes/*.toml` are the quick-fidelity scenes
 //! written by [`Scene::to_toml`] (a test keeps the files and the builders
 //! equal).
@@ -83,15 +84,15 @@ pub fn scene(name: &str, f: Fidelity) -> Result<Scene, Error> {
         (b.scene()?, title.to_string(), "block::BlockScene")
     } else if name == "sen-plate" {
         (
-            SenScene::at(f).scene()?,
+            SenScene::at(f).rate_free()?,
             sen::TITLE.to_string(),
-            "sen::SenScene",
+            "sen::SenScene::rate_free",
         )
     } else if name == "jenq-shah-beam" {
         (
-            BeamScene::at(f).scene()?,
+            BeamScene::at(f).rate_free()?,
             jenq_shah::TITLE.to_string(),
-            "jenq_shah::BeamScene",
+            "jenq_shah::BeamScene::rate_free",
         )
     } else if let Some(beta) = aa_beta(name) {
         let others: Vec<&str> = NAMES

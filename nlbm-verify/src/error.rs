@@ -115,7 +115,7 @@ pub enum Error {
     /// A result file (of the runner's writers: an atomic write, a `.vtu`
     /// file or series) that could not be written.
     #[error(transparent)]
-    Write(#[from] nlbm_cases::runner::outputs::WriteError),
+    Write(#[from] nlbm_cases::runner::files::WriteError),
     /// The plotting library refused (its own words).
     #[error("{0}")]
     Draw(String),

@@ -1,5 +1,5 @@
 //! The harness's files: written whole or not at all (the runner's
-//! [`nlbm_cases::runner::outputs::write_atomic`]), and CSV tables.
+//! [`nlbm_cases::runner::files::write_atomic`]), and CSV tables.
 
 use crate::error::Error;
 use std::path::Path;
@@ -10,7 +10,7 @@ use std::path::Path;
 /// # Errors
 /// Any I/O error, with the path in the message ([`Error::Write`]).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
-    Ok(nlbm_cases::runner::outputs::write_atomic(path, bytes)?)
+    Ok(nlbm_cases::runner::files::write_atomic(path, bytes)?)
 }
 
 /// A table of named numeric columns, written as CSV.

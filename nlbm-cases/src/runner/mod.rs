@@ -5,7 +5,7 @@
 //! [`RunOptions::threads`] worker threads with the scene's [`Solver`],
 //! reports its progress to the caller's [`Progress`] (which can stop it)
 //! and writes to [`RunOptions::out`], each file atomically
-//! ([`outputs::write_atomic`]):
+//! ([`files::write_atomic`]):
 //!
 //! - `summary.json`: counts, convergence, wall time, the physics modelled,
 //!   the peak reaction of a loaded scene, and the unit of every column;
@@ -25,15 +25,17 @@
 //! docs/conventions.md.
 
 pub mod checkpoint;
+pub mod files;
 pub mod outputs;
 pub mod vtk;
 
 use crate::scene::{BuiltScene, OutputDef, Scene, SceneError, Specimen};
-use crate::solver::{Hooks, Solved, Solver};
+use crate::solver::{Hooks, Solver};
 use checkpoint::CheckpointError;
+use files::{write_atomic, WriteError};
 use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::{Checkpoint, IncrementInfo};
-use outputs::{history_csv, write_atomic, write_results, WriteError};
+use outputs::{history_csv, write_results, Ran};
 use std::cell::{Cell, RefCell};
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -359,25 +361,6 @@ pub fn run(
     }
 }
 
-/// What the run produced, for the result files.
-pub(crate) struct Ran<const D: usize> {
-    /// The solve.
-    pub(crate) solved: Solved<D>,
-    /// Why the run failed (the solver's error, a loading run's failed
-    /// increment, a checkpoint that could not be written).
-    pub(crate) error: Option<String>,
-    /// `history.csv`.
-    pub(crate) history: String,
-    /// Increment of the checkpoint the run resumed from.
-    pub(crate) resumed_from: Option<usize>,
-    /// Checkpoints written by this process [-].
-    pub(crate) checkpoints: usize,
-    /// Increment of the last of them.
-    pub(crate) last_checkpoint: Option<usize>,
-    /// Interrupted inside a relaxation: the state is between increments.
-    pub(crate) mid_increment: bool,
-}
-
 fn run_d<const D: usize>(
     scene: &Scene,
     mut b: Specimen<D>,
@@ -455,7 +438,7 @@ where
 
 /// The scene's solver, with the frames of `[output] series_every` kept by
 /// a loading run.
-pub(crate) fn solver_of<const D: usize>(b: &Specimen<D>, output: &OutputDef) -> Solver
+fn solver_of<const D: usize>(b: &Specimen<D>, output: &OutputDef) -> Solver
 where
     Dim<D>: Space<D>,
 {
@@ -549,6 +532,7 @@ where
         error = Some(format!("writing a checkpoint failed: {e}"));
     }
     Ran {
+        tolerance: solver.tolerance(),
         history: history_csv(&solver, &solved, start),
         solved,
         error,

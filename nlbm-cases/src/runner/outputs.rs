@@ -1,88 +1,36 @@
 //! The result files of a run, each written whole or not at all
-//! ([`write_atomic`]): `summary.json`, `particles.csv`, `history.csv`,
-//! `particles.vtu` and the series of `[output] series_every`.
+//! ([`super::files::write_atomic`]): `summary.json`, `particles.csv`,
+//! `history.csv`, `particles.vtu` and the series of `[output] series_every`.
 
+use super::files::{write_atomic, WriteError};
 use super::vtk::{write_series, write_vtu, Frame};
-use super::{solver_of, Ran, RunError};
 use crate::scene::{name_of, Field, Scene, Specimen, FORMS, KRYLOV, PRECONDITIONERS, SCHEMES};
 use crate::solver::{Solved, Solver};
 use nlbm_core::material::hooke_stress;
 use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::{LoadingReport, Snapshot};
 use serde_json::{json, Value};
-use std::io::Write;
 use std::path::Path;
 
-/// Why a result file could not be written.
-#[derive(Debug, thiserror::Error)]
-pub enum WriteError {
-    /// A file or folder could not be made or written.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file or folder.
-        path: String,
-        /// What the system said.
-        #[source]
-        source: std::io::Error,
-    },
-    /// A JSON file that could not be serialised.
-    #[error("{path}: {source}")]
-    Json {
-        /// The file.
-        path: String,
-        /// What serde_json said.
-        #[source]
-        source: serde_json::Error,
-    },
-    /// A `.vtu` file that could not be serialised.
-    #[error("{path}: {message}")]
-    Vtk {
-        /// The file.
-        path: String,
-        /// What the VTK writer said.
-        message: String,
-    },
-    /// A ParaView series frame that cannot be written.
-    #[error("series {stem}: {problem}")]
-    Series {
-        /// The series.
-        stem: String,
-        /// What is wrong with the frame.
-        problem: String,
-    },
-}
-
-impl WriteError {
-    /// An I/O error on `path`.
-    pub fn io(path: &Path, source: std::io::Error) -> Self {
-        Self::Io {
-            path: path.display().to_string(),
-            source,
-        }
-    }
-}
-
-/// Writes `bytes` to `path` atomically: to a temporary file in the same
-/// folder (made if missing), synced, then renamed into place, so a reader
-/// never sees half a file.
-///
-/// # Errors
-/// [`WriteError::Io`], with the path: the folder cannot be made, the
-/// temporary file cannot be written or renamed. Check the folder's
-/// permissions and free space.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
-    let dir = path.parent().unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).map_err(|e| WriteError::io(dir, e))?;
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().to_string())
-        .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.partial"));
-    let mut f = std::fs::File::create(&tmp).map_err(|e| WriteError::io(&tmp, e))?;
-    f.write_all(bytes)
-        .and_then(|_| f.sync_all())
-        .map_err(|e| WriteError::io(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| WriteError::io(path, e))
+/// What the run produced, for the result files.
+pub(super) struct Ran<const D: usize> {
+    /// The solver's stopping tolerance [-] ([`Solver::tolerance`]).
+    pub(super) tolerance: f64,
+    /// The solve.
+    pub(super) solved: Solved<D>,
+    /// Why the run failed (the solver's error, a loading run's failed
+    /// increment, a checkpoint that could not be written).
+    pub(super) error: Option<String>,
+    /// `history.csv`.
+    pub(super) history: String,
+    /// Increment of the checkpoint the run resumed from.
+    pub(super) resumed_from: Option<usize>,
+    /// Checkpoints written by this process [-].
+    pub(super) checkpoints: usize,
+    /// Increment of the last of them.
+    pub(super) last_checkpoint: Option<usize>,
+    /// Interrupted inside a relaxation: the state is between increments.
+    pub(super) mid_increment: bool,
 }
 
 /// Writes `history.csv`, `particles.csv` and `particles.vtu` (when the
@@ -94,7 +42,7 @@ pub(super) fn write_results<const D: usize>(
     ran: &mut Ran<D>,
     wall: f64,
     out: &Path,
-) -> Result<(), RunError>
+) -> Result<(), WriteError>
 where
     Dim<D>: Space<D>,
 {
@@ -252,7 +200,7 @@ fn write_run_series<const D: usize>(
     start: f64,
     last_is_good: bool,
     out: &Path,
-) -> Result<(), RunError>
+) -> Result<(), WriteError>
 where
     Dim<D>: Space<D>,
 {
@@ -460,7 +408,7 @@ where
         "steps": s.steps(),
         "converged": s.converged && ran.error.is_none() && !s.interrupted,
         "residual": num(s.residual),
-        "tolerance": solver_of(b, &scene.output).tolerance(),
+        "tolerance": ran.tolerance,
         "solver": solver_summary(b, s),
         "wall_seconds": wall,
         "threads": rayon::current_num_threads(),

@@ -5,7 +5,7 @@
 //! `.vtu` per kept increment, with `displacement` and `damage`). 2D lattices
 //! are written in the z = 0 plane.
 
-use super::outputs::{write_atomic, WriteError};
+use super::files::{write_atomic, WriteError};
 use nlbm_core::material::{hooke_stress, Elastic, Section};
 use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::Snapshot;

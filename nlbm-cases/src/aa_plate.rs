@@ -455,7 +455,7 @@ impl AaScene {
     }
 
     /// Builds the plate ([`AaScene::scene`]), undeformed (without the
-    /// elastic start: [`crate::preload`]).
+    /// elastic start: [`nlbm_core::solver::preload`]).
     ///
     /// # Errors
     /// As [`AaScene::scene`].

@@ -120,7 +120,7 @@ fn arr<const D: usize>(v: &[f64]) -> [f64; D] {
 impl Scene {
     /// Builds the model, boundary conditions, initial state and failure
     /// criterion, and applies the elastic start of `[loading]
-    /// preload_fraction` if the scene has one ([`crate::preload`]): the
+    /// preload_fraction` if the scene has one ([`nlbm_core::solver::preload`]): the
     /// scene as it runs. A lattice whose estimated memory
     /// ([`memory_estimate`]) exceeds `memory_limit` [bytes] is refused
     /// before anything is allocated.

@@ -398,7 +398,7 @@ pub struct LoadingDef {
     /// History row every N increments [-].
     pub record_every: usize,
     /// Start from the elastic state at this fraction of the first-break
-    /// load [-] ([`crate::preload`]); `None`: start at rest.
+    /// load [-] ([`nlbm_core::solver::preload`]); `None`: start at rest.
     pub preload_fraction: Option<f64>,
     /// Event scheme only: critical displacements within this relative
     /// distance of the smallest break in one event [-]

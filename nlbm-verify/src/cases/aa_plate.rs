@@ -7,12 +7,12 @@
 
 use super::{history_table, loading_of, VerifyCase};
 use crate::compare::{Bound, Gate, KnownGap, Tolerance};
+use crate::context::Context;
 use crate::crack_trace::{trace, CrackTrace};
 use crate::error::Error;
 use crate::io::Table;
 use crate::plot::{Figure, Panel, Series, Style};
 use crate::reference;
-use crate::run::Context;
 use nlbm_cases::aa_plate::{self, AaScene, Orientation};
 use nlbm_cases::scene::{name_of, SCHEMES};
 use nlbm_cases::{Fidelity, Specimen};
@@ -790,7 +790,7 @@ struct Measured {
 }
 
 /// Builds a plate and preloads it to [`aa_plate::PRELOAD_FRACTION`] of
-/// its elastic first-break displacement (`nlbm_cases::preload`, the path of
+/// its elastic first-break displacement (`nlbm_core::solver::preload`, the path of
 /// the scene files' `preload_fraction` too); returns the plate, that
 /// displacement [m] and the preload in increments of the scene's rate.
 fn preloaded(scene: &AaScene) -> Result<(Specimen<2>, f64, f64), Error> {

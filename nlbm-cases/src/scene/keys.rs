@@ -494,7 +494,6 @@ mod tests {
             P::AdrDensitySafety,
             P::StaticTolerance,
             P::StaticForm,
-            P::StaticBackend,
             P::StaticMethod,
             P::StaticMaxIterations,
             P::StaticSmootherDegree,

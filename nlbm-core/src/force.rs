@@ -45,7 +45,7 @@
 use crate::failure::criterion::{BondLoad, BrokenBond, FailureCriterion, ScreenBound};
 use crate::lattice::{add_signed, for_each_stencil_bond, Lattice};
 use crate::material::BondStiffness;
-use crate::solver::{kernel_chunk, REDUCTION_BLOCK};
+use crate::reduce::{kernel_chunk, REDUCTION_BLOCK};
 use crate::space::{dot, mat_vec, Dim, Space, Tensor, Vector};
 use crate::strain::{compute_strain, BondState};
 use crate::surface::{BondFactors, SurfaceError};

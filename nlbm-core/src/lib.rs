@@ -37,6 +37,7 @@ pub mod force;
 pub mod invalid;
 pub mod lattice;
 pub mod material;
+mod reduce;
 pub mod solver;
 pub mod space;
 pub mod stability;

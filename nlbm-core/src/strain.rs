@@ -26,7 +26,7 @@
 //! strain-free there too.
 
 use crate::lattice::{add_signed, for_each_stencil_bond, Lattice};
-use crate::solver::kernel_chunk;
+use crate::reduce::kernel_chunk;
 use crate::space::{mat_mul, pinv_sym, sym, Dim, Space, Tensor, Vector};
 use crate::vector_units;
 use rayon::prelude::*;

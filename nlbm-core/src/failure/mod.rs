@@ -74,7 +74,7 @@ pub use criterion::{
 
 use crate::force::{Model, Screen};
 use crate::invalid::{InvalidParameter, Parameter};
-use crate::solver::{collect_in_order, REDUCTION_BLOCK};
+use crate::reduce::{collect_in_order, REDUCTION_BLOCK};
 use crate::space::{Dim, Space, Tensor, Vector};
 use crate::state::State;
 use crate::strain::{compute_strain_and_norms, BondState};

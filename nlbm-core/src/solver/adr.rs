@@ -25,11 +25,12 @@
 //! are left out of the next damping estimate) is documented on [`Adr`].
 
 use super::stiffness::{local_row_abs_sum, row_abs_sums, Probe};
-use super::{residual, SolveError, REDUCTION_BLOCK};
+use super::SolveError;
 use crate::bc::Boundary;
 use crate::failure::{BrokenBond, FailureCriterion, FusedCheck};
 use crate::force::Model;
 use crate::invalid::{InvalidParameter, Parameter};
+use crate::reduce::{residual, REDUCTION_BLOCK};
 use crate::space::{Dim, Space, Vector};
 use crate::state::State;
 use rayon::prelude::*;

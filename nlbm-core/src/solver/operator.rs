@@ -9,7 +9,7 @@
 use super::sparse::{assemble, CsrMatrix, FreeDofs};
 use crate::force::Model;
 use crate::space::{Dim, Space, Tensor, Vector};
-use crate::stability::TangentialForm;
+use crate::stability::form::TangentialForm;
 use crate::strain::BondState;
 use crate::variational::VariationalForces;
 use std::fmt;

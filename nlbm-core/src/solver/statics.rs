@@ -33,10 +33,11 @@ use super::backend::{Direct, Krylov, KrylovMethod, KrylovSettings, LinearBackend
 pub use super::backend::{LinearSolve, Preconditioner};
 use super::multigrid::Smoother;
 use super::operator::{Form, Operator};
-use super::{residual, SolveError};
+use super::SolveError;
 use crate::bc::Boundary;
 use crate::error::InvalidParameter;
 use crate::force::Model;
+use crate::reduce::residual;
 use crate::space::{Dim, Space, Tensor, Vector};
 use crate::state::State;
 use crate::strain::BondState;

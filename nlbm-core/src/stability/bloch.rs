@@ -3,8 +3,9 @@
 //! Poisson's ratio. Conventions and the stability criterion are in the
 //! [module docs](super).
 
+use super::form::{TangentialForm, Verdict};
 use super::operator::{flush_tiny, stiffness_matrix, FLUSH};
-use super::{StabilityError, TangentialForm, Verdict};
+use super::StabilityError;
 use crate::force::Model;
 use crate::invalid::{InvalidParameter, Parameter};
 use crate::lattice::{Lattice, LatticeSpec};

@@ -1,8 +1,9 @@
 //! Spectra of small finite lattices (free surfaces, holes, broken bonds):
 //! the Bloch analysis covers only the infinite, intact lattice.
 
+use super::form::TangentialForm;
 use super::operator::{flush_tiny, general_eigenvalues, stiffness_matrix, FLUSH};
-use super::{StabilityError, TangentialForm};
+use super::StabilityError;
 use crate::force::Model;
 use crate::invalid::{InvalidParameter, Parameter};
 use crate::space::{Dim, Space};

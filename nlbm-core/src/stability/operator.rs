@@ -9,7 +9,8 @@
 //! forms are directly comparable and their long-wave limit is the acoustic
 //! tensor.
 
-use super::{StabilityError, TangentialForm};
+use super::form::TangentialForm;
+use super::StabilityError;
 use crate::force::Model;
 use crate::space::{dot, Dim, Space, Tensor, Vector};
 use crate::strain::{particle_strain, BondState};

@@ -27,7 +27,8 @@
 //! within a bisection tolerance of a threshold is classified by the
 //! rounded number printed here.
 
-use super::{StabilityError, TangentialForm};
+use super::form::TangentialForm;
+use super::StabilityError;
 use crate::material::{calibrate, BondModel, BondStiffness, Elastic, Section};
 use crate::space::{Dim, Space};
 use crate::surface::Method;

@@ -243,10 +243,11 @@ fn graph(src: &Path) -> BTreeMap<PathBuf, BTreeSet<PathBuf>> {
                 }
             }
             let only_errors = !plain.is_empty() && plain.iter().all(|it| it.ends_with("Error"));
-            if let Some(f) = best {
-                if !(plain.is_empty() && !items.is_empty()) && !only_errors {
-                    targets.push(f);
-                }
+            // a path naming only modules (`use crate::solver::{adr, statics}`)
+            // leads to those modules, not to their parent
+            let names_an_item = !plain.is_empty() || items.is_empty();
+            if let Some(f) = best.filter(|_| names_an_item && !only_errors) {
+                targets.push(f);
             }
             for t in targets {
                 if t != file {

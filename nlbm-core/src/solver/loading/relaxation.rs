@@ -63,20 +63,21 @@ where
         resume: Option<Checkpoint<D>>,
     ) -> Result<(Self, LoadingReport<D>, usize), LoadingError> {
         let grip = Grip::new(bc).ok_or(LoadingError::NoLoading)?;
-        let mut step = Self {
+        let step = |adr, peak_norm, mid| Self {
             model,
             criterion,
             to_equilibrium,
             params,
-            adr: Adr::new(model, state, params)?,
+            adr,
             grip,
-            peak_norm: 0.0,
+            peak_norm,
             fused: FusedCheck::new(),
-            mid: None,
+            mid,
             all_bonds: model.lattice.bond_count(),
         };
         let Some(c) = resume else {
-            return Ok((step, LoadingReport::empty(), 1));
+            let adr = Adr::new(model, state, params)?;
+            return Ok((step(adr, 0.0, None), LoadingReport::empty(), 1));
         };
         let (c, r) = c.relaxation(model, state)?;
         // the prescribed values exactly as the run advanced them
@@ -88,16 +89,14 @@ where
         state.v = r.v;
         state.strain = r.strain;
         state.force = r.force;
-        step.adr = Adr::resume(model, params, r.adr)?;
-        step.peak_norm = r.peak_norm;
-        step.mid = r.in_progress;
+        let adr = Adr::resume(model, params, r.adr)?;
         // an interrupted increment continues; otherwise the next
         let start = if r.in_progress.is_some() {
             c.increment
         } else {
             c.increment + 1
         };
-        Ok((step, c.report, start))
+        Ok((step(adr, r.peak_norm, r.in_progress), c.report, start))
     }
 
     fn save(

@@ -23,7 +23,6 @@ use crate::scene::{
 use crate::{Choice, Error, Fidelity, Specimen};
 use nlbm_core::material::critical_bond_energy;
 use nlbm_core::prelude::*;
-use nlbm_core::solver::events::EventParams;
 
 /// Beam length `L` [m] (the paper's 304.8 mm, 12 in).
 pub const LENGTH: f64 = 0.3048;
@@ -340,18 +339,7 @@ impl BeamScene {
     /// # Errors
     /// As [`BeamScene::scene`].
     pub fn rate_free(&self) -> Result<Scene, Error> {
-        let mut s = self.scene()?;
-        s.solver = LoadingParams::default().adr;
-        s.statics = Some(EventParams::default().solver);
-        if let Some(l) = s.loading.as_mut() {
-            l.scheme = Scheme::Events;
-        }
-        s.comment(
-            "loading",
-            "rate-free: one static solve per event, as the harness's gated runs (nlbm-verify \
-             jenq-shah-beam); the paper's scheme: docs/scenes.md, built-in scenes",
-        );
-        Ok(s)
+        Ok(self.scene()?.into_rate_free("jenq-shah-beam"))
     }
 
     /// Builds the beam ([`BeamScene::scene`]), undeformed.

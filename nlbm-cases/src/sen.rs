@@ -20,7 +20,6 @@ use crate::scene::{
 use crate::{Choice, Error, Fidelity, Specimen};
 use nlbm_core::material::critical_bond_energy;
 use nlbm_core::prelude::*;
-use nlbm_core::solver::events::EventParams;
 
 /// Lattice spacing `2R` [m] at the paper's 100 x 300 lattice. The paper
 /// does not give it; 1 mm makes the plate 100 mm x 300 mm and, with
@@ -281,18 +280,7 @@ impl SenScene {
     /// # Errors
     /// As [`SenScene::scene`].
     pub fn rate_free(&self) -> Result<Scene, Error> {
-        let mut s = self.scene()?;
-        s.solver = LoadingParams::default().adr;
-        s.statics = Some(EventParams::default().solver);
-        if let Some(l) = s.loading.as_mut() {
-            l.scheme = Scheme::Events;
-        }
-        s.comment(
-            "loading",
-            "rate-free: one static solve per event, as the harness's gated runs (nlbm-verify \
-             sen-plate); the paper's scheme: docs/scenes.md, built-in scenes",
-        );
-        Ok(s)
+        Ok(self.scene()?.into_rate_free("sen-plate"))
     }
 
     /// Builds the plate ([`SenScene::scene`]): lattice, calibration, notch,

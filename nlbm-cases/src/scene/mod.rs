@@ -608,6 +608,30 @@ impl Scene {
         )
     }
 
+    /// The scene run rate-free, as the harness gates the fracture cases:
+    /// the event scheme with its static solver (the default
+    /// [`EventParams`](nlbm_core::solver::events::EventParams) solve) in
+    /// place of the loading rate's relaxation, the increments (now the
+    /// event limit), stop fraction and records kept. `case` names the
+    /// harness case in the comment written above `[loading]`.
+    pub fn into_rate_free(mut self, case: &str) -> Self {
+        use nlbm_core::solver::events::EventParams;
+        use nlbm_core::solver::loading::{LoadingParams, Scheme};
+        self.solver = LoadingParams::default().adr;
+        self.statics = Some(EventParams::default().solver);
+        if let Some(l) = self.loading.as_mut() {
+            l.scheme = Scheme::Events;
+        }
+        self.comment(
+            "loading",
+            format!(
+                "rate-free: one static solve per event, as the harness's gated runs (nlbm-verify \
+                 {case}); the paper's scheme: docs/scenes.md, built-in scenes"
+            ),
+        );
+        self
+    }
+
     /// Sets the comment above the table at key path `key` (module docs of
     /// [`Scene::comments`]).
     pub fn comment(&mut self, key: &str, text: impl Into<String>) {

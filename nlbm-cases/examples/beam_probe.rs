@@ -30,24 +30,23 @@ fn main() {
         s.notch_x(),
         s.supports_x()
     );
+    let adr = AdrParams {
+        tolerance: 1e-4,
+        max_steps: 500_000,
+        ..AdrParams::default()
+    };
     let p = LoadingParams {
         scheme: if events {
-            Scheme::Events
+            SchemeParams::Events(Default::default())
         } else if qs {
-            Scheme::QuasiStatic
+            SchemeParams::QuasiStatic(Equilibrium::Relaxation(adr))
         } else {
-            Scheme::StepPerIncrement
+            SchemeParams::StepPerIncrement(adr)
         },
         increments: 2_000_000,
-        adr: AdrParams {
-            tolerance: 1e-4,
-            max_steps: 500_000,
-            ..AdrParams::default()
-        },
         drop_fraction: DROP_FRACTION,
         record_every: 1,
         snapshots: vec![],
-        events: Default::default(),
     };
     let t = Instant::now();
     let f = b.failure.unwrap();

@@ -5,7 +5,8 @@
 
 use nlbm_cases::sen::{CrackPath, SenScene, DROP_FRACTION};
 use nlbm_core::prelude::*;
-use nlbm_core::solver::loading::{run, Scheme};
+use nlbm_core::solver::events::EventParams;
+use nlbm_core::solver::loading::{loading_adr, run, Scheme};
 use std::time::Instant;
 
 fn main() {
@@ -43,20 +44,29 @@ fn main() {
             .displacement;
         }
     }
-    let mut params = LoadingParams {
-        scheme,
-        increments: 1_000_000,
+    let mut adr = loading_adr();
+    if let Some(t) = env("PROBE_ADR_TOL") {
+        adr.tolerance = t;
+    }
+    let mut events = EventParams {
+        group_tolerance: group,
+        ..EventParams::default()
+    };
+    events.solver.tolerance = tol;
+    let (scheme_params, increments) = match scheme {
+        Scheme::Events => (SchemeParams::Events(events), 1_000_000),
+        Scheme::QuasiStatic => (
+            SchemeParams::QuasiStatic(Equilibrium::Relaxation(adr)),
+            200_000,
+        ),
+        Scheme::StepPerIncrement => (SchemeParams::StepPerIncrement(adr), 200_000),
+    };
+    let params = LoadingParams {
+        scheme: scheme_params,
+        increments,
         drop_fraction: DROP_FRACTION,
         ..LoadingParams::default()
     };
-    params.events.solver.tolerance = tol;
-    params.events.group_tolerance = group;
-    if scheme != Scheme::Events {
-        params.increments = 200_000;
-        if let Some(t) = env("PROBE_ADR_TOL") {
-            params.adr.tolerance = t;
-        }
-    }
     let t = Instant::now();
     let r = run(
         &p.model,

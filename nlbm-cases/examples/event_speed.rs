@@ -32,17 +32,19 @@ fn cpu_seconds() -> f64 {
 /// multigrid level) override the solver's, for probes.
 fn events(drop: f64) -> LoadingParams {
     let mut p = LoadingParams {
-        scheme: Scheme::Events,
+        scheme: SchemeParams::defaults(Scheme::Events),
         increments: 1_000_000,
         drop_fraction: drop,
         ..LoadingParams::default()
     };
     let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<usize>().ok());
-    if let Some(d) = env("PROBE_DEGREE") {
-        p.events.solver.smoother.degree = d;
-    }
-    if let Some(c) = env("PROBE_COARSEST") {
-        p.events.solver.coarsest = c;
+    if let SchemeParams::Events(e) = &mut p.scheme {
+        if let Some(d) = env("PROBE_DEGREE") {
+            e.solver.smoother.degree = d;
+        }
+        if let Some(c) = env("PROBE_COARSEST") {
+            e.solver.coarsest = c;
+        }
     }
     p
 }
@@ -189,7 +191,7 @@ fn main() {
             };
             let mut p = scene.build().unwrap();
             let qs = LoadingParams {
-                scheme: Scheme::QuasiStatic,
+                scheme: SchemeParams::defaults(Scheme::QuasiStatic),
                 increments: 1_000_000,
                 drop_fraction: sen::DROP_FRACTION,
                 ..LoadingParams::default()

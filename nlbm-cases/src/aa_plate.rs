@@ -36,6 +36,7 @@ use crate::{Choice, Error, Fidelity, Specimen};
 use nlbm_core::material::critical_bond_energy;
 use nlbm_core::prelude::*;
 use nlbm_core::solver::events::EventParams;
+use nlbm_core::solver::loading::loading_adr;
 
 /// Plate side `W` [m] (the paper's 150 mm).
 pub const WIDTH: f64 = 0.150;
@@ -441,7 +442,7 @@ impl AaScene {
     /// As [`AaScene::scene`].
     pub fn rate_free(&self) -> Result<Scene, Error> {
         let mut s = self.scene()?;
-        s.solver = LoadingParams::default().adr;
+        s.solver = loading_adr();
         s.statics = Some(EventParams::default().solver);
         s.loading = Some(LoadingDef {
             drop_fraction: DROP_FRACTION,

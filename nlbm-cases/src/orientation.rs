@@ -20,7 +20,8 @@ use crate::scene::{CrackDef, LatticeDef, MaterialDef, Scene, Specimen};
 use crate::{sen, Choice, Error, Fidelity};
 use nlbm_core::bc::Selection;
 use nlbm_core::material::{BondModel, Section};
-use nlbm_core::solver::loading::{LoadingParams, Scheme};
+use nlbm_core::solver::events::EventParams;
+use nlbm_core::solver::loading::{LoadingParams, SchemeParams};
 
 /// Plate side `L` [m].
 pub const SIDE: f64 = 0.1;
@@ -149,7 +150,7 @@ impl OrientationScene {
     /// The loading run: event-driven, to [`DROP_FRACTION`] of the peak.
     pub fn loading() -> LoadingParams {
         LoadingParams {
-            scheme: Scheme::Events,
+            scheme: SchemeParams::Events(EventParams::default()),
             increments: MAX_EVENTS,
             drop_fraction: DROP_FRACTION,
             record_every: 1,

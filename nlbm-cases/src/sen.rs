@@ -20,6 +20,7 @@ use crate::scene::{
 use crate::{Choice, Error, Fidelity, Specimen};
 use nlbm_core::material::critical_bond_energy;
 use nlbm_core::prelude::*;
+use nlbm_core::solver::loading::loading_adr;
 
 /// Lattice spacing `2R` [m] at the paper's 100 x 300 lattice. The paper
 /// does not give it; 1 mm makes the plate 100 mm x 300 mm and, with
@@ -259,7 +260,7 @@ impl SenScene {
         s.solver = AdrParams {
             tolerance: TOLERANCE,
             max_steps: MAX_STEPS,
-            ..LoadingParams::default().adr
+            ..loading_adr()
         };
         s.loading = Some(LoadingDef {
             drop_fraction: DROP_FRACTION,

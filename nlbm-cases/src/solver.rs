@@ -19,7 +19,8 @@ use crate::scene::{name_of, LoadingDef, Scene, Specimen, SCHEMES};
 use nlbm_core::failure::{break_overloaded, FailureCriterion};
 use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::{
-    run_resumable, Checkpoint, IncrementInfo, LoadingError, LoadingReport,
+    loading_adr, run_resumable, Checkpoint, Equilibrium, IncrementInfo, LoadingError,
+    LoadingReport, SchemeParams,
 };
 use nlbm_core::solver::operator::Form;
 use nlbm_core::solver::statics::{self, Method, Preconditioner, StaticParams};
@@ -234,17 +235,16 @@ impl Solver {
                 scene.solver = AdrParams::default();
                 scene.statics = Some(p.clone());
             }
-            Self::Loading(p) if p.scheme == Scheme::Events => {
-                // the event scheme's solves are static; ADR's keys are not
-                // written for it, so they stay the reader's defaults
-                scene.solver = LoadingParams::default().adr;
-                scene.statics = Some(p.events.solver.clone());
-                scene.loading = Some(LoadingDef::of(p, None));
-            }
             Self::Loading(p) => {
-                scene.solver = p.adr.clone();
-                scene.statics = None;
-                let preload = scene.loading.as_ref().and_then(|l| l.preload_fraction);
+                // a static equilibrium writes `method = "static"`; ADR's keys
+                // are then not written, so they stay the reader's defaults
+                scene.solver = p.scheme.adr().cloned().unwrap_or_else(loading_adr);
+                scene.statics = p.scheme.statics().cloned();
+                // the event scheme has no elastic approach to shorten
+                let preload = match p.scheme {
+                    SchemeParams::Events(_) => None,
+                    _ => scene.loading.as_ref().and_then(|l| l.preload_fraction),
+                };
                 scene.loading = Some(LoadingDef::of(p, preload));
             }
         }
@@ -256,8 +256,12 @@ impl Solver {
         match self {
             Self::Relaxation(p) => p.tolerance,
             Self::Static(p) => p.tolerance,
-            Self::Loading(p) if p.scheme == Scheme::Events => p.events.solver.tolerance,
-            Self::Loading(p) => p.adr.tolerance,
+            Self::Loading(p) => match &p.scheme {
+                SchemeParams::StepPerIncrement(a)
+                | SchemeParams::QuasiStatic(Equilibrium::Relaxation(a)) => a.tolerance,
+                SchemeParams::QuasiStatic(Equilibrium::Static(s)) => s.tolerance,
+                SchemeParams::Events(e) => e.solver.tolerance,
+            },
         }
     }
 
@@ -282,7 +286,7 @@ impl Solver {
                 p.form.name(),
                 p.tolerance
             ),
-            Self::Loading(p) => format!("{} loading", name_of(&SCHEMES, &p.scheme)),
+            Self::Loading(p) => format!("{} loading", name_of(&SCHEMES, &p.scheme.kind())),
         }
     }
 
@@ -453,13 +457,20 @@ where
         // every event ends in a linear solve of the current bonds: a direct
         // one is exact (it has no residual, NaN), a Krylov one met its
         // tolerance or the run failed
-        _ if p.scheme == Scheme::Events => {
-            s.converged =
-                p.events.solver.method == Method::Direct || s.residual <= p.events.solver.tolerance;
-        }
-        // the last state is an equilibrium only if it relaxed to the
-        // tolerance
-        _ => s.converged = s.residual <= p.adr.tolerance,
+        _ => match &p.scheme {
+            SchemeParams::Events(e) => {
+                s.converged = e.solver.method == Method::Direct || s.residual <= e.solver.tolerance;
+            }
+            // likewise every static equilibrium (its residual is the force
+            // residual, not the solve's)
+            SchemeParams::QuasiStatic(Equilibrium::Static(_)) => s.converged = true,
+            // the last state is an equilibrium only if it relaxed to the
+            // tolerance
+            SchemeParams::StepPerIncrement(a)
+            | SchemeParams::QuasiStatic(Equilibrium::Relaxation(a)) => {
+                s.converged = s.residual <= a.tolerance;
+            }
+        },
     }
     s.loading = Some(r);
     s

@@ -130,13 +130,12 @@ fn pin_loads(cells: usize, orientation: Orientation, delta: f64) -> (f64, f64, f
     };
     let mut p = s.build().unwrap();
     let params = LoadingParams {
-        scheme: Scheme::QuasiStatic,
-        increments: 1,
-        adr: AdrParams {
+        scheme: SchemeParams::QuasiStatic(Equilibrium::Relaxation(AdrParams {
             tolerance: 1e-9,
             max_steps: 2_000_000,
             ..AdrParams::default()
-        },
+        })),
+        increments: 1,
         ..LoadingParams::default()
     };
     let f = p.failure.unwrap();

@@ -15,7 +15,7 @@ use std::time::Instant;
 
 fn events() -> LoadingParams {
     LoadingParams {
-        scheme: Scheme::Events,
+        scheme: SchemeParams::defaults(Scheme::Events),
         increments: 10_000,
         drop_fraction: sen::DROP_FRACTION,
         ..LoadingParams::default()
@@ -94,7 +94,7 @@ fn the_event_scheme_matches_the_quasi_static_relaxation_on_the_quick_sen_plate()
     )
     .unwrap();
     let qparams = LoadingParams {
-        scheme: Scheme::QuasiStatic,
+        scheme: SchemeParams::defaults(Scheme::QuasiStatic),
         increments: 100_000,
         drop_fraction: sen::DROP_FRACTION,
         ..LoadingParams::default()
@@ -185,7 +185,9 @@ fn the_event_order_does_not_depend_on_the_solve_tolerance() {
     let scene = SenScene::at(Fidelity::Quick);
     let seq = |tol: f64| {
         let mut p = events();
-        p.events.solver.tolerance = tol;
+        if let SchemeParams::Events(e) = &mut p.scheme {
+            e.solver.tolerance = tol;
+        }
         let (r, _, _) = run_events(scene, &p);
         r.breakages
             .iter()
@@ -254,7 +256,7 @@ fn the_paper_scheme_approaches_the_event_solution_as_the_rate_falls_sen() {
         };
         let mut p = s.build().unwrap();
         let params = LoadingParams {
-            scheme: Scheme::StepPerIncrement,
+            scheme: SchemeParams::defaults(Scheme::StepPerIncrement),
             increments: 1_000_000,
             drop_fraction: sen::DROP_FRACTION,
             ..LoadingParams::default()
@@ -312,7 +314,7 @@ fn the_paper_scheme_approaches_the_event_solution_as_the_rate_falls_beam() {
         };
         let mut b = s.build().unwrap();
         let params = LoadingParams {
-            scheme: Scheme::StepPerIncrement,
+            scheme: SchemeParams::defaults(Scheme::StepPerIncrement),
             increments: 10_000_000,
             // stop soon after the peak: the reaction 10 % below it
             drop_fraction: 0.9,

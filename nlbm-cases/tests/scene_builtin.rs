@@ -205,7 +205,7 @@ fn paper_file(name: &str) -> Scene {
 /// `loading_of`): its scene's loading run with the event scheme.
 fn gated<const D: usize>(built: &Specimen<D>) -> LoadingParams {
     let mut p = built.loading.clone().unwrap();
-    p.scheme = Scheme::Events;
+    p.scheme = p.scheme.as_kind(Scheme::Events);
     p
 }
 
@@ -232,7 +232,7 @@ fn the_sen_plate_file_is_the_gated_run() {
     let Solver::Loading(q) = Solver::of(&file) else {
         panic!("the plate is loaded");
     };
-    assert_eq!(q.scheme, Scheme::Events, "the file is rate-free");
+    assert_eq!(q.scheme.kind(), Scheme::Events, "the file is rate-free");
     assert!(file.preload.is_none());
     let ra = Solver::Loading(gated(&built)).solve(&mut built).unwrap();
     let rb = Solver::Loading(q).solve(&mut file).unwrap();
@@ -283,7 +283,7 @@ fn the_jenq_shah_beam_file_is_the_gated_run_and_its_paper_variant_the_builders()
     let Solver::Loading(q) = Solver::of(&file) else {
         panic!("the beam is loaded");
     };
-    assert_eq!(q.scheme, Scheme::Events, "the file is rate-free");
+    assert_eq!(q.scheme.kind(), Scheme::Events, "the file is rate-free");
     let events = 20;
     let ra = Solver::Loading(LoadingParams {
         increments: events,
@@ -310,7 +310,7 @@ fn the_jenq_shah_beam_file_is_the_gated_run_and_its_paper_variant_the_builders()
     let Solver::Loading(q) = Solver::of(&file) else {
         panic!("the beam is loaded");
     };
-    assert_eq!(q.scheme, Scheme::StepPerIncrement);
+    assert_eq!(q.scheme.kind(), Scheme::StepPerIncrement);
     let ra = Solver::Loading(LoadingParams {
         increments: 400,
         ..p
@@ -413,12 +413,12 @@ fn the_aa_plate_files_are_the_gated_plate_and_run_like_the_harness() {
     let mut file = file_scene.specimen::<2>().unwrap();
     assert_eq!(file.model.lattice.len(), built.model.lattice.len());
     let mut p = built.loading.clone().unwrap();
-    p.scheme = Scheme::Events;
+    p.scheme = p.scheme.as_kind(Scheme::Events);
     p.record_every = 1;
     let Solver::Loading(q) = Solver::of(&file) else {
         panic!("the plate is loaded");
     };
-    assert_eq!(q.scheme, Scheme::Events, "the file is rate-free");
+    assert_eq!(q.scheme.kind(), Scheme::Events, "the file is rate-free");
     assert!(file.preload.is_none());
     let ra = Solver::Loading(p).solve(&mut built).unwrap();
     let rb = Solver::Loading(q).solve(&mut file).unwrap();
@@ -458,4 +458,42 @@ fn the_aa_plate_files_are_the_gated_plate_and_run_like_the_harness() {
         );
         assert_eq!(f.loading.as_ref().unwrap().scheme, Scheme::Events, "{name}");
     }
+}
+
+#[test]
+fn a_quasi_static_scene_with_method_static_is_solved_statically() {
+    // the gated SEN file with the quasi-static scheme in place of the
+    // event scheme (its two event-only keys removed): its `[solver]` table
+    // (method = "static") then sets the quasi-static scheme's equilibria
+    let text = std::fs::read_to_string(path("sen-plate")).unwrap();
+    let text: String = text
+        .lines()
+        .filter(|l| !l.starts_with("group_tolerance =") && !l.starts_with("avalanche ="))
+        .map(|l| format!("{l}\n"))
+        .collect::<String>()
+        .replacen("scheme = \"event_driven\"", "scheme = \"quasi_static\"", 1);
+    let scene = Scene::parse("sen-quasi-static", &text).unwrap();
+    let Solver::Loading(q) = Solver::of(&two(&scene)) else {
+        panic!("the plate is loaded");
+    };
+    let Solver::Loading(events) = Solver::of(&two(&read("sen-plate"))) else {
+        panic!("the plate is loaded");
+    };
+    // the same solver settings, now for the quasi-static equilibria
+    match (&q.scheme, &events.scheme) {
+        (SchemeParams::QuasiStatic(Equilibrium::Static(s)), SchemeParams::Events(e)) => {
+            assert_eq!(*s, e.solver);
+        }
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(
+        (q.increments, q.drop_fraction),
+        (events.increments, events.drop_fraction)
+    );
+    // the scene written back reads as the same run
+    let again = Scene::parse("again", &scene.to_toml()).unwrap();
+    let Solver::Loading(r) = Solver::of(&two(&again)) else {
+        panic!("the plate is loaded");
+    };
+    assert_eq!(r, q);
 }

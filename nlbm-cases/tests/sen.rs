@@ -10,7 +10,7 @@ use nlbm_core::solver::loading::LoadingReport;
 
 fn params() -> LoadingParams {
     LoadingParams {
-        scheme: Scheme::StepPerIncrement,
+        scheme: SchemeParams::defaults(Scheme::StepPerIncrement),
         increments: 100_000,
         drop_fraction: sen::DROP_FRACTION,
         ..LoadingParams::default()

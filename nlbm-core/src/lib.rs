@@ -58,7 +58,9 @@ pub mod prelude {
     pub use crate::material::{calibrate, BondModel, BondStiffness, Elastic, Section};
     pub use crate::solver::adr::{self, Adr, AdrInfo, AdrParams, StepInfo};
     pub use crate::solver::direct;
-    pub use crate::solver::loading::{self, LoadingParams, Scheme, Stop};
+    pub use crate::solver::loading::{
+        self, Equilibrium, LoadingParams, Scheme, SchemeParams, Stop,
+    };
     pub use crate::solver::SolveError;
     pub use crate::space::{Dim, Space, Tensor, Vector};
     pub use crate::state::State;

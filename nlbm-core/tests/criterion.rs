@@ -8,6 +8,7 @@ mod common;
 use common::specimens::*;
 use nlbm_core::failure::{BondLoad, Critical, FailureCriterion};
 use nlbm_core::prelude::*;
+use nlbm_core::solver::events::EventParams;
 
 /// A bond breaks when its strain `dl / l0` exceeds `s0`, in tension only.
 #[derive(Debug)]
@@ -66,13 +67,14 @@ fn a_critical_stretch_criterion_sets_the_first_event() {
     );
     let (m, mut bc) = bar(COUNTS, 1e-6);
     let mut state = State::new(&m);
-    let mut p = LoadingParams {
-        scheme: Scheme::Events,
+    let mut e = EventParams::default();
+    e.solver.tolerance = 1e-13;
+    let p = LoadingParams {
+        scheme: SchemeParams::Events(e),
         increments: 3,
         drop_fraction: 0.0,
         ..LoadingParams::default()
     };
-    p.events.solver.tolerance = 1e-13;
     let r = loading::run(&m, &mut bc, &mut state, &CriticalStretch { s0: S0 }, &p).unwrap();
     let got = r.history[1].displacement;
     let rel = (got - want).abs() / want;
@@ -97,7 +99,7 @@ fn a_critical_stretch_criterion_breaks_the_quasi_static_run_at_its_increment() {
     let (m, mut bc) = bar(COUNTS, rate);
     let mut state = State::new(&m);
     let p = LoadingParams {
-        scheme: Scheme::QuasiStatic,
+        scheme: SchemeParams::defaults(Scheme::QuasiStatic),
         increments: 30,
         ..LoadingParams::default()
     };
@@ -117,7 +119,7 @@ fn a_critical_stretch_criterion_runs_through_the_papers_scheme() {
     let (m, mut bc) = bar(COUNTS, rate);
     let mut state = State::new(&m);
     let p = LoadingParams {
-        scheme: Scheme::StepPerIncrement,
+        scheme: SchemeParams::defaults(Scheme::StepPerIncrement),
         increments: 20_000,
         ..LoadingParams::default()
     };

@@ -12,7 +12,7 @@ use nlbm_core::solver::statics::Method;
 
 fn events(max_events: usize) -> LoadingParams {
     LoadingParams {
-        scheme: Scheme::Events,
+        scheme: SchemeParams::defaults(Scheme::Events),
         increments: max_events,
         drop_fraction: 0.3,
         ..LoadingParams::default()
@@ -46,10 +46,14 @@ where
     for method in [Method::BiCgStab, Method::Direct] {
         let (m, mut bc) = bar(counts, 1e-6);
         let mut state = State::new(&m);
-        let mut p = events(1);
-        p.events.solver.method = method;
+        let mut e = EventParams::default();
+        e.solver.method = method;
         // the first event is exact to the solve: tight enough for 1e-9
-        p.events.solver.tolerance = 1e-13;
+        e.solver.tolerance = 1e-13;
+        let p = LoadingParams {
+            scheme: SchemeParams::Events(e),
+            ..events(1)
+        };
         let r = loading::run(&m, &mut bc, &mut state, &failure, &p).unwrap();
         let got = r.history[1].displacement;
         let rel = (got - want).abs() / want;
@@ -164,10 +168,12 @@ fn the_event_scheme_refuses_what_it_cannot_scale() {
     assert!(matches!(e, LoadingError::NoFailure), "{e}");
     // a group tolerance out of range names the key and the range
     let (m, mut bc) = bar([12, 4], 1e-6);
-    let mut p = events(10);
-    p.events = EventParams {
-        group_tolerance: 0.5,
-        ..EventParams::default()
+    let p = LoadingParams {
+        scheme: SchemeParams::Events(EventParams {
+            group_tolerance: 0.5,
+            ..EventParams::default()
+        }),
+        ..events(10)
     };
     let e = loading::run(&m, &mut bc, &mut State::new(&m), &failure, &p).unwrap_err();
     assert!(e.to_string().contains("loading.group_tolerance"), "{e}");

@@ -40,13 +40,12 @@ where
 
 fn quasi(increments: usize, tol: f64) -> LoadingParams {
     LoadingParams {
-        scheme: Scheme::QuasiStatic,
-        increments,
-        adr: AdrParams {
+        scheme: SchemeParams::QuasiStatic(Equilibrium::Relaxation(AdrParams {
             tolerance: tol,
             max_steps: 200_000,
             ..AdrParams::default()
-        },
+        })),
+        increments,
         drop_fraction: 0.0,
         ..LoadingParams::default()
     }
@@ -465,7 +464,7 @@ fn thread_invariance(scheme: Scheme) {
             };
             let (m, mut bc, mut state) = sen_plate(36, 30, 12, rate);
             let mut p = quasi(increments, tol);
-            p.scheme = scheme;
+            p.scheme = p.scheme.as_kind(scheme);
             p.drop_fraction = 0.3;
             let r = loading::run(&m, &mut bc, &mut state, &sen_failure(), &p).unwrap();
             (r, state)
@@ -644,7 +643,7 @@ fn a_fully_broken_specimen_ends_cleanly() {
     // the step-per-increment scheme ends on separation too
     let (m, mut bc, mut state) = sen_plate(16, 12, 10, 2e-9);
     let mut p = quasi(20_000, 1e-7);
-    p.scheme = Scheme::StepPerIncrement;
+    p.scheme = p.scheme.as_kind(Scheme::StepPerIncrement);
     p.drop_fraction = 0.0;
     p.record_every = 100;
     let r = loading::run(&m, &mut bc, &mut state, &sen_failure(), &p).unwrap();
@@ -679,7 +678,9 @@ fn loading_runs_report_their_status_and_reject_bad_input() {
     assert!(rel(r.history[1].displacement, 3e-8) < 1e-12);
     // a step limit too small for the relaxation: a status, not an error
     let mut tight = quasi(3, 1e-12);
-    tight.adr.max_steps = 5;
+    if let SchemeParams::QuasiStatic(Equilibrium::Relaxation(a)) = &mut tight.scheme {
+        a.max_steps = 5;
+    }
     let r = loading::run(&m, &mut bc, &mut state, &sen_failure(), &tight).unwrap();
     assert!(
         matches!(r.stop, Stop::SolverFailed(SolveError::NoConvergence { .. })),

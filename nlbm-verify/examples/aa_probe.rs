@@ -161,24 +161,23 @@ fn main() {
     probe_scene.rate = rate;
     let mut p = build(&probe_scene, orient);
     let (first_break, n0) = preload(&mut p, rate);
+    let adr = AdrParams {
+        tolerance: 1e-4,
+        // per relaxation; AA_PROBE_MAX_STEPS lowers it to cut a
+        // stalled quasi-static run short
+        max_steps: std::env::var("AA_PROBE_MAX_STEPS").map_or(500_000, |s| s.parse().unwrap()),
+        ..AdrParams::default()
+    };
     let params = LoadingParams {
         scheme: if qs {
-            Scheme::QuasiStatic
+            SchemeParams::QuasiStatic(Equilibrium::Relaxation(adr))
         } else {
-            Scheme::StepPerIncrement
+            SchemeParams::StepPerIncrement(adr)
         },
         increments: 600_000,
-        adr: AdrParams {
-            tolerance: 1e-4,
-            // per relaxation; AA_PROBE_MAX_STEPS lowers it to cut a
-            // stalled quasi-static run short
-            max_steps: std::env::var("AA_PROBE_MAX_STEPS").map_or(500_000, |s| s.parse().unwrap()),
-            ..AdrParams::default()
-        },
         drop_fraction: aa_plate::DROP_FRACTION,
         record_every: if qs { 1 } else { 50 },
         snapshots: vec![],
-        events: Default::default(),
     };
     let t = Instant::now();
     let r = loading::run(

@@ -114,7 +114,7 @@ fn main() {
         // with `qs`
         let mut params = plate.loading.clone().unwrap();
         if qs {
-            params.scheme = Scheme::QuasiStatic;
+            params.scheme = params.scheme.as_kind(Scheme::QuasiStatic);
         }
         let t = Instant::now();
         let r = loading::run(

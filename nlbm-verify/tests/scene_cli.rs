@@ -1519,7 +1519,7 @@ fn error_static_solver_in_a_fracture_scene() {
         &text,
         27,
         "solver.method",
-        "\"adr\" for a scene with [loading] or a fracture criterion",
+        "\"adr\" for [loading] scheme = \"step_per_increment\" (one ADR step per increment) and for a fracture scene without [loading]",
     );
 }
 
@@ -1589,7 +1589,7 @@ fn error_cg_with_the_paper_form() {
 }
 
 #[test]
-fn error_static_solver_in_a_loading_scene() {
+fn error_static_solver_with_the_papers_scheme() {
     let text = sen_paper();
     let i = text.find("[solver]").unwrap();
     let line = text[..i].lines().count() + 2;
@@ -1604,7 +1604,7 @@ fn error_static_solver_in_a_loading_scene() {
         &text,
         line,
         "solver.method",
-        "the static solver neither breaks bonds nor follows a load history",
+        "\"adr\" for [loading] scheme = \"step_per_increment\" (one ADR step per increment)",
     );
 }
 
@@ -1649,7 +1649,7 @@ fn an_event_driven_scene_runs_like_the_library_and_resumes_bit_identically() {
     let l = scene.loading.as_mut().unwrap();
     l.scheme = nlbm_core::solver::loading::Scheme::Events;
     l.increments = 2000;
-    scene.solver = nlbm_core::solver::loading::LoadingParams::default().adr;
+    scene.solver = nlbm_core::solver::loading::loading_adr();
     scene.statics = Some(nlbm_core::solver::events::EventParams::default().solver);
     let mut b = scene.specimen::<2>().unwrap();
     let p = b.loading.clone().unwrap();

@@ -8,7 +8,7 @@ use nlbm_core::solver::adr::AdrState;
 use nlbm_core::solver::events::EventRow;
 use nlbm_core::solver::loading::{
     Breakage, Checkpoint, EventCheckpoint, HistoryRow, LoadingReport, RelaxationCheckpoint, Resume,
-    Snapshot, Stop,
+    Snapshot, StaticCheckpoint, Stop,
 };
 
 /// Why a checkpoint file cannot be read.
@@ -31,6 +31,12 @@ pub enum CheckpointError {
         /// The version this build reads.
         reads: String,
     },
+    /// A scheme tag this build does not know.
+    #[error(
+        "the checkpoint names scheme tag {0}, which this nlbm version does not know (it reads \
+         0: relaxation, 1: events, 2: quasi-static over a static solve): start the run again"
+    )]
+    Scheme(usize),
     /// Not a checkpoint at all.
     #[error(
         "not an nlbm checkpoint (signature {})",
@@ -47,12 +53,14 @@ pub enum CheckpointError {
     },
 }
 
-/// File signature and format version: 04 holds the fields of the scheme
-/// that wrote it, after a tag; 03 (every field of both schemes) is still
-/// read.
-const MAGIC: &[u8; 8] = b"NLBMCK04";
+/// File signature and format version: 05 holds the fields of the scheme
+/// that wrote it, after a tag (0 relaxation, 1 events, 2 quasi-static over
+/// a static solve); 04 (the same without tag 2) and 03 (every field of both
+/// relaxation and events) are still read.
+const MAGIC: &[u8; 8] = b"NLBMCK05";
 
-/// The previous format, still read.
+/// The previous formats, still read.
+const MAGIC_04: &[u8; 8] = b"NLBMCK04";
 const MAGIC_03: &[u8; 8] = b"NLBMCK03";
 
 struct W(Vec<u8>);
@@ -138,6 +146,11 @@ pub fn encode<const D: usize>(c: &Checkpoint<D>) -> Vec<u8> {
             w.fs(e.unit.iter().flatten().copied(), e.unit.len());
             w.f(e.residual);
         }
+        Resume::Static(x) => {
+            w.u(2);
+            w.f(x.peak_norm);
+            w.fs(x.free.iter().flatten().copied(), x.free.len());
+        }
     }
     w.0
 }
@@ -215,13 +228,14 @@ impl W {
 /// A wrong signature, format version or dimension, or a truncated file.
 pub fn decode<const D: usize>(bytes: &[u8]) -> Result<Checkpoint<D>, CheckpointError> {
     let old = bytes.len() >= 8 && &bytes[..8] == MAGIC_03;
-    if bytes.len() >= 8 && bytes[..6] == MAGIC[..6] && &bytes[..8] != MAGIC && !old {
+    let tagged = bytes.len() >= 8 && (&bytes[..8] == MAGIC || &bytes[..8] == MAGIC_04);
+    if bytes.len() >= 8 && bytes[..6] == MAGIC[..6] && !tagged && !old {
         return Err(CheckpointError::Version {
             found: String::from_utf8_lossy(&bytes[6..8]).to_string(),
-            reads: "03 and 04".to_string(),
+            reads: "03, 04 and 05".to_string(),
         });
     }
-    if bytes.len() < 8 || !(old || &bytes[..8] == MAGIC) {
+    if bytes.len() < 8 || !(old || tagged) {
         return Err(CheckpointError::Signature);
     }
     let mut r = Rd(&bytes[8..]);
@@ -249,11 +263,16 @@ pub fn decode<const D: usize>(bytes: &[u8]) -> Result<Checkpoint<D>, CheckpointE
             strain: r.strains::<D>()?,
             in_progress: r.u()?.checked_sub(1),
         }),
-        _ => Resume::Events(EventCheckpoint {
+        1 => Resume::Events(EventCheckpoint {
             displacement: r.f()?,
             unit: r.vecs::<D>()?,
             residual: r.f()?,
         }),
+        2 => Resume::Static(StaticCheckpoint {
+            peak_norm: r.f()?,
+            free: r.vecs::<D>()?,
+        }),
+        t => return Err(CheckpointError::Scheme(t)),
     };
     Ok(Checkpoint {
         increment,

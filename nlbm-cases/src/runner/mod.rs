@@ -483,7 +483,7 @@ where
         .checkpoint_minutes
         .map(|m| Duration::from_secs_f64(m * 60.0));
     let written = Cell::new((0usize, None, false));
-    let events = matches!(&solver, Solver::Loading(p) if p.scheme == Scheme::Events);
+    let events = matches!(&solver, Solver::Loading(p) if p.scheme.kind() == Scheme::Events);
     let mut hooks = Hooks {
         observe: Box::new(|i: &IncrementInfo| {
             let go = progress.borrow_mut().report(&Report::Increment(Increment {

@@ -345,7 +345,7 @@ where
     let num = |x: f64| if x.is_finite() { json!(x) } else { Value::Null };
     let loading = s.loading.as_ref().map(|r| {
         json!({
-            "scheme": b.loading.as_ref().map(|l| name_of(&SCHEMES, &l.scheme)),
+            "scheme": b.loading.as_ref().map(|l| name_of(&SCHEMES, &l.scheme.kind())),
             "increments": r.increments,
             "stop": r.stop.to_string(),
             "peak_reaction": num(r.peak_reaction),

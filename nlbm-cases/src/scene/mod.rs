@@ -121,7 +121,7 @@ use nlbm_core::failure::Compression;
 use nlbm_core::material::{BondModel, Elastic, Section};
 use nlbm_core::solver::adr::AdrParams;
 use nlbm_core::solver::events::{Avalanche, EventParams};
-use nlbm_core::solver::loading::{LoadingParams, Scheme};
+use nlbm_core::solver::loading::{Equilibrium, LoadingParams, Scheme, SchemeParams};
 use nlbm_core::solver::operator::Form;
 use nlbm_core::solver::statics::{Method, Preconditioner, StaticParams};
 use nlbm_core::surface::Method as SurfaceMethod;
@@ -415,36 +415,45 @@ impl LoadingDef {
     /// solver's grouping and avalanche rule.
     pub fn new(scheme: Scheme, increments: usize) -> Self {
         let d = LoadingParams::default();
+        let e = EventParams::default();
         Self {
             scheme,
             increments,
             drop_fraction: d.drop_fraction,
             record_every: 1,
             preload_fraction: None,
-            group_tolerance: d.events.group_tolerance,
-            avalanche: d.events.avalanche,
+            group_tolerance: e.group_tolerance,
+            avalanche: e.avalanche,
         }
     }
 
-    /// The loading run this table describes, relaxed with `adr` (the
-    /// scene's `[solver]`) or, for the event scheme, solved with `statics`
-    /// (the scene's `[solver]` with `method = "static"`; `None`: the event
-    /// solver's defaults): the one place a `[loading]` table becomes the
-    /// core's [`LoadingParams`] ([`LoadingDef::of`] is the way back).
+    /// The loading run this table describes, with the equilibrium method of
+    /// the scene's `[solver]`: relaxed with `adr`, or, with `method =
+    /// "static"` (`statics`), solved statically (the quasi-static scheme)
+    /// or by the event scheme's solves (`None`: the event solver's
+    /// defaults). The one place a `[loading]` table becomes the core's
+    /// [`LoadingParams`] ([`LoadingDef::of`] is the way back). The reader
+    /// refuses the pair it cannot express (the paper's scheme is one ADR
+    /// step per increment: `statics` is not read for it).
     pub fn params(&self, adr: &AdrParams, statics: Option<&StaticParams>) -> LoadingParams {
-        let d = EventParams::default();
+        let scheme = match self.scheme {
+            Scheme::StepPerIncrement => SchemeParams::StepPerIncrement(adr.clone()),
+            Scheme::QuasiStatic => SchemeParams::QuasiStatic(match statics {
+                Some(s) => Equilibrium::Static(s.clone()),
+                None => Equilibrium::Relaxation(adr.clone()),
+            }),
+            Scheme::Events => SchemeParams::Events(EventParams {
+                solver: statics.cloned().unwrap_or(EventParams::default().solver),
+                group_tolerance: self.group_tolerance,
+                avalanche: self.avalanche,
+            }),
+        };
         LoadingParams {
-            scheme: self.scheme,
+            scheme,
             increments: self.increments,
-            adr: adr.clone(),
             drop_fraction: self.drop_fraction,
             record_every: self.record_every,
             snapshots: Vec::new(),
-            events: EventParams {
-                solver: statics.cloned().unwrap_or(d.solver),
-                group_tolerance: self.group_tolerance,
-                avalanche: self.avalanche,
-            },
         }
     }
 
@@ -453,14 +462,18 @@ impl LoadingDef {
     /// load (the fields a scene cannot hold, such as the snapshots, are
     /// left out).
     pub fn of(p: &LoadingParams, preload_fraction: Option<f64>) -> Self {
+        let e = match &p.scheme {
+            SchemeParams::Events(e) => e.clone(),
+            _ => EventParams::default(),
+        };
         Self {
-            scheme: p.scheme,
+            scheme: p.scheme.kind(),
             increments: p.increments,
             drop_fraction: p.drop_fraction,
             record_every: p.record_every,
             preload_fraction,
-            group_tolerance: p.events.group_tolerance,
-            avalanche: p.events.avalanche,
+            group_tolerance: e.group_tolerance,
+            avalanche: e.avalanche,
         }
     }
 }
@@ -616,8 +629,8 @@ impl Scene {
     /// harness case in the comment written above `[loading]`.
     pub fn into_rate_free(mut self, case: &str) -> Self {
         use nlbm_core::solver::events::EventParams;
-        use nlbm_core::solver::loading::{LoadingParams, Scheme};
-        self.solver = LoadingParams::default().adr;
+        use nlbm_core::solver::loading::{loading_adr, Scheme};
+        self.solver = loading_adr();
         self.statics = Some(EventParams::default().solver);
         if let Some(l) = self.loading.as_mut() {
             l.scheme = Scheme::Events;

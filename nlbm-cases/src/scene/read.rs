@@ -6,7 +6,7 @@ use super::error::suggest;
 use super::keys::{doc, keys_of, scene_key};
 use super::*;
 use nlbm_core::invalid::{InvalidParameter, Parameter};
-use nlbm_core::solver::loading::LoadingParams;
+use nlbm_core::solver::loading::loading_adr;
 use nlbm_core::solver::operator::Form;
 use nlbm_core::solver::statics::{Method, Preconditioner, StaticParams};
 use toml::de::{DeTable, DeValue};
@@ -382,16 +382,17 @@ pub(crate) fn parse(file: &str, text: &str) -> R<Scene> {
         .any(|b| b.prescribe.iter().any(|p| p.2 != 0.0));
     let loading = read_schedule(&mut r, &root, loaded, fractures)?;
     let defaults = if loading.is_some() {
-        LoadingParams::default().adr
+        loading_adr()
     } else {
         AdrParams::default()
     };
-    let events = loading.as_ref().is_some_and(|l| l.scheme == Scheme::Events);
+    let scheme = loading.as_ref().map(|l| l.scheme);
+    let events = scheme == Some(Scheme::Events);
     let (solver, statics) = match root.get("solver") {
         Some(v) => {
             let t = r.table(v, "solver")?;
             let breaks = material.failure.is_some() || loading.is_some();
-            read_solver(&mut r, &t, defaults, breaks, events)?
+            read_solver(&mut r, &t, defaults, breaks, scheme)?
         }
         // the event scheme's solves are static ones
         None if events => (defaults, Some(EventParams::default().solver)),
@@ -982,9 +983,10 @@ fn read_solver(
     t: &Tab,
     defaults: AdrParams,
     breaks: bool,
-    events: bool,
+    scheme: Option<Scheme>,
 ) -> R<(AdrParams, Option<StaticParams>)> {
     r.keys(t, &keys_of("solver"))?;
+    let events = scheme == Some(Scheme::Events);
     let method = match t.get("method") {
         Some(v) => r.choice(v, &t.key("method"), &["adr", "static"])?,
         None if events => "static",
@@ -1024,7 +1026,13 @@ fn read_solver(
         }
     }
     if method == "static" {
-        if breaks && !events {
+        // the paper's scheme is one ADR step per increment, and a fracture
+        // scene without [loading] relaxes and breaks in rounds: both relax
+        let relaxes = match scheme {
+            Some(s) => s == Scheme::StepPerIncrement,
+            None => breaks,
+        };
+        if relaxes {
             let v = t
                 .get("method")
                 .ok_or_else(|| r.missing(t, "method", "a method"))?;
@@ -1032,13 +1040,13 @@ fn read_solver(
                 v,
                 &t.key("method"),
                 "\"static\"".into(),
-                "\"adr\" for a scene with [loading] or a fracture criterion (fracture_energy, \
-                 critical_energy): the static solver neither breaks bonds nor follows a load \
-                 history; use it for elastic scenes"
+                "\"adr\" for [loading] scheme = \"step_per_increment\" (one ADR step per \
+                 increment) and for a fracture scene without [loading]; a static solve serves \
+                 elastic scenes and the quasi_static and event_driven schemes"
                     .into(),
             ));
         }
-        return read_static(r, t, events).map(|p| (defaults, Some(p)));
+        return read_static(r, t, scheme.is_some()).map(|p| (defaults, Some(p)));
     }
     let mut p = defaults;
     if let Some(v) = t.get("tolerance") {
@@ -1073,9 +1081,11 @@ fn read_solver(
 
 /// The static solver's keys of `[solver]` (defaults: BiCGSTAB + multigrid
 /// on the paper's form, the form ADR relaxes, tolerance 1e-8; for the
-/// solves of the event scheme (`events`), its solver's defaults).
-fn read_static(r: &mut Reader, t: &Tab, events: bool) -> R<StaticParams> {
-    let mut p = if events {
+/// solves of a loading run (`loading`: the event or the quasi-static
+/// scheme), the event solver's defaults, tuned for many warm-started
+/// solves on a cracking lattice).
+fn read_static(r: &mut Reader, t: &Tab, loading: bool) -> R<StaticParams> {
+    let mut p = if loading {
         EventParams::default().solver
     } else {
         StaticParams {

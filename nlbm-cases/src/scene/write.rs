@@ -304,7 +304,7 @@ impl Text<'_> {
         }
         let p = &s.solver;
         let d = if s.loading.is_some() {
-            nlbm_core::solver::loading::LoadingParams::default().adr
+            nlbm_core::solver::loading::loading_adr()
         } else {
             AdrParams::default()
         };

@@ -454,11 +454,7 @@ where
     if solver.backend.is_direct() && (res.is_nan() || res > SINGULAR_RESIDUAL) {
         state.u = u_before;
         state.update_fields(model);
-        return Err(SolveError::Singular {
-            detail: format!(
-                "relative residual of the direct solution is {res:e}, above {SINGULAR_RESIDUAL:e}"
-            ),
-        });
+        return Err(singular_direct(res));
     }
     let nonzeros = solver.backend.matrix().map_or(0, |k| k.nonzeros());
     Ok(StaticInfo {
@@ -474,6 +470,16 @@ where
     })
 }
 
+/// The error of a direct solution whose relative residual `res` [-] is
+/// above [`SINGULAR_RESIDUAL`]: the system is singular.
+pub(crate) fn singular_direct(res: f64) -> SolveError {
+    SolveError::Singular {
+        detail: format!(
+            "relative residual of the direct solution is {res:e}, above {SINGULAR_RESIDUAL:e}"
+        ),
+    }
+}
+
 /// `u = u_c + x`, forces and strains of the solver's form into the state;
 /// returns the ADR-style relative residual.
 fn write_state<const D: usize>(
@@ -485,6 +491,21 @@ fn write_state<const D: usize>(
     x: &[Vector<D>],
 ) -> f64
 where
+    Dim<D>: Space<D>,
+{
+    fill_state(model, state, solver, uc, x);
+    residual(&state.force, bc.body_forces(), bc.constrained()).relative()
+}
+
+/// `u = u_c + x` [m] into the state, `v` zeroed, and the forces and
+/// strains of the solver's form.
+pub(crate) fn fill_state<const D: usize>(
+    model: &Model<D>,
+    state: &mut State<D>,
+    solver: &mut StaticSolver<D>,
+    uc: &[Vector<D>],
+    x: &[Vector<D>],
+) where
     Dim<D>: Space<D>,
 {
     for i in 0..model.len() {
@@ -501,5 +522,4 @@ where
     } else {
         crate::strain::compute_strain(&model.lattice, &state.bonds, &state.u, &mut state.strain);
     }
-    residual(&state.force, bc.body_forces(), bc.constrained()).relative()
 }

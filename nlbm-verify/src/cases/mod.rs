@@ -69,7 +69,7 @@ pub(crate) fn loading_of<const D: usize>(
     snapshots: Vec<usize>,
 ) -> Result<LoadingParams, Error> {
     let mut p = specimen.loading.clone().ok_or(SolverError::NotLoading)?;
-    p.scheme = scheme;
+    p.scheme = p.scheme.as_kind(scheme);
     p.snapshots = snapshots;
     Ok(p)
 }

@@ -931,13 +931,12 @@ fn loading_bar(start: f64, rate: f64) -> Result<Specimen<2>, Error> {
 /// relaxation, no post-peak stop.
 fn extremes_loading(increments: usize) -> Solver {
     Solver::Loading(LoadingParams {
-        scheme: Scheme::QuasiStatic,
-        increments,
-        adr: AdrParams {
+        scheme: SchemeParams::QuasiStatic(Equilibrium::Relaxation(AdrParams {
             tolerance: 1e-7,
             max_steps: 20_000,
             ..AdrParams::default()
-        },
+        })),
+        increments,
         drop_fraction: 0.0,
         ..LoadingParams::default()
     })

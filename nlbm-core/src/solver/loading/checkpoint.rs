@@ -29,8 +29,11 @@ pub struct Checkpoint<const D: usize> {
 /// The scheme's part of a [`Checkpoint`].
 #[derive(Debug, Clone, PartialEq)]
 pub enum Resume<const D: usize> {
-    /// [`Scheme::StepPerIncrement`] and [`Scheme::QuasiStatic`].
+    /// [`Scheme::StepPerIncrement`] and [`Scheme::QuasiStatic`] over a
+    /// relaxation.
     Relaxation(RelaxationCheckpoint<D>),
+    /// [`Scheme::QuasiStatic`] over a static solve.
+    Static(StaticCheckpoint<D>),
     /// [`Scheme::Events`].
     Events(EventCheckpoint<D>),
 }
@@ -60,6 +63,7 @@ where
             Resume::Relaxation(r) => {
                 r.u.len() == n && r.v.len() == n && r.strain.len() == n && r.force.len() == n
             }
+            Resume::Static(s) => s.free.len() == n,
             Resume::Events(e) => e.unit.len() == n,
         };
         let fits = fields
@@ -103,7 +107,30 @@ where
         self.check_fits(model, state)?;
         match self.scheme.clone() {
             Resume::Relaxation(r) => Ok((self, r)),
-            Resume::Events(_) => Err(self.wrong_scheme("the event-driven scheme", "relaxation")),
+            _ => Err(self.wrong_scheme(self.written_by(), "relaxation")),
+        }
+    }
+
+    /// The checkpoint of the quasi-static scheme over a static solve,
+    /// checked as [`Checkpoint::relaxation`].
+    pub(crate) fn statics(
+        self,
+        model: &Model<D>,
+        state: &State<D>,
+    ) -> Result<(Self, StaticCheckpoint<D>), LoadingError> {
+        self.check_fits(model, state)?;
+        match self.scheme.clone() {
+            Resume::Static(s) => Ok((self, s)),
+            _ => Err(self.wrong_scheme(self.written_by(), "quasi-static (static solve)")),
+        }
+    }
+
+    /// Which scheme wrote it, for a message.
+    fn written_by(&self) -> &'static str {
+        match self.scheme {
+            Resume::Relaxation(_) => "a relaxation scheme",
+            Resume::Static(_) => "the quasi-static scheme over a static solve",
+            Resume::Events(_) => "the event-driven scheme",
         }
     }
 
@@ -117,7 +144,7 @@ where
         self.check_fits(model, state)?;
         match self.scheme.clone() {
             Resume::Events(e) => Ok((self, e)),
-            Resume::Relaxation(_) => Err(self.wrong_scheme("a relaxation scheme", "event-driven")),
+            _ => Err(self.wrong_scheme(self.written_by(), "event-driven")),
         }
     }
 
@@ -171,4 +198,15 @@ pub struct EventCheckpoint<const D: usize> {
     pub unit: Vec<Vector<D>>,
     /// Relative residual of its solve [-].
     pub residual: f64,
+}
+
+/// What the quasi-static scheme over a static solve carries from one
+/// increment to the next, in a [`Checkpoint`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct StaticCheckpoint<const D: usize> {
+    /// Free part of the last equilibrium's displacement [m] (zero on
+    /// constrained components): the next solve's warm start.
+    pub free: Vec<Vector<D>>,
+    /// The run's peak reaction norm [N/m^3].
+    pub peak_norm: f64,
 }

@@ -5,28 +5,33 @@
 //! every prescribed value by its rate ([`Boundary::advance`]). Three
 //! schemes, each a step inside one loading loop (`driver.rs`: stops,
 //! history, snapshots, checkpoints and hooks, once), with the failure
-//! criterion behind one trait ([`FailureCriterion`]):
+//! criterion behind one trait ([`FailureCriterion`]); a run names its
+//! scheme and the scheme's equilibrium method in one typed value,
+//! [`SchemeParams`], so that only the pairs that make sense can be written:
 //!
-//! - [`Scheme::StepPerIncrement`], the paper's "velocity per step": one ADR
-//!   step per increment, relaxation and loading running together. The
-//!   breakage check follows **every** force evaluation; the broken bonds
-//!   leave the forces from the next evaluation on. The stepper is never
-//!   restarted, so the relaxation velocity carries over.
-//! - [`Scheme::QuasiStatic`]: after every increment, relax to equilibrium
-//!   (the stepper restarted, ADR to [`AdrParams::tolerance`]); check the
-//!   converged state; if any bond broke, relax again and check again, until
-//!   a check breaks nothing; then the next increment. The check runs on
-//!   converged states only: the transients of the relaxation (a boundary
-//!   layer that jumped by one increment while its neighbours have not yet
-//!   followed) are not physical and would break bonds at the grips.
-//! - [`Scheme::Events`]: rate-free, event by event: one linear solve per
-//!   break, the load scaled to the next bond's critical load ([`events`]).
-//!   [`LoadingParams::increments`] counts events.
+//! - [`SchemeParams::StepPerIncrement`], the paper's "velocity per step":
+//!   one ADR step per increment, relaxation and loading running together.
+//!   The breakage check follows **every** force evaluation; the broken
+//!   bonds leave the forces from the next evaluation on. The stepper is
+//!   never restarted, so the relaxation velocity carries over.
+//! - [`SchemeParams::QuasiStatic`]: after every increment, equilibrium;
+//!   check the equilibrium state; if any bond broke, equilibrium again and
+//!   check again, until a check breaks nothing; then the next increment
+//!   (`quasi_static.rs`). The equilibrium is a relaxation
+//!   ([`Equilibrium::Relaxation`]: the stepper restarted, ADR to
+//!   [`AdrParams::tolerance`](crate::solver::adr::AdrParams::tolerance)) or a linear solve of the current bonds
+//!   ([`Equilibrium::Static`], `linear.rs`). The check runs on equilibrium
+//!   states only: the transients of a relaxation (a boundary layer that
+//!   jumped by one increment while its neighbours have not yet followed)
+//!   are not physical and would break bonds at the grips.
+//! - [`SchemeParams::Events`]: rate-free, event by event: one linear solve
+//!   per break, the load scaled to the next bond's critical load
+//!   ([`events`]). [`LoadingParams::increments`] counts events.
 //!
-//! The relaxation schemes share `relaxation.rs` (their residual measure
-//! is documented there); the loaded set and the separation test are in
-//! `grip.rs`; the elastic start of a run at a fraction of its first-break
-//! load is [`preload`].
+//! ADR in a loading run is `relaxation.rs` (its residual measure is
+//! documented there; the static equilibrium records the same measure); the
+//! loaded set and the separation test are in `grip.rs`; the elastic start
+//! of a run at a fraction of its first-break load is [`preload`].
 //!
 //! # Measurements (one [`HistoryRow`] per recorded increment)
 //!
@@ -73,15 +78,17 @@ mod checkpoint;
 mod driver;
 pub mod events;
 mod grip;
+mod linear;
 mod params;
 pub mod preload;
+mod quasi_static;
 mod relaxation;
 mod report;
 
-pub use checkpoint::{Checkpoint, EventCheckpoint, RelaxationCheckpoint, Resume};
+pub use checkpoint::{Checkpoint, EventCheckpoint, RelaxationCheckpoint, Resume, StaticCheckpoint};
 pub use driver::Hooks;
 pub use events::{EventParams, EventRow};
-pub use params::{LoadingError, LoadingParams, Scheme};
+pub use params::{loading_adr, Equilibrium, LoadingError, LoadingParams, Scheme, SchemeParams};
 pub use report::{Breakage, HistoryRow, IncrementInfo, LoadingReport, Snapshot, Stop, Timing};
 
 use crate::bc::Boundary;
@@ -90,6 +97,8 @@ use crate::force::Model;
 use crate::space::{Dim, Space};
 use crate::state::State;
 use driver::{drive, Step};
+use grip::Grip;
+use quasi_static::QuasiStatic;
 
 /// Loads `state` under `bc` increment by increment until it fails, separates
 /// or the increments run out (module docs). `bc` is advanced by one rate per
@@ -176,29 +185,36 @@ where
     if let Some(f) = criterion {
         f.validate()?;
     }
-    let mut relaxation;
+    let mut per_increment;
+    let mut relaxed;
+    let mut solved;
     let mut events;
-    let (step, report, start): (&mut dyn Step<D>, _, _) = match params.scheme {
-        Scheme::Events => {
-            let criterion = criterion.ok_or(LoadingError::NoFailure)?;
+    let (step, report, start): (&mut dyn Step<D>, _, _) = match &params.scheme {
+        SchemeParams::StepPerIncrement(adr) => {
             let (s, report, start) =
-                events::Events::new(model, bc, state, criterion, &params.events, resume)?;
+                relaxation::PerIncrement::new(model, bc, state, criterion, adr, resume)?;
+            per_increment = s;
+            (&mut per_increment, report, start)
+        }
+        SchemeParams::QuasiStatic(Equilibrium::Relaxation(adr)) => {
+            let grip = Grip::new(bc).ok_or(LoadingError::NoLoading)?;
+            let (eq, report, start, mid) =
+                relaxation::AdrEquilibrium::new(model, bc, state, adr, resume)?;
+            relaxed = QuasiStatic::new(model, grip, criterion, eq, mid);
+            (&mut relaxed, report, start)
+        }
+        SchemeParams::QuasiStatic(Equilibrium::Static(statics)) => {
+            let grip = Grip::new(bc).ok_or(LoadingError::NoLoading)?;
+            let (eq, report, start) =
+                linear::StaticEquilibrium::new(model, bc, state, statics, resume)?;
+            solved = QuasiStatic::new(model, grip, criterion, eq, None);
+            (&mut solved, report, start)
+        }
+        SchemeParams::Events(p) => {
+            let criterion = criterion.ok_or(LoadingError::NoFailure)?;
+            let (s, report, start) = events::Events::new(model, bc, state, criterion, p, resume)?;
             events = s;
             (&mut events, report, start)
-        }
-        Scheme::StepPerIncrement | Scheme::QuasiStatic => {
-            let to_equilibrium = params.scheme == Scheme::QuasiStatic;
-            let (s, report, start) = relaxation::Relaxation::new(
-                model,
-                bc,
-                state,
-                criterion,
-                to_equilibrium,
-                &params.adr,
-                resume,
-            )?;
-            relaxation = s;
-            (&mut relaxation, report, start)
         }
     };
     Ok(drive(model, bc, state, step, params, report, start, hooks))

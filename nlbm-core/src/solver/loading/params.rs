@@ -8,12 +8,13 @@ use crate::solver::statics::StaticParams;
 use crate::solver::SolveError;
 use thiserror::Error;
 
-/// How loading and relaxation interleave.
+/// Which scheme a run uses, without its settings: a label for reports,
+/// tables and comparisons ([`SchemeParams::kind`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Scheme {
     /// One ADR step per displacement increment (the paper's scheme).
     StepPerIncrement,
-    /// Relax to equilibrium after every increment and after every breakage.
+    /// Equilibrium after every increment and after every breakage.
     QuasiStatic,
     /// Rate-free, event by event: a linear solve per break, the load scaled
     /// to the next bond's critical load ([`events`]). Displacement
@@ -21,17 +22,109 @@ pub enum Scheme {
     Events,
 }
 
+/// How an increment's equilibrium is found in [`SchemeParams::QuasiStatic`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum Equilibrium {
+    /// Adaptive dynamic relaxation from rest to its tolerance, restarted
+    /// after every increment and every breakage.
+    Relaxation(AdrParams),
+    /// A linear static solve of the current bonds (with its bonds fixed the
+    /// lattice is linear), warm-started from the last equilibrium: the
+    /// same breakage rule as the relaxation, with no transient and the
+    /// solve's tolerance in place of the relaxation's. Use the paper's form
+    /// ([`crate::solver::operator::Form::Paper`]) for the system the
+    /// relaxation relaxes.
+    Static(StaticParams),
+}
+
+/// A scheme with the settings of the equilibrium method it uses. Only the
+/// pairs that make sense exist: the paper's scheme is one step of a
+/// relaxation, so it takes ADR settings; the event scheme's equilibria are
+/// linear solves of unit loads; the quasi-static scheme takes either.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SchemeParams {
+    /// One ADR step per increment, relaxation and loading running together:
+    /// damping cap, density safety and divergence limit apply (the
+    /// tolerance and step limit do not: no relaxation is ever finished).
+    StepPerIncrement(AdrParams),
+    /// Equilibrium after every increment; if bonds broke, equilibrium again,
+    /// until a check breaks nothing.
+    QuasiStatic(Equilibrium),
+    /// Rate-free, event by event.
+    Events(EventParams),
+}
+
+impl SchemeParams {
+    /// The scheme's label.
+    pub fn kind(&self) -> Scheme {
+        match self {
+            Self::StepPerIncrement(_) => Scheme::StepPerIncrement,
+            Self::QuasiStatic(_) => Scheme::QuasiStatic,
+            Self::Events(_) => Scheme::Events,
+        }
+    }
+
+    /// The relaxation's settings, when the scheme relaxes.
+    pub fn adr(&self) -> Option<&AdrParams> {
+        match self {
+            Self::StepPerIncrement(a) | Self::QuasiStatic(Equilibrium::Relaxation(a)) => Some(a),
+            _ => None,
+        }
+    }
+
+    /// The linear solves' settings, when the scheme solves statically.
+    pub fn statics(&self) -> Option<&StaticParams> {
+        match self {
+            Self::QuasiStatic(Equilibrium::Static(s)) => Some(s),
+            Self::Events(e) => Some(&e.solver),
+            _ => None,
+        }
+    }
+
+    /// The scheme `kind` with the loading defaults: [`loading_adr`] for a
+    /// relaxation (the quasi-static scheme relaxes), [`EventParams::default`].
+    pub fn defaults(kind: Scheme) -> Self {
+        Self::QuasiStatic(Equilibrium::Relaxation(loading_adr())).as_kind(kind)
+    }
+
+    /// The scheme `kind` with this one's settings where they carry over (the
+    /// relaxation's ADR settings, the equilibrium of a quasi-static scheme,
+    /// the event scheme's), the loading defaults otherwise ([`loading_adr`],
+    /// [`EventParams::default`]; a quasi-static scheme made from another
+    /// relaxes): one specimen's loading run under another scheme.
+    pub fn as_kind(&self, kind: Scheme) -> SchemeParams {
+        let adr = || self.adr().cloned().unwrap_or_else(loading_adr);
+        match (kind, self) {
+            (Scheme::StepPerIncrement, _) => Self::StepPerIncrement(adr()),
+            (Scheme::QuasiStatic, Self::QuasiStatic(e)) => Self::QuasiStatic(e.clone()),
+            (Scheme::QuasiStatic, _) => Self::QuasiStatic(Equilibrium::Relaxation(adr())),
+            (Scheme::Events, Self::Events(e)) => Self::Events(e.clone()),
+            (Scheme::Events, _) => Self::Events(EventParams::default()),
+        }
+    }
+
+    /// Checks the settings of the equilibrium method.
+    ///
+    /// # Errors
+    /// [`InvalidParameter`] naming the first field out of range.
+    pub fn validate(&self) -> Result<(), InvalidParameter> {
+        match self {
+            Self::StepPerIncrement(a) | Self::QuasiStatic(Equilibrium::Relaxation(a)) => {
+                a.validate()
+            }
+            Self::QuasiStatic(Equilibrium::Static(s)) => s.validate(),
+            Self::Events(e) => e.validate(),
+        }
+    }
+}
+
 /// Parameters of a loading run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LoadingParams {
-    /// How loading and relaxation interleave.
-    pub scheme: Scheme,
+    /// How loading and equilibrium interleave, and how equilibrium is found.
+    pub scheme: SchemeParams,
     /// Stop after this many increments [-].
     pub increments: usize,
-    /// The relaxation: damping cap, density safety and divergence limit in
-    /// both schemes; tolerance and step limit per relaxation in
-    /// [`Scheme::QuasiStatic`].
-    pub adr: AdrParams,
     /// Stop with [`Stop::Fractured`] when, after bonds have broken, the reaction
     /// falls below this fraction of its peak [-]; `0` disables. In `[0, 1)`.
     pub drop_fraction: f64,
@@ -40,36 +133,46 @@ pub struct LoadingParams {
     pub record_every: usize,
     /// Increments after which to keep displacement and damage fields.
     pub snapshots: Vec<usize>,
-    /// The linear solves and rules of [`Scheme::Events`] (unused by the
-    /// relaxation schemes).
-    pub events: EventParams,
+}
+
+/// The relaxation settings of a loading run by default: a looser tolerance
+/// than an elastic solve's (every increment relaxes again) and half its
+/// step limit.
+pub fn loading_adr() -> AdrParams {
+    AdrParams {
+        tolerance: 1e-6,
+        max_steps: 100_000,
+        ..AdrParams::default()
+    }
 }
 
 impl Default for LoadingParams {
     fn default() -> Self {
         Self {
-            scheme: Scheme::QuasiStatic,
+            scheme: SchemeParams::QuasiStatic(Equilibrium::Relaxation(loading_adr())),
             increments: 1000,
-            adr: AdrParams {
-                tolerance: 1e-6,
-                max_steps: 100_000,
-                ..AdrParams::default()
-            },
             drop_fraction: 0.1,
             record_every: 1,
             snapshots: Vec::new(),
-            events: EventParams::default(),
         }
     }
 }
 
 impl LoadingParams {
+    /// The defaults with `scheme`.
+    pub fn with_scheme(scheme: SchemeParams) -> Self {
+        Self {
+            scheme,
+            ..Self::default()
+        }
+    }
+
     /// Checks every field.
     ///
     /// # Errors
     /// [`InvalidParameter`] naming the first field out of range.
     pub fn validate(&self) -> Result<(), InvalidParameter> {
-        self.adr.validate()?;
+        self.scheme.validate()?;
         if !(self.drop_fraction.is_finite() && (0.0..1.0).contains(&self.drop_fraction)) {
             return Err(InvalidParameter {
                 parameter: Parameter::LoadingDropFraction,

@@ -1,83 +1,74 @@
-//! The relaxation schemes: adaptive dynamic relaxation, with the load
-//! advanced by one rate per increment ([`Scheme::StepPerIncrement`]: one
-//! step per increment; [`Scheme::QuasiStatic`]: relaxed to equilibrium and
-//! relaxed again after every breakage, until a check breaks nothing).
+//! The relaxation schemes over adaptive dynamic relaxation, with the load
+//! advanced by one rate per increment: [`Scheme::StepPerIncrement`] (one
+//! step per increment, [`PerIncrement`]) and the quasi-static scheme's
+//! [`Equilibrium::Relaxation`] (relaxed to equilibrium, [`AdrEquilibrium`]
+//! inside [`super::quasi_static::QuasiStatic`]).
 //!
 //! Convergence and divergence are measured by
 //! `|F_free| / max(|b|, |reactions|, peak |reactions|)`, the peak taken over
 //! the converged states of the run so far: once the specimen has broken
 //! and the reactions fall to zero, the plain relative residual of
 //! [`crate::solver::adr::solve`] would compare round-off with round-off.
+//!
+//! [`Scheme::StepPerIncrement`]: super::Scheme::StepPerIncrement
+//! [`Equilibrium::Relaxation`]: super::Equilibrium::Relaxation
 
 use super::checkpoint::{Checkpoint, RelaxationCheckpoint, Resume};
 use super::driver::{Advanced, Increment, Step};
 use super::grip::Grip;
 use super::params::LoadingError;
+use super::quasi_static::{history_row, Equilibrate};
 use super::report::{HistoryRow, LoadingReport, Stop};
 use crate::bc::Boundary;
-use crate::failure::{break_bonds, break_overloaded, BrokenBond, FailureCriterion, FusedCheck};
+use crate::failure::{break_bonds, BrokenBond, FailureCriterion, FusedCheck};
 use crate::force::Model;
 use crate::solver::adr::{Adr, AdrParams};
 use crate::solver::SolveError;
 use crate::space::{Dim, Space};
 use crate::state::State;
 
-/// A relaxation scheme as a [`Step`] of the loading loop.
-pub(crate) struct Relaxation<'a, const D: usize> {
-    model: &'a Model<D>,
-    criterion: Option<&'a dyn FailureCriterion>,
-    /// Relax to equilibrium after every increment (quasi-static), or take
-    /// one step per increment (the paper's).
-    to_equilibrium: bool,
+/// The ADR stepper of a loading run and the force scale of its residual.
+pub(crate) struct AdrEquilibrium<'a, const D: usize> {
     params: &'a AdrParams,
     adr: Adr<D>,
-    grip: Grip,
     peak_norm: f64,
-    fused: FusedCheck,
-    /// Bonds the run had broken before the increment a checkpoint
-    /// interrupted mid-relaxation; taken by the first increment.
-    mid: Option<usize>,
-    all_bonds: usize,
 }
 
-impl<'a, const D: usize> Relaxation<'a, D>
+/// What a relaxation scheme starts from: the stepper, the report so far,
+/// the first increment to run, and (for a checkpoint taken during an
+/// increment) the breakages before that increment.
+type Start<'a, const D: usize> = (
+    AdrEquilibrium<'a, D>,
+    LoadingReport<D>,
+    usize,
+    Option<usize>,
+);
+
+impl<'a, const D: usize> AdrEquilibrium<'a, D>
 where
     Dim<D>: Space<D>,
 {
-    /// The scheme (relaxed to equilibrium after every increment, or one
-    /// step per increment), fresh or resumed from `resume` (whose bonds, prescribed
-    /// values and fields it restores into `bc` and `state`): the step, the
-    /// report so far and the first increment to run.
+    /// The stepper, fresh or resumed from `resume` (whose bonds, prescribed
+    /// values and fields it restores into `bc` and `state`).
     ///
     /// # Errors
-    /// [`LoadingError::NoLoading`] without a nonzero rate;
     /// [`LoadingError::Invalid`] for a checkpoint of another scheme or
     /// scene; [`LoadingError::Solve`] when the stepper cannot be set up.
     pub(crate) fn new(
-        model: &'a Model<D>,
+        model: &Model<D>,
         bc: &mut Boundary<D>,
         state: &mut State<D>,
-        criterion: Option<&'a dyn FailureCriterion>,
-        to_equilibrium: bool,
         params: &'a AdrParams,
         resume: Option<Checkpoint<D>>,
-    ) -> Result<(Self, LoadingReport<D>, usize), LoadingError> {
-        let grip = Grip::new(bc).ok_or(LoadingError::NoLoading)?;
-        let step = |adr, peak_norm, mid| Self {
-            model,
-            criterion,
-            to_equilibrium,
-            params,
-            adr,
-            grip,
-            peak_norm,
-            fused: FusedCheck::new(),
-            mid,
-            all_bonds: model.lattice.bond_count(),
-        };
+    ) -> Result<Start<'a, D>, LoadingError> {
         let Some(c) = resume else {
             let adr = Adr::new(model, state, params)?;
-            return Ok((step(adr, 0.0, None), LoadingReport::empty(), 1));
+            let eq = Self {
+                params,
+                adr,
+                peak_norm: 0.0,
+            };
+            return Ok((eq, LoadingReport::empty(), 1, None));
         };
         let (c, r) = c.relaxation(model, state)?;
         // the prescribed values exactly as the run advanced them
@@ -96,34 +87,109 @@ where
         } else {
             c.increment + 1
         };
-        Ok((step(adr, r.peak_norm, r.in_progress), c.report, start))
+        let eq = Self {
+            params,
+            adr,
+            peak_norm: r.peak_norm,
+        };
+        Ok((eq, c.report, start, r.in_progress))
     }
 
-    fn save(
-        &self,
-        increment: usize,
-        state: &State<D>,
-        report: &LoadingReport<D>,
-        in_progress: Option<usize>,
-    ) -> Checkpoint<D> {
-        Checkpoint {
-            increment,
-            report: report.clone(),
-            broken: state.bonds.broken_log().to_vec(),
-            scheme: Resume::Relaxation(RelaxationCheckpoint {
-                peak_norm: self.peak_norm,
-                adr: self.adr.save(),
-                u: state.u.clone(),
-                v: state.v.clone(),
-                strain: state.strain.clone(),
-                force: state.force.clone(),
-                in_progress,
-            }),
-        }
+    fn save(&self, state: &State<D>, in_progress: Option<usize>) -> Resume<D> {
+        Resume::Relaxation(RelaxationCheckpoint {
+            peak_norm: self.peak_norm,
+            adr: self.adr.save(),
+            u: state.u.clone(),
+            v: state.v.clone(),
+            strain: state.strain.clone(),
+            force: state.force.clone(),
+            in_progress,
+        })
     }
 }
 
-impl<const D: usize> Step<D> for Relaxation<'_, D>
+impl<const D: usize> Equilibrate<D> for AdrEquilibrium<'_, D>
+where
+    Dim<D>: Space<D>,
+{
+    fn equilibrate(
+        &mut self,
+        model: &Model<D>,
+        bc: &Boundary<D>,
+        state: &mut State<D>,
+        steps: &mut usize,
+        fresh: bool,
+        stop_now: &mut dyn FnMut() -> bool,
+    ) -> Result<Option<f64>, SolveError> {
+        relax(
+            model,
+            bc,
+            state,
+            &mut self.adr,
+            &mut self.peak_norm,
+            steps,
+            self.params,
+            fresh,
+            stop_now,
+        )
+    }
+
+    fn overflowed(&self, model: &Model<D>, state: &State<D>, what: &str) -> SolveError {
+        overflowed(model, state, &self.adr, what)
+    }
+
+    fn save(&self, state: &State<D>, in_progress: Option<usize>) -> Resume<D> {
+        AdrEquilibrium::save(self, state, in_progress)
+    }
+}
+
+/// The paper's scheme, one ADR step per increment, as a [`Step`] of the
+/// loading loop: the breakage check runs inside every force evaluation,
+/// the broken bonds leave the forces from the next evaluation on, and the
+/// stepper is never restarted, so the relaxation velocity carries over.
+pub(crate) struct PerIncrement<'a, const D: usize> {
+    model: &'a Model<D>,
+    criterion: Option<&'a dyn FailureCriterion>,
+    eq: AdrEquilibrium<'a, D>,
+    grip: Grip,
+    fused: FusedCheck,
+    all_bonds: usize,
+}
+
+impl<'a, const D: usize> PerIncrement<'a, D>
+where
+    Dim<D>: Space<D>,
+{
+    /// The scheme, fresh or resumed (as [`AdrEquilibrium::new`]): the step,
+    /// the report so far and the first increment to run.
+    ///
+    /// # Errors
+    /// [`LoadingError::NoLoading`] without a nonzero rate; as
+    /// [`AdrEquilibrium::new`].
+    pub(crate) fn new(
+        model: &'a Model<D>,
+        bc: &mut Boundary<D>,
+        state: &mut State<D>,
+        criterion: Option<&'a dyn FailureCriterion>,
+        params: &'a AdrParams,
+        resume: Option<Checkpoint<D>>,
+    ) -> Result<(Self, LoadingReport<D>, usize), LoadingError> {
+        let grip = Grip::new(bc).ok_or(LoadingError::NoLoading)?;
+        // a checkpoint of this scheme is never taken mid-increment
+        let (eq, report, start, _) = AdrEquilibrium::new(model, bc, state, params, resume)?;
+        let step = Self {
+            model,
+            criterion,
+            eq,
+            grip,
+            fused: FusedCheck::new(),
+            all_bonds: model.lattice.bond_count(),
+        };
+        Ok((step, report, start))
+    }
+}
+
+impl<const D: usize> Step<D> for PerIncrement<'_, D>
 where
     Dim<D>: Space<D>,
 {
@@ -133,74 +199,33 @@ where
         bc: &mut Boundary<D>,
         state: &mut State<D>,
         report: &mut LoadingReport<D>,
-        stop_now: &mut dyn FnMut() -> bool,
+        _stop_now: &mut dyn FnMut() -> bool,
     ) -> Advanced<D> {
         let model = self.model;
-        // a resumed interrupted increment: its values are already advanced
-        // and its relaxation continues without a restart
-        let continuing = self.mid.take();
-        if continuing.is_none() {
-            bc.advance(1.0);
-        }
-        let before = continuing.unwrap_or(report.breakages.len());
-        let outcome = if self.to_equilibrium {
-            let mut restart = continuing.is_none();
-            loop {
-                match relax(
-                    model,
-                    bc,
-                    state,
-                    &mut self.adr,
-                    &mut self.peak_norm,
-                    &mut report.steps,
-                    self.params,
-                    restart,
-                    stop_now,
-                ) {
-                    Err(e) => break Err(e),
-                    Ok(None) => break Ok(None),
-                    Ok(Some(rel)) => {
-                        let found = match self.criterion {
-                            Some(f) => break_overloaded(model, state, f),
-                            None => Vec::new(),
-                        };
-                        if found.is_empty() {
-                            break Ok(Some(rel));
-                        }
-                        report.record(model, inc, &found);
-                        restart = true;
-                    }
-                }
-            }
-        } else {
-            // the breakage check runs inside the force evaluation
-            one_step(
-                model,
-                bc,
-                state,
-                &mut self.adr,
-                &mut self.peak_norm,
-                &mut report.steps,
-                self.criterion.map(|f| (&mut self.fused, f)),
-            )
-            .map(|(rel, found)| {
+        bc.advance(1.0);
+        let before = report.breakages.len();
+        let eq = &mut self.eq;
+        let outcome = one_step(
+            model,
+            bc,
+            state,
+            &mut eq.adr,
+            &mut eq.peak_norm,
+            &mut report.steps,
+            self.criterion.map(|f| (&mut self.fused, f)),
+        );
+        let residual = match outcome {
+            Ok((rel, found)) => {
                 break_bonds(model, state, &found);
                 report.record(model, inc, &found);
-                Some(rel)
-            })
-        };
-        let residual = match outcome {
-            Ok(Some(rel)) => rel,
-            // interrupted mid-relaxation: keep the increment in progress
-            Ok(None) => {
-                return Advanced::Interrupted(Box::new(self.save(inc, state, report, Some(before))))
+                rel
             }
             Err(e) => return Advanced::Stopped(Stop::SolverFailed(e)),
         };
         let reaction = self.grip.reaction(model, state);
         if !reaction.is_finite() {
             return Advanced::Stopped(Stop::SolverFailed(overflowed(
-                model, state, &self.adr, "reaction",
+                model, state, &eq.adr, "reaction",
             )));
         }
         Advanced::Done(Increment {
@@ -218,30 +243,11 @@ where
         state: &State<D>,
         report: &LoadingReport<D>,
     ) -> Result<HistoryRow, Stop> {
-        let model = self.model;
-        let stored_energy = model.stored_energy(&state.bonds, &state.u, &state.strain);
-        if !(stored_energy.is_finite() && report.dissipated_energy.is_finite()) {
-            return Err(Stop::SolverFailed(overflowed(
-                model, state, &self.adr, "energy",
-            )));
-        }
-        Ok(HistoryRow {
-            increment: inc,
-            steps: report.steps,
-            displacement: at.displacement,
-            reaction: at.reaction,
-            broken: self.all_bonds - state.bonds.intact_count(),
-            stored_energy,
-            dissipated_energy: report.dissipated_energy,
-            residual: at.residual,
-            event: None,
-        })
+        history_row(self.model, &self.eq, self.all_bonds, inc, at, state, report)
     }
 
     fn after_increment(&mut self, bc: &Boundary<D>, state: &mut State<D>) {
-        if !self.to_equilibrium {
-            self.adr.advance(bc, state);
-        }
+        self.eq.adr.advance(bc, state);
     }
 
     fn checkpoint(
@@ -250,22 +256,39 @@ where
         state: &State<D>,
         report: &LoadingReport<D>,
     ) -> Checkpoint<D> {
-        self.save(increment, state, report, None)
+        Checkpoint {
+            increment,
+            report: report.clone(),
+            broken: state.bonds.broken_log().to_vec(),
+            scheme: self.eq.save(state, None),
+        }
     }
 }
 
 /// Residual against the run's force scale (module docs).
 fn scaled_residual(info: &crate::solver::adr::StepInfo, peak_norm: f64) -> f64 {
-    let scale = info.load_norm.max(info.reaction_norm).max(peak_norm);
-    if !(info.free_norm.is_finite() && scale.is_finite()) {
+    scaled(
+        info.free_norm,
+        info.load_norm,
+        info.reaction_norm,
+        info.residual,
+        peak_norm,
+    )
+}
+
+/// `free / max(load, reaction, peak)` (module docs), `plain` when every
+/// scale is zero, infinite when a norm overflowed. Norms [N/m^3].
+pub(crate) fn scaled(free: f64, load: f64, reaction: f64, plain: f64, peak: f64) -> f64 {
+    let scale = load.max(reaction).max(peak);
+    if !(free.is_finite() && scale.is_finite()) {
         // the squared norms overflowed while every force is still finite:
         // the state has diverged (a finite ratio here would read as 0)
         return f64::INFINITY;
     }
     if scale > 0.0 {
-        info.free_norm / scale
+        free / scale
     } else {
-        info.residual
+        plain
     }
 }
 

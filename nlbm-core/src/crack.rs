@@ -39,7 +39,7 @@
 use crate::invalid::{InvalidParameter, Parameter};
 use crate::lattice::Lattice;
 use crate::space::{dot, Dim, Space, Vector};
-use crate::strain::BondState;
+use crate::strain::{BondState, MaskBits};
 use thiserror::Error;
 
 /// Relative tolerance (in spacings) of the crossing test.
@@ -235,10 +235,7 @@ where
     let mut cut = Vec::new();
     for i in 0..lattice.len() {
         let xi = lattice.position(i);
-        let mut mask = lattice.bonds()[i];
-        while mask != 0 {
-            let k = mask.trailing_zeros() as usize;
-            mask &= mask - 1;
+        for k in MaskBits(lattice.bonds()[i]) {
             let j = lattice.partner(i, k);
             if j < i {
                 continue;

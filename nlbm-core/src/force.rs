@@ -373,10 +373,7 @@ where
             return false;
         }
         let mut partner = 0.0f64;
-        let mut mask = bonds.intact()[i];
-        while mask != 0 {
-            let k = mask.trailing_zeros() as usize;
-            mask &= mask - 1;
+        for k in bonds.intact_bonds(i) {
             partner = partner.max(screen.norms[self.lattice.partner(i, k)]);
         }
         bound(partner) > w0
@@ -600,10 +597,7 @@ where
         let mut acc = [0.0; D];
         let mut dil = [0.0; D];
         let mut stretch = Stretch::default();
-        let mut mask = bonds.intact()[i];
-        while mask != 0 {
-            let k = mask.trailing_zeros() as usize;
-            mask &= mask - 1;
+        for k in bonds.intact_bonds(i) {
             let j = lat.partner(i, k);
             let n = &lat.normals()[k];
             let (gn, gt) = factors.map_or((1.0, 1.0), |(gn, gt)| (gn[k], gt[k]));
@@ -785,10 +779,7 @@ where
         i: usize,
     ) -> f64 {
         let mut w = 0.0;
-        let mut mask = bonds.intact()[i];
-        while mask != 0 {
-            let k = mask.trailing_zeros() as usize;
-            mask &= mask - 1;
+        for k in bonds.intact_bonds(i) {
             w += self.bond_energy(u, eps, i, k);
         }
         let dilatation = if self.stiffness.kv != 0.0 {

@@ -126,6 +126,7 @@
 use crate::lattice::Lattice;
 use crate::material::BondStiffness;
 use crate::space::{Dim, Space, Tensor, Vector};
+use crate::strain::MaskBits;
 use thiserror::Error;
 
 /// Marks a particle with no factors (every factor 1).
@@ -353,10 +354,7 @@ where
         let mut r = (1.0f64, 1.0f64, 1.0f64, 1.0f64);
         for i in 0..lattice.len() {
             if let Some((n, t)) = self.row(i) {
-                let mut mask = lattice.bonds()[i];
-                while mask != 0 {
-                    let k = mask.trailing_zeros() as usize;
-                    mask &= mask - 1;
+                for k in MaskBits(lattice.bonds()[i]) {
                     r.0 = r.0.min(n[k]);
                     r.1 = r.1.max(n[k]);
                     r.2 = r.2.min(t[k]);
@@ -530,10 +528,7 @@ fn weighted_sum(
     g: impl Fn(usize) -> (f64, f64),
 ) -> Vec<f64> {
     let mut out = vec![0.0; len];
-    let mut mk = mask;
-    while mk != 0 {
-        let k = mk.trailing_zeros() as usize;
-        mk &= mk - 1;
+    for k in MaskBits(mask) {
         let (gn, gt) = g(k);
         for (x, (a, b)) in out.iter_mut().zip(table[k][0].iter().zip(&table[k][1])) {
             *x += gn * a + gt * b;
@@ -554,10 +549,7 @@ where
 {
     let mut out = Vec::new();
     for i in 0..lattice.len() {
-        let mut mask = intact[i];
-        while mask != 0 {
-            let k = mask.trailing_zeros() as usize;
-            mask &= mask - 1;
+        for k in MaskBits(intact[i]) {
             let j = lattice.partner(i, k);
             if j > i {
                 let (gn, gt) = g(i, k, j);
@@ -738,10 +730,7 @@ where
         let prev = near.clone();
         for i in 0..n {
             if prev[i] {
-                let mut mk = intact[i];
-                while mk != 0 {
-                    let k = mk.trailing_zeros() as usize;
-                    mk &= mk - 1;
+                for k in MaskBits(intact[i]) {
                     near[lattice.partner(i, k)] = true;
                 }
             }
@@ -750,10 +739,7 @@ where
     // unknowns: bonds with an end near a surface, once each
     let mut unknown: Vec<(usize, usize, usize)> = Vec::new();
     for i in 0..n {
-        let mut mk = intact[i];
-        while mk != 0 {
-            let k = mk.trailing_zeros() as usize;
-            mk &= mk - 1;
+        for k in MaskBits(intact[i]) {
             let j = lattice.partner(i, k);
             if j > i && (near[i] || near[j]) {
                 unknown.push((i, k, j));

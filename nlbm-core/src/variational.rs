@@ -150,11 +150,8 @@ where
                 .enumerate()
                 .for_each(|(i, m)| {
                     let mut s = [[0.0; D]; D];
-                    let mut mask = bonds.intact()[i];
                     let row = model.surface().and_then(|f| f.row(i));
-                    while mask != 0 {
-                        let k = mask.trailing_zeros() as usize;
-                        mask &= mask - 1;
+                    for k in bonds.intact_bonds(i) {
                         let j = lat.partner(i, k);
                         let n = &lat.normals()[k];
                         let t = tangential_part(&eps[i], &eps[j], n);
@@ -185,12 +182,9 @@ where
             .enumerate()
             .for_each(|(i, fi)| {
                 let mut acc = [0.0; D];
-                let mut mask = bonds.intact()[i];
                 let ui = u[i];
                 let row = model.surface().and_then(|f| f.row(i));
-                while mask != 0 {
-                    let k = mask.trailing_zeros() as usize;
-                    mask &= mask - 1;
+                for k in bonds.intact_bonds(i) {
                     let j = lat.partner(i, k);
                     let n = &lat.normals()[k];
                     let du: Vector<D> = std::array::from_fn(|p| u[j][p] - ui[p]);

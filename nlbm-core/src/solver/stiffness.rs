@@ -149,10 +149,7 @@ where
     let lat = &model.lattice;
     let g = lat.grid(p);
     let mut strained = vec![p];
-    let mut mask = bonds.intact()[p];
-    while mask != 0 {
-        let k = mask.trailing_zeros() as usize;
-        mask &= mask - 1;
+    for k in bonds.intact_bonds(p) {
         strained.push(lat.partner(p, k));
     }
     let mut row = [0.0f64; D];

@@ -139,20 +139,6 @@ where
     }
 }
 
-/// Intact bonds of particle `i` as stencil indices.
-fn intact_bonds(mask: u32) -> impl Iterator<Item = usize> {
-    let mut m = mask;
-    std::iter::from_fn(move || {
-        if m == 0 {
-            None
-        } else {
-            let k = m.trailing_zeros() as usize;
-            m &= m - 1;
-            Some(k)
-        }
-    })
-}
-
 /// Adds `c * g g^T` to `k` for a sparse linear functional `g` given as
 /// (dof, coefficient) pairs.
 fn add_outer(k: &mut Mat<f64>, g: &[(usize, f64)], c: f64) {
@@ -187,7 +173,7 @@ where
     let mut g: Vec<(usize, f64)> = Vec::new();
     let mut tcoef: Vec<(usize, Vector<D>)> = Vec::new();
     for i in 0..n {
-        for b in intact_bonds(bonds.intact()[i]) {
+        for b in bonds.intact_bonds(i) {
             let j = lat.partner(i, b);
             let nrm = lat.normals()[b];
             let w = 0.5 * v; // V^2/2 per bond instance, over V
@@ -245,8 +231,7 @@ where
     let mut u: Vec<Vector<D>> = vec![[0.0; D]; n];
     let mut jac: Vec<Vec<(usize, [Tensor<D>; D])>> = Vec::with_capacity(n);
     for i in 0..n {
-        let support =
-            std::iter::once(i).chain(intact_bonds(bonds.intact()[i]).map(|b| lat.partner(i, b)));
+        let support = std::iter::once(i).chain(bonds.intact_bonds(i).map(|b| lat.partner(i, b)));
         let mut rows = Vec::new();
         for m in support {
             let mut d = [[[0.0; D]; D]; D];
@@ -303,7 +288,7 @@ where
         add_dilatation(model, &strain_jacobian(model, bonds), k);
     }
     for i in 0..lat.len() {
-        for b in intact_bonds(bonds.intact()[i]) {
+        for b in bonds.intact_bonds(i) {
             let j = lat.partner(i, b);
             let nrm = lat.normals()[b];
             let l0 = lat.lengths()[b];

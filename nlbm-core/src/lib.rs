@@ -34,6 +34,7 @@ pub mod crack;
 pub mod error;
 pub mod failure;
 pub mod force;
+pub mod fragments;
 pub mod invalid;
 pub mod lattice;
 pub mod material;

@@ -379,6 +379,8 @@ impl Rd<'_> {
             snapshots,
             breakages,
             timing: Default::default(),
+            // read from the bonds at the end of the run
+            fragments: Default::default(),
         })
     }
 

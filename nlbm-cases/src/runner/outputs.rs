@@ -350,6 +350,17 @@ where
             "stop": r.stop.to_string(),
             "peak_reaction": num(r.peak_reaction),
             "dissipated_energy": num(r.dissipated_energy),
+            "fragments": json!({
+                "count": r.fragments.pieces.len(),
+                "particles": r.fragments.particles(),
+                "coarse_pinned": r.fragments.coarse_pinned,
+                "pieces": r.fragments.pieces.iter().map(|p| json!({
+                    "particles": p.particles,
+                    "hold": p.hold.name(),
+                    "since": p.since,
+                    "handling": p.handling.name(),
+                })).collect::<Vec<_>>(),
+            }),
             "preload": b.preload.map(|p| json!({
                 "fraction": scene.loading.as_ref().and_then(|l| l.preload_fraction),
                 "increments": p.increments,

@@ -70,6 +70,36 @@ where
         broken: &[(usize, usize)],
     ) -> Result<(), SolveError>;
 
+    /// Holds `particles` at rest and drops them from the solve: every
+    /// component of each constrained at zero in its operator
+    /// ([`Operator::hold_at_rest`]), and what it builds on the operator
+    /// brought up to date. The static solver calls it with a piece that
+    /// has no bond to the rest of the lattice and no constraint (a free
+    /// fragment), whose rigid motions would make `K_ff` singular. The
+    /// default refuses: a backend that keeps anything built on the
+    /// operator must say how it follows.
+    ///
+    /// # Errors
+    /// [`SolveError::Singular`] when the backend cannot drop them (the
+    /// default) or cannot rebuild what it keeps.
+    fn hold_at_rest(&mut self, model: &Model<D>, particles: &[usize]) -> Result<(), SolveError> {
+        let _ = model;
+        Err(SolveError::Singular {
+            detail: format!(
+                "a free fragment of {} particles (no bond to the rest, no constraint) and a \
+                 linear backend that cannot drop it from the solve",
+                particles.len()
+            ),
+        })
+    }
+
+    /// Coarse particles a multigrid coarsest level pins because their
+    /// coarse piece is not held by its constraints (see
+    /// [`super::multigrid`]); the default is 0.
+    fn pinned_coarse(&self) -> usize {
+        0
+    }
+
     /// Brings what it builds on the operator up to date (assembly,
     /// factorisation); a no-op when it is. The default does nothing.
     ///
@@ -280,6 +310,14 @@ where
         self.fine.h.break_fine_bonds(broken)
     }
 
+    fn hold_at_rest(&mut self, _model: &Model<D>, particles: &[usize]) -> Result<(), SolveError> {
+        self.fine.h.hold_fine(particles)
+    }
+
+    fn pinned_coarse(&self) -> usize {
+        self.fine.h.pinned_coarse()
+    }
+
     fn levels(&self) -> Vec<usize> {
         self.fine.h.sizes()
     }
@@ -362,6 +400,13 @@ where
         broken: &[(usize, usize)],
     ) -> Result<(), SolveError> {
         if !self.op.break_bonds(model, broken).is_empty() {
+            self.assembled = None;
+        }
+        Ok(())
+    }
+
+    fn hold_at_rest(&mut self, _model: &Model<D>, particles: &[usize]) -> Result<(), SolveError> {
+        if self.op.hold_at_rest(particles) {
             self.assembled = None;
         }
         Ok(())

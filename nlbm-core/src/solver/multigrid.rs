@@ -30,6 +30,7 @@ use super::operator::{Form, Operator};
 use super::sparse::{Factor, FreeDofs};
 use super::SolveError;
 use crate::force::Model;
+use crate::fragments::unheld;
 use crate::lattice::{Lattice, LatticeSpec, Shape};
 use crate::material::BondStiffness;
 use crate::space::{Dim, Space, Vector};
@@ -763,11 +764,24 @@ where
 }
 
 /// The factored stiffness of the coarsest level on its free components.
+///
 /// A particle without intact bonds (cut loose by a crack) has no stiffness
-/// and takes no unknown: it would make `K` singular.
+/// and takes no unknown: it would make `K` singular. A crack also cuts
+/// coarse bonds its own way ([`coarse_cuts`]), so the coarse lattice can
+/// fall apart where the fine one holds: a small coarse piece whose
+/// constraints do not pin its rigid motions (two coarse particles joined
+/// by one bond, one of them on a driven layer) has no stiffness against
+/// one of them. When the factorisation fails, every coarse piece its
+/// constraints do not hold ([`crate::fragments::unheld`]) is pinned and the
+/// level factored again: a pinned piece takes no unknown and its coarse
+/// correction is zero, the fine smoother still acts there. A level that
+/// factors is factored as it is, so a run that never meets a singular
+/// coarse level is unchanged bit for bit.
 struct CoarseSolve<const D: usize> {
     dofs: FreeDofs<D>,
     factor: Factor,
+    /// Coarse particles pinned as parts of unheld pieces.
+    pinned: usize,
 }
 
 impl<const D: usize> CoarseSolve<D>
@@ -776,7 +790,7 @@ where
 {
     fn new(level: &mut Level<D>) -> Result<Self, SolveError> {
         let all = (1u8 << D) - 1;
-        let cons: Vec<u8> = (0..level.len())
+        let mut cons: Vec<u8> = (0..level.len())
             .map(|i| {
                 if level.bonds().intact()[i] == 0 {
                     all
@@ -787,10 +801,30 @@ where
             .collect();
         let dofs = FreeDofs::new(&cons);
         let a = level.op.assemble_on(&level.model, &dofs);
+        if let Ok(factor) = Factor::new(&a, false) {
+            return Ok(Self {
+                dofs,
+                factor,
+                pinned: 0,
+            });
+        }
+        let mut pinned = 0;
+        for piece in unheld(&level.model.lattice, level.bonds().intact(), &cons) {
+            pinned += piece.particles.len();
+            for i in piece.particles {
+                cons[i] = all;
+            }
+        }
+        let dofs = FreeDofs::new(&cons);
+        let a = level.op.assemble_on(&level.model, &dofs);
         let factor = Factor::new(&a, false).map_err(|e| SolveError::Singular {
             detail: format!("coarsest level: {e}"),
         })?;
-        Ok(Self { dofs, factor })
+        Ok(Self {
+            dofs,
+            factor,
+            pinned,
+        })
     }
 
     fn solve(&self, b: &[Vector<D>], x: &mut [Vector<D>]) {
@@ -921,6 +955,38 @@ where
             now = coarse_cuts(fine, &coarse.model.lattice, coarse.bonds(), &now);
         }
         Ok(())
+    }
+
+    /// Holds the fine particles `particles` at rest
+    /// ([`Operator::hold_at_rest`]): their smoother diagonal becomes zero,
+    /// and the coarse correction, which is added only on free components,
+    /// leaves them at zero. The coarse levels keep the constraints they
+    /// were built with (a piece without bonds to the rest is reached by no
+    /// fine residual), except when the finest level is the coarsest: it is
+    /// then refactored.
+    ///
+    /// # Errors
+    /// [`SolveError::Singular`] when that refactorisation fails.
+    pub fn hold_fine(&mut self, particles: &[usize]) -> Result<(), SolveError> {
+        let fine = &mut self.levels[0];
+        if !fine.op.hold_at_rest(particles) {
+            return Ok(());
+        }
+        for &i in particles {
+            fine.inv_diag[i] = [0.0; D];
+        }
+        if self.levels.len() == 1 {
+            if let Some(c) = self.coarse.as_mut() {
+                *c = CoarseSolve::new(&mut self.levels[0])?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Coarse particles the coarsest level pins as parts of pieces its
+    /// constraints do not hold ([`CoarseSolve`]); 0 without multigrid.
+    pub fn pinned_coarse(&self) -> usize {
+        self.coarse.as_ref().map_or(0, |c| c.pinned)
     }
 
     /// Particles on each level, finest first.

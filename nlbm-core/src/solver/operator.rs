@@ -194,9 +194,29 @@ where
         &self.bonds
     }
 
-    /// The constraint masks it was built with.
+    /// The constraint masks it was built with, and the particles held at
+    /// rest since ([`Operator::hold_at_rest`]).
     pub fn constraints(&self) -> &[u8] {
         &self.cons
+    }
+
+    /// Holds `particles` at rest: every component of each becomes
+    /// constrained at zero, so none takes an unknown. For a piece with no
+    /// bond to the rest of the lattice (a free fragment) this leaves the
+    /// equations of the rest unchanged. Returns whether a mask changed.
+    pub fn hold_at_rest(&mut self, particles: &[usize]) -> bool {
+        let all = (1u8 << D) - 1;
+        let mut changed = false;
+        for &i in particles {
+            if self.cons[i] != all {
+                self.cons[i] = all;
+                changed = true;
+            }
+        }
+        if changed {
+            self.dofs = FreeDofs::new(&self.cons);
+        }
+        changed
     }
 
     /// The numbering of its free degrees of freedom (the unknowns).

@@ -37,6 +37,7 @@ use super::SolveError;
 use crate::bc::Boundary;
 use crate::error::InvalidParameter;
 use crate::force::Model;
+use crate::fragments::{unheld, Hold};
 use crate::reduce::residual;
 use crate::space::{Dim, Space, Tensor, Vector};
 use crate::state::State;
@@ -196,8 +197,33 @@ pub struct StaticInfo {
 /// solve starts from the solution it is given (a warm start). [`solve`] is
 /// one use of it; the event-driven loading scheme ([`super::events`])
 /// another.
+///
+/// # Free fragments
+///
+/// A crack can cut a piece off the lattice that no constraint holds (a
+/// corner cut off by two cracks that meet, an island between two). It has
+/// no stiffness against its rigid motions, and no load reaches it (no bond
+/// joins it to the rest, no component of it is prescribed). Before every
+/// right-hand side and solve after the bonds changed, the solver finds such
+/// pieces ([`crate::fragments::unheld`], [`Hold::Free`]), holds each at rest
+/// and drops it from the solve ([`LinearBackend::hold_at_rest`]): its
+/// components become constrained at zero, so its displacement, strain and
+/// force stay zero (an unloaded piece at rest is an equilibrium of it) and
+/// it takes no unknown. The equations of the rest of the lattice do not
+/// change: the piece shares no bond with it. The rigid position of a free
+/// piece is not determined by statics; the rest position is the one choice
+/// that needs no history. A piece that some constraint holds in part
+/// ([`Hold::Partial`]: one pinned particle it can turn about) stays in the
+/// solve: its free rigid motions stretch no bond, so the equations stay
+/// consistent and the Krylov methods solve them (the multigrid coarsest
+/// level pins such pieces, [`super::multigrid`]); a direct solve of it
+/// fails as singular.
 pub struct StaticSolver<const D: usize> {
     backend: Box<dyn LinearBackend<D>>,
+    /// The pieces held at rest, each as it was when it was dropped.
+    held: Vec<Vec<usize>>,
+    /// Whether the bonds changed since the last search for free pieces.
+    search: bool,
 }
 
 impl<const D: usize> StaticSolver<D>
@@ -223,7 +249,44 @@ where
     /// Solves through `backend`, whose operator holds the bond state and
     /// the constraint masks.
     pub fn with_backend(backend: Box<dyn LinearBackend<D>>) -> Self {
-        Self { backend }
+        Self {
+            backend,
+            held: Vec::new(),
+            search: true,
+        }
+    }
+
+    /// The free pieces held at rest so far (type docs), each as it was
+    /// when it was dropped (a held piece that splits later stays one
+    /// entry), in the order they were found.
+    pub fn held_fragments(&self) -> &[Vec<usize>] {
+        &self.held
+    }
+
+    /// Coarse particles its multigrid coarsest level pins
+    /// ([`LinearBackend::pinned_coarse`]).
+    pub fn pinned_coarse(&self) -> usize {
+        self.backend.pinned_coarse()
+    }
+
+    /// Holds every free piece of the current bonds at rest (type docs),
+    /// once after the bonds changed.
+    fn hold_free_pieces(&mut self, model: &Model<D>) -> Result<(), SolveError> {
+        if !self.search {
+            return Ok(());
+        }
+        let op = self.backend.operator();
+        let free: Vec<Vec<usize>> = unheld(&model.lattice, op.bonds().intact(), op.constraints())
+            .into_iter()
+            .filter(|p| p.hold == Hold::Free)
+            .map(|p| p.particles)
+            .collect();
+        for piece in free {
+            self.backend.hold_at_rest(model, &piece)?;
+            self.held.push(piece);
+        }
+        self.search = false;
+        Ok(())
     }
 
     /// Its backend.
@@ -259,6 +322,7 @@ where
         model: &Model<D>,
         broken: &[(usize, usize)],
     ) -> Result<(), SolveError> {
+        self.search = true;
         self.backend.break_bonds(model, broken)
     }
 
@@ -299,6 +363,7 @@ where
         loads: &[Vector<D>],
     ) -> Result<Vec<Vector<D>>, SolveError> {
         let n = model.len();
+        self.hold_free_pieces(model)?;
         self.backend.prepare(model)?;
         if let Some(k) = self.backend.matrix() {
             // summed in probing order, the order of the factored entries
@@ -342,6 +407,12 @@ where
         x: &mut [Vector<D>],
     ) -> Result<LinearSolve, SolveError> {
         let t0 = Instant::now();
+        self.hold_free_pieces(model)?;
+        // a piece dropped since the caller's last solve takes no unknown:
+        // its warm start goes too
+        for &i in self.held.iter().flatten() {
+            x[i] = [0.0; D];
+        }
         self.backend.prepare(model)?;
         let setup_seconds = t0.elapsed().as_secs_f64();
         let mut out = self.backend.solve(model, rhs, x)?;

@@ -20,11 +20,12 @@
 //! 6. a checkpoint, by count, by the schedule hook, or on interruption.
 
 use super::checkpoint::Checkpoint;
-use super::grip::separated;
+use super::grip::{fragment_report, separated};
 use super::params::LoadingParams;
 use super::report::{HistoryRow, IncrementInfo, LoadingReport, Snapshot, Stop};
 use crate::bc::Boundary;
 use crate::force::Model;
+use crate::fragments::{Handling, Hold};
 use crate::space::{Dim, Space};
 use crate::state::State;
 
@@ -87,6 +88,13 @@ pub(crate) trait Step<const D: usize> {
         state: &State<D>,
         report: &LoadingReport<D>,
     ) -> Checkpoint<D>;
+
+    /// What the scheme does with a piece of the lattice that the
+    /// constraints hold as `hold` ([`crate::fragments`]); the relaxation
+    /// schemes leave it to the relaxation.
+    fn handling(&self, _hold: Hold) -> Handling {
+        Handling::Relaxed
+    }
 
     /// After the last increment, whatever ended the run: leave `bc` and
     /// `state` at the run's final values; add the step's timings.
@@ -216,6 +224,7 @@ where
             break;
         }
     }
+    report.fragments = fragment_report(model, bc, state, &report.breakages, |h| step.handling(h));
     step.finish(bc, state, &mut report);
     report
 }

@@ -79,6 +79,7 @@ use super::report::{HistoryRow, LoadingReport, Stop, Timing};
 use crate::bc::Boundary;
 use crate::failure::{first_critical, BondLoad, BrokenBond, CriticalBond, FailureCriterion};
 use crate::force::Model;
+use crate::fragments::{Handling, Hold};
 use crate::reduce::collect_in_order;
 use crate::solver::statics::StaticSolver;
 use crate::solver::SolveError;
@@ -380,6 +381,15 @@ where
         }
     }
 
+    fn handling(&self, hold: Hold) -> Handling {
+        // the static solver holds a free piece at rest, a partly held one
+        // stays in the solve (StaticSolver's docs)
+        match hold {
+            Hold::Free => Handling::HeldAtRest,
+            Hold::Partial => Handling::InSolve,
+        }
+    }
+
     fn finish(
         &mut self,
         bc: &mut Boundary<D>,
@@ -387,6 +397,7 @@ where
         report: &mut LoadingReport<D>,
     ) {
         report.timing = self.timing;
+        report.fragments.coarse_pinned = self.solver.pinned_coarse();
         self.write_state(state);
         // the prescribed values of the final applied displacement (they
         // start at zero, checked on construction): rate * delta / r_ref

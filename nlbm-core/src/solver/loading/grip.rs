@@ -1,7 +1,9 @@
 //! The loaded set and the separation test, shared by every scheme.
 
+use super::report::Breakage;
 use crate::bc::Boundary;
 use crate::force::Model;
+use crate::fragments::{unheld, Components, FragmentReport, Handling, Hold, Piece};
 use crate::space::{Dim, Space, Vector};
 use crate::state::State;
 
@@ -64,43 +66,74 @@ pub(crate) fn separated<const D: usize>(
 where
     Dim<D>: Space<D>,
 {
-    let lat = &model.lattice;
-    let n = model.len();
-    let mut seen = vec![false; n];
-    let mut stack = Vec::new();
-    for start in 0..n {
-        if seen[start] || keys[start].is_none() {
-            continue;
-        }
-        seen[start] = true;
-        stack.push(start);
-        let mut rate = vec![FREE; D];
-        while let Some(i) = stack.pop() {
-            if let Some(k) = &keys[i] {
-                for d in 0..D {
-                    if k[d] == FREE {
-                        continue;
-                    }
-                    if rate[d] == FREE {
-                        rate[d] = k[d];
-                    } else if rate[d] != k[d] {
-                        return false;
-                    }
-                }
+    let comps = Components::of(&model.lattice, state.bonds.intact());
+    let mut rate = vec![FREE; comps.count * D];
+    for (i, key) in keys.iter().enumerate() {
+        let Some(k) = key else { continue };
+        let c = comps.label[i] as usize;
+        for d in 0..D {
+            if k[d] == FREE {
+                continue;
             }
-            let mut mask = state.bonds.intact()[i];
-            while mask != 0 {
-                let k = mask.trailing_zeros() as usize;
-                mask &= mask - 1;
-                let j = lat.partner(i, k);
-                if !seen[j] {
-                    seen[j] = true;
-                    stack.push(j);
-                }
+            let r = &mut rate[c * D + d];
+            if *r == FREE {
+                *r = k[d];
+            } else if *r != k[d] {
+                return false;
             }
         }
     }
     true
+}
+
+/// The pieces of `state`'s bonds that the constraints of `bc` do not hold
+/// ([`unheld`]), each with the increment that cut it off (the last of
+/// `breakages` with one end in it) and what `handling` says the scheme did
+/// with it.
+pub(crate) fn fragment_report<const D: usize>(
+    model: &Model<D>,
+    bc: &Boundary<D>,
+    state: &State<D>,
+    breakages: &[Breakage],
+    handling: impl Fn(Hold) -> Handling,
+) -> FragmentReport
+where
+    Dim<D>: Space<D>,
+{
+    let pieces = unheld(&model.lattice, state.bonds.intact(), bc.constrained());
+    if pieces.is_empty() {
+        return FragmentReport::default();
+    }
+    let mut piece_of = vec![usize::MAX; model.len()];
+    for (p, piece) in pieces.iter().enumerate() {
+        for &i in &piece.particles {
+            piece_of[i] = p;
+        }
+    }
+    let mut since = vec![0; pieces.len()];
+    for b in breakages {
+        let (a, c) = (piece_of[b.bond.particle], piece_of[b.bond.partner]);
+        if a != c {
+            for p in [a, c] {
+                if p != usize::MAX {
+                    since[p] = since[p].max(b.increment);
+                }
+            }
+        }
+    }
+    FragmentReport {
+        pieces: pieces
+            .into_iter()
+            .zip(since)
+            .map(|(p, since)| Piece {
+                handling: handling(p.hold),
+                particles: p.particles,
+                hold: p.hold,
+                since,
+            })
+            .collect(),
+        coarse_pinned: 0,
+    }
 }
 
 /// Marks a free component in a constraint key (no finite rate has these

@@ -3,6 +3,7 @@
 
 use crate::failure::BrokenBond;
 use crate::force::Model;
+use crate::fragments::FragmentReport;
 use crate::solver::SolveError;
 use crate::space::{Dim, Space, Vector};
 
@@ -140,6 +141,9 @@ pub struct LoadingReport<const D: usize> {
     pub breakages: Vec<Breakage>,
     /// Where the wall time went ([`Scheme::Events`]; zero otherwise).
     pub timing: Timing,
+    /// The pieces of the final lattice that the constraints do not hold,
+    /// and what the run did with them (read at the end of the run).
+    pub fragments: FragmentReport,
 }
 
 impl<const D: usize> LoadingReport<D> {
@@ -155,6 +159,7 @@ impl<const D: usize> LoadingReport<D> {
             snapshots: Vec::new(),
             breakages: Vec::new(),
             timing: Timing::default(),
+            fragments: FragmentReport::default(),
         }
     }
 

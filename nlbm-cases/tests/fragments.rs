@@ -299,3 +299,41 @@ fn a_corner_cut_off_by_two_pre_cracks_is_held_at_rest_and_reported() {
     }
     assert_eq!(without.summary["loading"]["fragments"]["count"], 0);
 }
+
+#[test]
+fn the_inclined_plate_resumes_bit_identically_past_its_pinned_coarse_piece() {
+    // at 1e-5 the coarsest level is pinned from event 133 on; a run
+    // stopped at event 150 and resumed rebuilds the hierarchy from the
+    // initial bonds with every logged break at once, and must pin the same
+    // coarse piece and give the same files
+    let text = inclined_plate(Some(1e-5));
+    let scene = Scene::parse("inclined-resume", &text).unwrap();
+    let whole = tmp("inclined-whole");
+    let parts = tmp("inclined-parts");
+    let opts = |out: &Path, resume: bool| RunOptions {
+        threads: Some(2),
+        resume,
+        ..RunOptions::new(out)
+    };
+    let built = || scene.build(u128::MAX).unwrap();
+    runner::run(&scene, built(), &opts(&whole, false), &mut runner::Silent).unwrap();
+    let mut stop_at_150 = |r: &runner::Report| match r {
+        runner::Report::Increment(i) => i.increment < 150,
+        _ => true,
+    };
+    runner::run(&scene, built(), &opts(&parts, false), &mut stop_at_150).unwrap();
+    let s: serde_json::Value = serde_json::from_str(&read(&parts, "summary.json")).unwrap();
+    assert_eq!(s["status"], "interrupted");
+    runner::run(&scene, built(), &opts(&parts, true), &mut runner::Silent).unwrap();
+    for f in ["history.csv", "particles.csv"] {
+        assert!(
+            read(&whole, f) == read(&parts, f),
+            "{f} differs after the resume"
+        );
+    }
+    let s: serde_json::Value = serde_json::from_str(&read(&parts, "summary.json")).unwrap();
+    assert_eq!(s["resumed_from_increment"], 150);
+    assert!(s["loading"]["fragments"]["coarse_pinned"].as_u64().unwrap() > 0);
+    std::fs::remove_dir_all(&whole).unwrap();
+    std::fs::remove_dir_all(&parts).unwrap();
+}

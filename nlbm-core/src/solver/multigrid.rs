@@ -23,7 +23,10 @@
 //!   nothing to form), `lmax` from power iteration times
 //!   [`LMAX_SAFETY`]; the same polynomial before and after the coarse
 //!   correction;
-//! - coarsest level: sparse LU of the probed stiffness (faer).
+//! - coarsest level: sparse LU of the probed stiffness (faer); when it
+//!   fails because a crack left a coarse piece its constraints do not hold
+//!   (a coarse particle cut off with one neighbour), that piece is pinned
+//!   and the level factored again.
 
 use super::krylov::{axpy, dot};
 use super::operator::{Form, Operator};

@@ -59,6 +59,15 @@
 //! means event here; [`LoadingParams::increments`] is the event limit and
 //! `steps` counts Krylov iterations.
 //!
+//! # Fragments
+//!
+//! A piece the cracks cut off with no constraint on it is held at rest and
+//! dropped from the solve by the static solver (zero in `u1`, so at every
+//! applied displacement); a piece held in part stays in the solve; the
+//! coarsest multigrid level pins coarse pieces its constraints do not hold
+//! ([`StaticSolver`], [`crate::fragments`]). [`LoadingReport::fragments`]
+//! lists the pieces of the final lattice.
+//!
 //! # Determinism and resuming
 //!
 //! Every reduction is summed in a fixed block order, the smallest critical

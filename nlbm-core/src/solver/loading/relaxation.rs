@@ -8,6 +8,11 @@
 //! the converged states of the run so far: once the specimen has broken
 //! and the reactions fall to zero, the plain relative residual of
 //! [`crate::solver::adr::solve`] would compare round-off with round-off.
+//!
+//! A piece the cracks cut off needs nothing here: no bond joins it to the
+//! rest, so no force of the rest reaches it, and the damping acts on every
+//! velocity, a rigid one too. [`LoadingReport::fragments`] lists such
+//! pieces ([`crate::fragments::Handling::Relaxed`]).
 
 use super::checkpoint::{Checkpoint, RelaxationCheckpoint, Resume};
 use super::driver::{Advanced, Increment, Step};

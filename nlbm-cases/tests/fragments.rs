@@ -337,3 +337,92 @@ fn the_inclined_plate_resumes_bit_identically_past_its_pinned_coarse_piece() {
     std::fs::remove_dir_all(&whole).unwrap();
     std::fs::remove_dir_all(&parts).unwrap();
 }
+
+/// The plate gripped on its bottom and top rows, with a crack across it at
+/// mid-height from the left edge to `x = 30 mm`, interrupted by a bridge:
+/// the block `x 10-16 mm, y 17-23 mm`, cut free on its sides, joins the two
+/// halves through a ligament on its top side (the bonds across `y = 23 mm`
+/// between `x = 12.2` and `13.8 mm`) and its mirror on its bottom side.
+/// The load runs through the bridge and round the crack's tip at 30 mm;
+/// the plate is symmetric about mid-height, so the two ligaments' bonds
+/// break in pairs and the last pair frees the bridge while the rest of the
+/// plate still carries the load.
+fn bridge_plate() -> String {
+    let mut s = String::from(PLATE);
+    let segments = [
+        ([-0.001, 0.02], [0.01, 0.02]),
+        ([0.016, 0.02], [0.03, 0.02]),
+        ([0.01, 0.017], [0.01, 0.023]),
+        ([0.016, 0.017], [0.016, 0.023]),
+        ([0.01, 0.023], [0.0122, 0.023]),
+        ([0.0138, 0.023], [0.016, 0.023]),
+        ([0.01, 0.017], [0.0122, 0.017]),
+        ([0.0138, 0.017], [0.016, 0.017]),
+    ];
+    for (a, b) in segments {
+        write!(
+            s,
+            "\n[[crack]]\nshape = \"segment\"\nstart = [{:?}, {:?}]\nend = [{:?}, {:?}]\n",
+            a[0], a[1], b[0], b[1]
+        )
+        .unwrap();
+    }
+    s.push_str(
+        r#"
+[[boundary]]
+select = { face = "y_min" }
+rate = { y = -1e-6 }
+
+[[boundary]]
+select = { face = "y_max" }
+rate = { y = 1e-6 }
+
+[[boundary]]
+select = { nearest = [0.0, 0.0] }
+fix = ["x"]
+
+[solver]
+method = "static"
+"#,
+    );
+    s.push_str(EVENTS);
+    s
+}
+
+#[test]
+fn a_bridge_its_ligaments_cut_off_is_held_at_rest_and_the_run_goes_on() {
+    let r = run("bridge", &bridge_plate());
+    let s = &r.summary;
+    let l = &s["loading"];
+    let f = &l["fragments"];
+    eprintln!("bridge: {} events, {}, {f}", l["increments"], l["stop"]);
+    // Without the fragment handling this run stopped at event 4, where
+    // the bridge came free: BiCGSTAB did not converge (relative residual
+    // 1.4e-2 after 2000 iterations).
+    assert!(s["error"].is_null(), "{}", s["error"]);
+    assert_eq!(s["status"], "fractured");
+    // one piece: the bridge's 6 x 6 particles, no constraint on it
+    assert_eq!(f["count"], 1);
+    assert_eq!(f["particles"], 36);
+    let piece = &f["pieces"][0];
+    assert_eq!(piece["hold"], "free");
+    assert_eq!(piece["handling"], "held_at_rest");
+    // cut off by the run's breaks, and the run went on past them: the
+    // crack grew from its tip at 30 mm to the drop stop
+    let since = piece["since"].as_u64().unwrap();
+    let events = l["increments"].as_u64().unwrap();
+    assert!(since >= 1, "cut off during the run, not by the pre-cracks");
+    assert!(
+        events >= since + 5,
+        "{events} events, the bridge free at {since}"
+    );
+    for v in piece["particles"].as_array().unwrap() {
+        let i = v.as_u64().unwrap() as usize;
+        let p = &r.particles[i];
+        assert!(
+            (0.01..0.016).contains(&p[0]) && (0.017..0.023).contains(&p[1]),
+            "particle {i} at {p:?}"
+        );
+        assert_eq!((p[2], p[3]), (0.0, 0.0), "particle {i} at rest");
+    }
+}

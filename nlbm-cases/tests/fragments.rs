@@ -426,3 +426,57 @@ fn a_bridge_its_ligaments_cut_off_is_held_at_rest_and_the_run_goes_on() {
         assert_eq!((p[2], p[3]), (0.0, 0.0), "particle {i} at rest");
     }
 }
+
+#[test]
+fn a_loaded_free_body_stays_in_the_solve() {
+    // an unconstrained block pulled by equal and opposite tractions: a
+    // free piece, but a loaded one, so the static solver keeps it (its
+    // rigid motions leave the balanced system consistent) and solves it
+    for krylov in ["bicgstab", "direct"] {
+        let mut s = String::from(
+            r#"
+[lattice]
+dim = 2
+spacing = 1e-3
+extent = [0.02, 0.01]
+plane = "stress"
+thickness = 1e-3
+
+[material]
+youngs_modulus = 70e9
+poisson_ratio = 0.25
+density = 2700.0
+
+[[boundary]]
+select = { face = "x_max" }
+traction = [1e6, 0.0]
+
+[[boundary]]
+select = { face = "x_min" }
+traction = [-1e6, 0.0]
+
+[solver]
+method = "static"
+"#,
+        );
+        writeln!(s, "krylov = \"{krylov}\"").unwrap();
+        let scene = Scene::parse("free-body", &s).unwrap();
+        let out = tmp(&format!("free-body-{krylov}"));
+        let opts = RunOptions {
+            threads: Some(2),
+            ..RunOptions::new(&out)
+        };
+        runner::run(
+            &scene,
+            scene.build(u128::MAX).unwrap(),
+            &opts,
+            &mut runner::Silent,
+        )
+        .unwrap();
+        let s: serde_json::Value = serde_json::from_str(&read(&out, "summary.json")).unwrap();
+        assert_eq!(s["status"], "converged", "{krylov}: {}", s["error"]);
+        let res = s["residual"].as_f64().unwrap();
+        assert!(res < 1e-8, "{krylov}: residual {res}");
+        std::fs::remove_dir_all(&out).unwrap();
+    }
+}

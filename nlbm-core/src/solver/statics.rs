@@ -201,23 +201,26 @@ pub struct StaticInfo {
 /// # Free fragments
 ///
 /// A crack can cut a piece off the lattice that no constraint holds (a
-/// corner cut off by two cracks that meet, an island between two). It has
-/// no stiffness against its rigid motions, and no load reaches it (no bond
-/// joins it to the rest, no component of it is prescribed). Before every
-/// right-hand side and solve after the bonds changed, the solver finds such
-/// pieces ([`crate::fragments::unheld`], [`Hold::Free`]), holds each at rest
-/// and drops it from the solve ([`LinearBackend::hold_at_rest`]): its
-/// components become constrained at zero, so its displacement, strain and
-/// force stay zero (an unloaded piece at rest is an equilibrium of it) and
-/// it takes no unknown. The equations of the rest of the lattice do not
-/// change: the piece shares no bond with it. The rigid position of a free
-/// piece is not determined by statics; the rest position is the one choice
-/// that needs no history. A piece that some constraint holds in part
-/// ([`Hold::Partial`]: one pinned particle it can turn about) stays in the
-/// solve: its free rigid motions stretch no bond, so the equations stay
-/// consistent and the Krylov methods solve them (the multigrid coarsest
-/// level pins such pieces, [`super::multigrid`]); a direct solve of it
-/// fails as singular.
+/// corner cut off by two cracks that meet, an island between two, a
+/// particle whose bonds all broke). It has no stiffness against its rigid
+/// motions. Before every right-hand side after the bonds changed
+/// ([`StaticSolver::rhs`]), the solver finds the pieces with no
+/// constrained component ([`crate::fragments::unheld`], [`Hold::Free`])
+/// that no load reaches (no body force or traction on any of their
+/// particles; no bond joins them to the rest), holds each at rest and drops
+/// it from the solve ([`LinearBackend::hold_at_rest`]): its components
+/// become constrained at zero, so its displacement, strain and force stay
+/// zero (an unloaded piece at rest is an equilibrium of it) and it takes no
+/// unknown. The equations of the rest of the lattice do not change: the
+/// piece shares no bond with it. The rigid position of a free piece is not
+/// determined by statics; the rest position is the one choice that needs
+/// no history. Every other unheld piece stays in the solve: a loaded free
+/// body (self-equilibrated tractions on an unconstrained block), and a
+/// piece some constraint holds in part ([`Hold::Partial`]: one pinned
+/// particle it can turn about). Its free rigid motions stretch no bond,
+/// so the equations are consistent when its loads balance, and the Krylov
+/// methods solve them (the multigrid coarsest level pins such pieces when
+/// it cannot factor them, [`super::multigrid`]).
 pub struct StaticSolver<const D: usize> {
     backend: Box<dyn LinearBackend<D>>,
     /// The pieces held at rest, each as it was when it was dropped.
@@ -269,16 +272,20 @@ where
         self.backend.pinned_coarse()
     }
 
-    /// Holds every free piece of the current bonds at rest (type docs),
-    /// once after the bonds changed.
-    fn hold_free_pieces(&mut self, model: &Model<D>) -> Result<(), SolveError> {
+    /// Holds every free piece of the current bonds that no load of `loads`
+    /// [N/m^3] reaches at rest (type docs), once after the bonds changed.
+    fn hold_free_pieces(
+        &mut self,
+        model: &Model<D>,
+        loads: &[Vector<D>],
+    ) -> Result<(), SolveError> {
         if !self.search {
             return Ok(());
         }
         let op = self.backend.operator();
         let free: Vec<Vec<usize>> = unheld(&model.lattice, op.bonds().intact(), op.constraints())
             .into_iter()
-            .filter(|p| p.hold == Hold::Free)
+            .filter(|p| p.hold == Hold::Free && p.particles.iter().all(|&i| loads[i] == [0.0; D]))
             .map(|p| p.particles)
             .collect();
         for piece in free {
@@ -363,7 +370,7 @@ where
         loads: &[Vector<D>],
     ) -> Result<Vec<Vector<D>>, SolveError> {
         let n = model.len();
-        self.hold_free_pieces(model)?;
+        self.hold_free_pieces(model, loads)?;
         self.backend.prepare(model)?;
         if let Some(k) = self.backend.matrix() {
             // summed in probing order, the order of the factored entries
@@ -407,9 +414,8 @@ where
         x: &mut [Vector<D>],
     ) -> Result<LinearSolve, SolveError> {
         let t0 = Instant::now();
-        self.hold_free_pieces(model)?;
-        // a piece dropped since the caller's last solve takes no unknown:
-        // its warm start goes too
+        // a piece dropped since the caller's last solve (by the right-hand
+        // side before it) takes no unknown: its warm start goes too
         for &i in self.held.iter().flatten() {
             x[i] = [0.0; D];
         }

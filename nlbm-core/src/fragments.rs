@@ -174,6 +174,33 @@ impl FragmentReport {
     }
 }
 
+/// The pieces of `lattice` (components of the bonds `masks`) with no
+/// component constrained in the masks `cons` ([`Hold::Free`]), each as its
+/// particles (increasing), in the order of their lowest particle: what
+/// [`unheld`] lists as free, without the rank tests of the others (one walk
+/// over the bonds, cheap enough for every event of a run).
+pub fn free<const D: usize>(lattice: &Lattice<D>, masks: &[u32], cons: &[u8]) -> Vec<Vec<usize>>
+where
+    Dim<D>: Space<D>,
+{
+    let comps = Components::of(lattice, masks);
+    let mut held = vec![false; comps.count];
+    for (i, &c) in cons.iter().enumerate() {
+        if c != 0 {
+            held[comps.label[i] as usize] = true;
+        }
+    }
+    if held.iter().all(|&h| h) {
+        return Vec::new();
+    }
+    comps
+        .members()
+        .into_iter()
+        .zip(held)
+        .filter_map(|(p, h)| (!h).then_some(p))
+        .collect()
+}
+
 /// The pieces of `lattice` (components of the bonds `masks`) whose
 /// constraint masks `cons` (bit `d`: component `d` constrained) do not pin
 /// every rigid motion they have, in the order of their lowest particle.
@@ -357,11 +384,16 @@ mod tests {
         assert_eq!(u.len(), 1);
         assert_eq!(u[0].hold, Hold::Free);
         assert_eq!(u[0].particles.len(), 12);
+        assert_eq!(
+            free(&lat, bonds.intact(), &cons),
+            vec![u[0].particles.clone()]
+        );
         // one pinned particle of the left piece: it can turn about it
         cons[lat.particle_at([0, 0]).expect("a corner")] = all;
         let u = unheld(&lat, bonds.intact(), &cons);
         assert_eq!(u.len(), 1);
         assert_eq!(u[0].hold, Hold::Partial);
+        assert!(free(&lat, bonds.intact(), &cons).is_empty());
         // and a second one in x elsewhere holds the rotation
         cons[lat.particle_at([0, 3]).expect("a particle")] = 1;
         assert!(unheld(&lat, bonds.intact(), &cons).is_empty());

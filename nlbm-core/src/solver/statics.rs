@@ -37,7 +37,7 @@ use super::SolveError;
 use crate::bc::Boundary;
 use crate::error::InvalidParameter;
 use crate::force::Model;
-use crate::fragments::{unheld, Hold};
+use crate::fragments::free;
 use crate::reduce::residual;
 use crate::space::{Dim, Space, Tensor, Vector};
 use crate::state::State;
@@ -205,9 +205,9 @@ pub struct StaticInfo {
 /// particle whose bonds all broke). It has no stiffness against its rigid
 /// motions. Before every right-hand side after the bonds changed
 /// ([`StaticSolver::rhs`]), the solver finds the pieces with no
-/// constrained component ([`crate::fragments::unheld`], [`Hold::Free`])
-/// that no load reaches (no body force or traction on any of their
-/// particles; no bond joins them to the rest), holds each at rest and drops
+/// constrained component ([`crate::fragments::free`]) that no load
+/// reaches (no body force or traction on any of their particles; no bond
+/// joins them to the rest), holds each at rest and drops
 /// it from the solve ([`LinearBackend::hold_at_rest`]): its components
 /// become constrained at zero, so its displacement, strain and force stay
 /// zero (an unloaded piece at rest is an equilibrium of it) and it takes no
@@ -216,7 +216,8 @@ pub struct StaticInfo {
 /// determined by statics; the rest position is the one choice that needs
 /// no history. Every other unheld piece stays in the solve: a loaded free
 /// body (self-equilibrated tractions on an unconstrained block), and a
-/// piece some constraint holds in part ([`Hold::Partial`]: one pinned
+/// piece some constraint holds in part
+/// ([`Hold::Partial`](crate::fragments::Hold::Partial): one pinned
 /// particle it can turn about). Its free rigid motions stretch no bond,
 /// so the equations are consistent when its loads balance, and the Krylov
 /// methods solve them (the multigrid coarsest level pins such pieces when
@@ -283,12 +284,11 @@ where
             return Ok(());
         }
         let op = self.backend.operator();
-        let free: Vec<Vec<usize>> = unheld(&model.lattice, op.bonds().intact(), op.constraints())
+        let unloaded: Vec<Vec<usize>> = free(&model.lattice, op.bonds().intact(), op.constraints())
             .into_iter()
-            .filter(|p| p.hold == Hold::Free && p.particles.iter().all(|&i| loads[i] == [0.0; D]))
-            .map(|p| p.particles)
+            .filter(|p| p.iter().all(|&i| loads[i] == [0.0; D]))
             .collect();
-        for piece in free {
+        for piece in unloaded {
             self.backend.hold_at_rest(model, &piece)?;
             self.held.push(piece);
         }

@@ -300,16 +300,12 @@ fn a_corner_cut_off_by_two_pre_cracks_is_held_at_rest_and_reported() {
     assert_eq!(without.summary["loading"]["fragments"]["count"], 0);
 }
 
-#[test]
-fn the_inclined_plate_resumes_bit_identically_past_its_pinned_coarse_piece() {
-    // at 1e-5 the coarsest level is pinned from event 133 on; a run
-    // stopped at event 150 and resumed rebuilds the hierarchy from the
-    // initial bonds with every logged break at once, and must pin the same
-    // coarse piece and give the same files
-    let text = inclined_plate(Some(1e-5));
-    let scene = Scene::parse("inclined-resume", &text).unwrap();
-    let whole = tmp("inclined-whole");
-    let parts = tmp("inclined-parts");
+/// Runs `text` whole, and stopped after event `stop_at` and resumed; the
+/// files must be the same. Returns the resumed run's summary.
+fn resumes_bit_identically(name: &str, text: &str, stop_at: usize) -> serde_json::Value {
+    let scene = Scene::parse(name, text).unwrap();
+    let whole = tmp(&format!("{name}-whole"));
+    let parts = tmp(&format!("{name}-parts"));
     let opts = |out: &Path, resume: bool| RunOptions {
         threads: Some(2),
         resume,
@@ -317,25 +313,35 @@ fn the_inclined_plate_resumes_bit_identically_past_its_pinned_coarse_piece() {
     };
     let built = || scene.build(u128::MAX).unwrap();
     runner::run(&scene, built(), &opts(&whole, false), &mut runner::Silent).unwrap();
-    let mut stop_at_150 = |r: &runner::Report| match r {
-        runner::Report::Increment(i) => i.increment < 150,
+    let mut stop = |r: &runner::Report| match r {
+        runner::Report::Increment(i) => i.increment < stop_at,
         _ => true,
     };
-    runner::run(&scene, built(), &opts(&parts, false), &mut stop_at_150).unwrap();
+    runner::run(&scene, built(), &opts(&parts, false), &mut stop).unwrap();
     let s: serde_json::Value = serde_json::from_str(&read(&parts, "summary.json")).unwrap();
     assert_eq!(s["status"], "interrupted");
     runner::run(&scene, built(), &opts(&parts, true), &mut runner::Silent).unwrap();
     for f in ["history.csv", "particles.csv"] {
         assert!(
             read(&whole, f) == read(&parts, f),
-            "{f} differs after the resume"
+            "{name}: {f} differs after the resume"
         );
     }
     let s: serde_json::Value = serde_json::from_str(&read(&parts, "summary.json")).unwrap();
-    assert_eq!(s["resumed_from_increment"], 150);
-    assert!(s["loading"]["fragments"]["coarse_pinned"].as_u64().unwrap() > 0);
+    assert_eq!(s["resumed_from_increment"], stop_at);
     std::fs::remove_dir_all(&whole).unwrap();
     std::fs::remove_dir_all(&parts).unwrap();
+    s
+}
+
+#[test]
+fn the_inclined_plate_resumes_bit_identically_past_its_pinned_coarse_piece() {
+    // at 1e-5 the coarsest level is pinned from event 133 on; a run
+    // stopped at event 150 and resumed rebuilds the hierarchy from the
+    // initial bonds with every logged break at once, and must pin the same
+    // coarse piece and give the same files
+    let s = resumes_bit_identically("inclined-resume", &inclined_plate(Some(1e-5)), 150);
+    assert!(s["loading"]["fragments"]["coarse_pinned"].as_u64().unwrap() > 0);
 }
 
 /// The plate gripped on its bottom and top rows, with a crack across it at
@@ -479,4 +485,13 @@ method = "static"
         assert!(res < 1e-8, "{krylov}: residual {res}");
         std::fs::remove_dir_all(&out).unwrap();
     }
+}
+
+#[test]
+fn the_bridge_plate_resumes_bit_identically_past_the_shed_bridge() {
+    // the bridge comes free at event 4; stopped at event 8 and resumed,
+    // the solver replays every break at once and holds the bridge again
+    let s = resumes_bit_identically("bridge-resume", &bridge_plate(), 8);
+    assert_eq!(s["loading"]["fragments"]["count"], 1);
+    assert_eq!(s["loading"]["fragments"]["pieces"][0]["since"], 4);
 }

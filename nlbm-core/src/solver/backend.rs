@@ -73,24 +73,18 @@ where
     /// Holds `particles` at rest and drops them from the solve: every
     /// component of each constrained at zero in its operator
     /// ([`Operator::hold_at_rest`]), and what it builds on the operator
-    /// brought up to date. The static solver calls it with a piece that
-    /// has no bond to the rest of the lattice and no constraint (a free
-    /// fragment), whose rigid motions would make `K_ff` singular. The
-    /// default refuses: a backend that keeps anything built on the
-    /// operator must say how it follows.
+    /// brought up to date; returns whether it did. The static solver calls
+    /// it with a piece that has no bond to the rest of the lattice, no
+    /// constraint and no load (a free fragment), whose rigid motions make
+    /// `K_ff` singular. The default keeps the piece in the solve (`false`:
+    /// a backend that keeps anything built on the operator must say how it
+    /// follows), as a backend without it always did.
     ///
     /// # Errors
-    /// [`SolveError::Singular`] when the backend cannot drop them (the
-    /// default) or cannot rebuild what it keeps.
-    fn hold_at_rest(&mut self, model: &Model<D>, particles: &[usize]) -> Result<(), SolveError> {
-        let _ = model;
-        Err(SolveError::Singular {
-            detail: format!(
-                "a free fragment of {} particles (no bond to the rest, no constraint) and a \
-                 linear backend that cannot drop it from the solve",
-                particles.len()
-            ),
-        })
+    /// [`SolveError::Singular`] when it cannot rebuild what it keeps.
+    fn hold_at_rest(&mut self, model: &Model<D>, particles: &[usize]) -> Result<bool, SolveError> {
+        let _ = (model, particles);
+        Ok(false)
     }
 
     /// Coarse particles a multigrid coarsest level pins because their
@@ -310,8 +304,8 @@ where
         self.fine.h.break_fine_bonds(broken)
     }
 
-    fn hold_at_rest(&mut self, _model: &Model<D>, particles: &[usize]) -> Result<(), SolveError> {
-        self.fine.h.hold_fine(particles)
+    fn hold_at_rest(&mut self, _model: &Model<D>, particles: &[usize]) -> Result<bool, SolveError> {
+        self.fine.h.hold_fine(particles).map(|()| true)
     }
 
     fn pinned_coarse(&self) -> usize {
@@ -405,11 +399,11 @@ where
         Ok(())
     }
 
-    fn hold_at_rest(&mut self, _model: &Model<D>, particles: &[usize]) -> Result<(), SolveError> {
+    fn hold_at_rest(&mut self, _model: &Model<D>, particles: &[usize]) -> Result<bool, SolveError> {
         if self.op.hold_at_rest(particles) {
             self.assembled = None;
         }
-        Ok(())
+        Ok(true)
     }
 
     fn prepare(&mut self, model: &Model<D>) -> Result<(), SolveError> {

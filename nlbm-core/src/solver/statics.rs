@@ -260,7 +260,8 @@ where
         }
     }
 
-    /// The free pieces held at rest so far (type docs), each as it was
+    /// The free pieces held at rest so far (type docs; none when the
+    /// backend keeps them in its solve), each as it was
     /// when it was dropped (a held piece that splits later stays one
     /// entry), in the order they were found.
     pub fn held_fragments(&self) -> &[Vec<usize>] {
@@ -289,8 +290,9 @@ where
             .filter(|p| p.iter().all(|&i| loads[i] == [0.0; D]))
             .collect();
         for piece in unloaded {
-            self.backend.hold_at_rest(model, &piece)?;
-            self.held.push(piece);
+            if self.backend.hold_at_rest(model, &piece)? {
+                self.held.push(piece);
+            }
         }
         self.search = false;
         Ok(())

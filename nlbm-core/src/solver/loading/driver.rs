@@ -89,10 +89,10 @@ pub(crate) trait Step<const D: usize> {
         report: &LoadingReport<D>,
     ) -> Checkpoint<D>;
 
-    /// What the scheme does with a piece of the lattice that the
-    /// constraints hold as `hold` ([`crate::fragments`]); the relaxation
-    /// schemes leave it to the relaxation.
-    fn handling(&self, _hold: Hold) -> Handling {
+    /// What the scheme did with the piece `particles` of the lattice that
+    /// the constraints hold as `hold` ([`crate::fragments`]); the
+    /// relaxation schemes leave it to the relaxation.
+    fn handling(&self, _hold: Hold, _particles: &[usize]) -> Handling {
         Handling::Relaxed
     }
 
@@ -224,7 +224,9 @@ where
             break;
         }
     }
-    report.fragments = fragment_report(model, bc, state, &report.breakages, |h| step.handling(h));
+    report.fragments = fragment_report(model, bc, state, &report.breakages, |h, p| {
+        step.handling(h, p)
+    });
     step.finish(bc, state, &mut report);
     report
 }

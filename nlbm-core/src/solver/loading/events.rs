@@ -390,12 +390,20 @@ where
         }
     }
 
-    fn handling(&self, hold: Hold) -> Handling {
-        // the static solver holds a free piece at rest, a partly held one
-        // stays in the solve (StaticSolver's docs)
-        match hold {
-            Hold::Free => Handling::HeldAtRest,
-            Hold::Partial => Handling::InSolve,
+    fn handling(&self, hold: Hold, particles: &[usize]) -> Handling {
+        // the static solver holds a free piece at rest when its backend
+        // can drop it, every other piece stays in the solve (its docs); a
+        // held piece may have split since, so look for its first particle
+        let held = hold == Hold::Free
+            && self
+                .solver
+                .held_fragments()
+                .iter()
+                .any(|h| h.binary_search(&particles[0]).is_ok());
+        if held {
+            Handling::HeldAtRest
+        } else {
+            Handling::InSolve
         }
     }
 

@@ -95,7 +95,7 @@ pub(crate) fn fragment_report<const D: usize>(
     bc: &Boundary<D>,
     state: &State<D>,
     breakages: &[Breakage],
-    handling: impl Fn(Hold) -> Handling,
+    handling: impl Fn(Hold, &[usize]) -> Handling,
 ) -> FragmentReport
 where
     Dim<D>: Space<D>,
@@ -126,7 +126,7 @@ where
             .into_iter()
             .zip(since)
             .map(|(p, since)| Piece {
-                handling: handling(p.hold),
+                handling: handling(p.hold, &p.particles),
                 particles: p.particles,
                 hold: p.hold,
                 since,

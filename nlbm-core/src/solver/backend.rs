@@ -70,6 +70,30 @@ where
         broken: &[(usize, usize)],
     ) -> Result<(), SolveError>;
 
+    /// Holds `particles` at rest and drops them from the solve: every
+    /// component of each constrained at zero in its operator
+    /// ([`Operator::hold_at_rest`]), and what it builds on the operator
+    /// brought up to date; returns whether it did. The static solver calls
+    /// it with a piece that has no bond to the rest of the lattice, no
+    /// constraint and no load (a free fragment), whose rigid motions make
+    /// `K_ff` singular. The default keeps the piece in the solve (`false`:
+    /// a backend that keeps anything built on the operator must say how it
+    /// follows), as a backend without it always did.
+    ///
+    /// # Errors
+    /// [`SolveError::Singular`] when it cannot rebuild what it keeps.
+    fn hold_at_rest(&mut self, model: &Model<D>, particles: &[usize]) -> Result<bool, SolveError> {
+        let _ = (model, particles);
+        Ok(false)
+    }
+
+    /// Coarse particles a multigrid coarsest level pins because their
+    /// coarse piece is not held by its constraints (see
+    /// [`super::multigrid`]); the default is 0.
+    fn pinned_coarse(&self) -> usize {
+        0
+    }
+
     /// Brings what it builds on the operator up to date (assembly,
     /// factorisation); a no-op when it is. The default does nothing.
     ///
@@ -280,6 +304,14 @@ where
         self.fine.h.break_fine_bonds(broken)
     }
 
+    fn hold_at_rest(&mut self, _model: &Model<D>, particles: &[usize]) -> Result<bool, SolveError> {
+        self.fine.h.hold_fine(particles).map(|()| true)
+    }
+
+    fn pinned_coarse(&self) -> usize {
+        self.fine.h.pinned_coarse()
+    }
+
     fn levels(&self) -> Vec<usize> {
         self.fine.h.sizes()
     }
@@ -365,6 +397,13 @@ where
             self.assembled = None;
         }
         Ok(())
+    }
+
+    fn hold_at_rest(&mut self, _model: &Model<D>, particles: &[usize]) -> Result<bool, SolveError> {
+        if self.op.hold_at_rest(particles) {
+            self.assembled = None;
+        }
+        Ok(true)
     }
 
     fn prepare(&mut self, model: &Model<D>) -> Result<(), SolveError> {

@@ -37,6 +37,7 @@ use super::SolveError;
 use crate::bc::Boundary;
 use crate::error::InvalidParameter;
 use crate::force::Model;
+use crate::fragments::{free, Handling, Hold};
 use crate::reduce::residual;
 use crate::space::{Dim, Space, Tensor, Vector};
 use crate::state::State;
@@ -196,8 +197,37 @@ pub struct StaticInfo {
 /// solve starts from the solution it is given (a warm start). [`solve`] is
 /// one use of it; the event-driven loading scheme ([`super::events`])
 /// another.
+///
+/// # Free fragments
+///
+/// A crack can cut a piece off the lattice that no constraint holds (a
+/// corner cut off by two cracks that meet, an island between two, a
+/// particle whose bonds all broke). It has no stiffness against its rigid
+/// motions. Before every right-hand side after the bonds changed
+/// ([`StaticSolver::rhs`]), the solver finds the pieces with no
+/// constrained component ([`crate::fragments::free`]) that no load
+/// reaches (no body force or traction on any of their particles; no bond
+/// joins them to the rest), holds each at rest and drops
+/// it from the solve ([`LinearBackend::hold_at_rest`]): its components
+/// become constrained at zero, so its displacement, strain and force stay
+/// zero (an unloaded piece at rest is an equilibrium of it) and it takes no
+/// unknown. The equations of the rest of the lattice do not change: the
+/// piece shares no bond with it. The rigid position of a free piece is not
+/// determined by statics; the rest position is the one choice that needs
+/// no history. Every other unheld piece stays in the solve: a loaded free
+/// body (self-equilibrated tractions on an unconstrained block), and a
+/// piece some constraint holds in part
+/// ([`Hold::Partial`](crate::fragments::Hold::Partial): one pinned
+/// particle it can turn about). Its free rigid motions stretch no bond,
+/// so the equations are consistent when its loads balance, and the Krylov
+/// methods solve them (the multigrid coarsest level pins such pieces when
+/// it cannot factor them, [`super::multigrid`]).
 pub struct StaticSolver<const D: usize> {
     backend: Box<dyn LinearBackend<D>>,
+    /// The pieces held at rest, each as it was when it was dropped.
+    held: Vec<Vec<usize>>,
+    /// Whether the bonds changed since the last search for free pieces.
+    search: bool,
 }
 
 impl<const D: usize> StaticSolver<D>
@@ -223,7 +253,67 @@ where
     /// Solves through `backend`, whose operator holds the bond state and
     /// the constraint masks.
     pub fn with_backend(backend: Box<dyn LinearBackend<D>>) -> Self {
-        Self { backend }
+        Self {
+            backend,
+            held: Vec::new(),
+            search: true,
+        }
+    }
+
+    /// The free pieces held at rest so far (type docs; none when the
+    /// backend keeps them in its solve), each as it was
+    /// when it was dropped (a held piece that splits later stays one
+    /// entry), in the order they were found.
+    pub fn held_fragments(&self) -> &[Vec<usize>] {
+        &self.held
+    }
+
+    /// What the solver did with the piece `particles` of the current bonds
+    /// that the constraints hold as `hold`: a free piece is held at rest
+    /// when its backend could drop it, every other piece stays in the
+    /// solve (type docs).
+    pub fn handling(&self, hold: Hold, particles: &[usize]) -> Handling {
+        // a held piece may have split since: look for its first particle
+        let held = hold == Hold::Free
+            && self
+                .held_fragments()
+                .iter()
+                .any(|h| h.binary_search(&particles[0]).is_ok());
+        if held {
+            Handling::HeldAtRest
+        } else {
+            Handling::InSolve
+        }
+    }
+
+    /// Coarse particles its multigrid coarsest level pins
+    /// ([`LinearBackend::pinned_coarse`]).
+    pub fn pinned_coarse(&self) -> usize {
+        self.backend.pinned_coarse()
+    }
+
+    /// Holds every free piece of the current bonds that no load of `loads`
+    /// [N/m^3] reaches at rest (type docs), once after the bonds changed.
+    fn hold_free_pieces(
+        &mut self,
+        model: &Model<D>,
+        loads: &[Vector<D>],
+    ) -> Result<(), SolveError> {
+        if !self.search {
+            return Ok(());
+        }
+        let op = self.backend.operator();
+        let unloaded: Vec<Vec<usize>> = free(&model.lattice, op.bonds().intact(), op.constraints())
+            .into_iter()
+            .filter(|p| p.iter().all(|&i| loads[i] == [0.0; D]))
+            .collect();
+        for piece in unloaded {
+            if self.backend.hold_at_rest(model, &piece)? {
+                self.held.push(piece);
+            }
+        }
+        self.search = false;
+        Ok(())
     }
 
     /// Its backend.
@@ -259,6 +349,7 @@ where
         model: &Model<D>,
         broken: &[(usize, usize)],
     ) -> Result<(), SolveError> {
+        self.search = true;
         self.backend.break_bonds(model, broken)
     }
 
@@ -299,6 +390,7 @@ where
         loads: &[Vector<D>],
     ) -> Result<Vec<Vector<D>>, SolveError> {
         let n = model.len();
+        self.hold_free_pieces(model, loads)?;
         self.backend.prepare(model)?;
         if let Some(k) = self.backend.matrix() {
             // summed in probing order, the order of the factored entries
@@ -342,6 +434,11 @@ where
         x: &mut [Vector<D>],
     ) -> Result<LinearSolve, SolveError> {
         let t0 = Instant::now();
+        // a piece dropped since the caller's last solve (by the right-hand
+        // side before it) takes no unknown: its warm start goes too
+        for &i in self.held.iter().flatten() {
+            x[i] = [0.0; D];
+        }
         self.backend.prepare(model)?;
         let setup_seconds = t0.elapsed().as_secs_f64();
         let mut out = self.backend.solve(model, rhs, x)?;

@@ -59,6 +59,15 @@
 //! means event here; [`LoadingParams::increments`] is the event limit and
 //! `steps` counts Krylov iterations.
 //!
+//! # Fragments
+//!
+//! A piece the cracks cut off with no constraint on it is held at rest and
+//! dropped from the solve by the static solver (zero in `u1`, so at every
+//! applied displacement); a piece held in part stays in the solve; the
+//! coarsest multigrid level pins coarse pieces its constraints do not hold
+//! ([`StaticSolver`], [`crate::fragments`]). [`LoadingReport::fragments`]
+//! lists the pieces of the final lattice.
+//!
 //! # Determinism and resuming
 //!
 //! Every reduction is summed in a fixed block order, the smallest critical
@@ -79,6 +88,7 @@ use super::report::{HistoryRow, LoadingReport, Stop, Timing};
 use crate::bc::Boundary;
 use crate::failure::{first_critical, BondLoad, BrokenBond, CriticalBond, FailureCriterion};
 use crate::force::Model;
+use crate::fragments::{Handling, Hold};
 use crate::reduce::collect_in_order;
 use crate::solver::statics::StaticSolver;
 use crate::solver::SolveError;
@@ -380,6 +390,10 @@ where
         }
     }
 
+    fn handling(&self, hold: Hold, particles: &[usize]) -> Handling {
+        self.solver.handling(hold, particles)
+    }
+
     fn finish(
         &mut self,
         bc: &mut Boundary<D>,
@@ -387,6 +401,7 @@ where
         report: &mut LoadingReport<D>,
     ) {
         report.timing = self.timing;
+        report.fragments.coarse_pinned = self.solver.pinned_coarse();
         self.write_state(state);
         // the prescribed values of the final applied displacement (they
         // start at zero, checked on construction): rate * delta / r_ref

@@ -12,7 +12,9 @@
 //! reactions and the run's peak reactions. A direct solve whose residual
 //! exceeds [`SINGULAR_RESIDUAL`] is a singular system, as in
 //! [`crate::solver::statics::solve`]. The stop hook is polled between
-//! increments only: a solve is not interrupted.
+//! increments only: a solve is not interrupted. A piece the cracks cut
+//! off is handled as in the event scheme: the solver holds a free piece at
+//! rest ([`StaticSolver`]), and the report lists it.
 
 use super::checkpoint::{Checkpoint, Resume, StaticCheckpoint};
 use super::params::LoadingError;
@@ -22,6 +24,7 @@ use super::report::LoadingReport;
 use crate::bc::Boundary;
 use crate::failure::BrokenBond;
 use crate::force::Model;
+use crate::fragments::{Handling, Hold};
 use crate::reduce::residual;
 use crate::solver::statics::{
     fill_state, singular_direct, StaticParams, StaticSolver, SINGULAR_RESIDUAL,
@@ -134,6 +137,14 @@ where
     fn overflowed(&self, model: &Model<D>, state: &State<D>, what: &str) -> SolveError {
         let p = crate::solver::adr::largest_force(&state.force);
         crate::solver::adr::diverged(model, self.solves, p, &format!("the {what} is not finite"))
+    }
+
+    fn handling(&self, hold: Hold, particles: &[usize]) -> Handling {
+        self.solver.handling(hold, particles)
+    }
+
+    fn finish(&self, report: &mut LoadingReport<D>) {
+        report.fragments.coarse_pinned = self.solver.pinned_coarse();
     }
 
     fn save(&self, _state: &State<D>, _in_progress: Option<usize>) -> Resume<D> {

@@ -20,6 +20,7 @@ use super::report::{HistoryRow, LoadingReport, Stop};
 use crate::bc::Boundary;
 use crate::failure::{break_overloaded, BrokenBond, FailureCriterion};
 use crate::force::Model;
+use crate::fragments::{Handling, Hold};
 use crate::solver::SolveError;
 use crate::space::{Dim, Space};
 use crate::state::State;
@@ -56,6 +57,16 @@ pub(crate) trait Equilibrate<const D: usize> {
 
     /// The error for a measured quantity `what` that is not finite.
     fn overflowed(&self, model: &Model<D>, state: &State<D>, what: &str) -> SolveError;
+
+    /// What the method did with the piece `particles` that the constraints
+    /// hold as `hold` ([`crate::fragments`]); a relaxation leaves it to
+    /// the relaxation.
+    fn handling(&self, _hold: Hold, _particles: &[usize]) -> Handling {
+        Handling::Relaxed
+    }
+
+    /// After the last increment: what the method adds to the report.
+    fn finish(&self, _report: &mut LoadingReport<D>) {}
 
     /// What a checkpoint keeps of the method, with the breakages before an
     /// increment that `stop_now` interrupted (`in_progress`).
@@ -191,6 +202,19 @@ where
             broken: state.bonds.broken_log().to_vec(),
             scheme: self.eq.save(state, None),
         }
+    }
+
+    fn handling(&self, hold: Hold, particles: &[usize]) -> Handling {
+        self.eq.handling(hold, particles)
+    }
+
+    fn finish(
+        &mut self,
+        _bc: &mut Boundary<D>,
+        _state: &mut State<D>,
+        report: &mut LoadingReport<D>,
+    ) {
+        self.eq.finish(report);
     }
 }
 

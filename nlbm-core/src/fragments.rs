@@ -20,6 +20,7 @@
 
 use crate::lattice::Lattice;
 use crate::space::{Dim, Space};
+use crate::strain::MaskBits;
 
 /// The connected components of a bond graph (particles joined by the
 /// bonds of per-particle stencil masks): component `label[i]` of particle
@@ -51,10 +52,7 @@ impl Components {
             label[start] = count;
             stack.push(start);
             while let Some(i) = stack.pop() {
-                let mut mask = masks[i];
-                while mask != 0 {
-                    let k = mask.trailing_zeros() as usize;
-                    mask &= mask - 1;
+                for k in MaskBits(masks[i]) {
                     let j = lattice.partner(i, k);
                     if label[j] == u32::MAX {
                         label[j] = count;
@@ -341,10 +339,7 @@ mod tests {
     /// the others.
     fn cut_at(lat: &Lattice<2>, bonds: &mut BondState<2>, x: usize) {
         for i in 0..lat.len() {
-            let mut mask = bonds.intact()[i];
-            while mask != 0 {
-                let k = mask.trailing_zeros() as usize;
-                mask &= mask - 1;
+            for k in bonds.intact_bonds(i) {
                 let j = lat.partner(i, k);
                 if (lat.grid(i)[0] < x) != (lat.grid(j)[0] < x) {
                     bonds.break_bond(lat, i, k);

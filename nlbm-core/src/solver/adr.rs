@@ -395,10 +395,7 @@ where
         for &(i, k) in &log[self.log_seen..] {
             for end in [i, lat.partner(i, k)] {
                 touched.push(end);
-                let mut mask = state.bonds.intact()[end];
-                while mask != 0 {
-                    let b = mask.trailing_zeros() as usize;
-                    mask &= mask - 1;
+                for b in state.bonds.intact_bonds(end) {
                     touched.push(lat.partner(end, b));
                 }
             }

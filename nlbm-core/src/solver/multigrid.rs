@@ -37,7 +37,7 @@ use crate::fragments::unheld;
 use crate::lattice::{Lattice, LatticeSpec, Shape};
 use crate::material::BondStiffness;
 use crate::space::{Dim, Space, Vector};
-use crate::strain::BondState;
+use crate::strain::{BondState, MaskBits};
 use rayon::prelude::*;
 
 /// Chebyshev smoothing targets `[lmax / CHEBYSHEV_RATIO, lmax]` of
@@ -192,10 +192,7 @@ where
     let s = &model.stiffness;
     let first = <Dim<D> as Space<D>>::FIRST_NEIGHBOURS;
     let mut diag = [0.0; D];
-    let mut mask = bonds.intact()[i];
-    while mask != 0 {
-        let k = mask.trailing_zeros() as usize;
-        mask &= mask - 1;
+    for k in bonds.intact_bonds(i) {
         let n = lat.normals()[k];
         let l0 = lat.lengths()[k];
         let kn = if k < first { s.kn1 } else { s.kn2 };
@@ -222,10 +219,7 @@ where
 {
     let mut out = Vec::new();
     for i in 0..lat.len() {
-        let mut mask = lat.bonds()[i] & !bonds.intact()[i];
-        while mask != 0 {
-            let k = mask.trailing_zeros() as usize;
-            mask &= mask - 1;
+        for k in MaskBits(lat.bonds()[i] & !bonds.intact()[i]) {
             if lat.partner(i, k) > i {
                 out.push((i, k));
             }
@@ -288,10 +282,7 @@ where
     near.dedup();
     let mut out = Vec::new();
     for c in near {
-        let mut mask = coarse_bonds.intact()[c];
-        while mask != 0 {
-            let k = mask.trailing_zeros() as usize;
-            mask &= mask - 1;
+        for k in coarse_bonds.intact_bonds(c) {
             if coarse_lat.partner(c, k) > c && cut_by_crack(fine, coarse_lat, c, k) {
                 out.push((c, k));
             }
@@ -349,10 +340,7 @@ where
         if p == b {
             return true;
         }
-        let mut mask = masks[p];
-        while mask != 0 {
-            let k = mask.trailing_zeros() as usize;
-            mask &= mask - 1;
+        for k in MaskBits(masks[p]) {
             let q = lat.partner(p, k);
             if inside(q) && !seen.contains(&q) {
                 seen.push(q);

@@ -31,9 +31,10 @@ pub enum Equilibrium {
     /// A linear static solve of the current bonds (with its bonds fixed the
     /// lattice is linear), warm-started from the last equilibrium: the
     /// same breakage rule as the relaxation, with no transient and the
-    /// solve's tolerance in place of the relaxation's. Use the paper's form
-    /// ([`crate::solver::operator::Form::Paper`]) for the system the
-    /// relaxation relaxes.
+    /// solve's tolerance in place of the relaxation's. For the system the
+    /// relaxation relaxes, solve the paper's form:
+    /// [`StaticParams::krylov`]`(Form::Paper, tolerance)` (BiCGSTAB +
+    /// multigrid; [`StaticParams::default`] is CG on the variational form).
     Static(StaticParams),
 }
 

@@ -23,15 +23,15 @@
 //! ([`crate::strain::compute_strain`]), then the forces. Each particle takes
 //! one of three paths:
 //!
-//! - every bond intact (the interior): [`Model::full_force`], which sums
+//! - every bond intact (the interior): `Model::full_force`, which sums
 //!   each bond with its opposite and needs neither the own strain nor a
 //!   per-bond coefficient (the neighbour class's coefficient multiplies the
 //!   class sum once);
-//! - any other mask: [`Model::particle_force_of`], bond by bond;
+//! - any other mask: `Model::particle_force_of`, bond by bond;
 //! - a particle with surface-correction factors ([`crate::surface`]), and
 //!   every particle of a model with a dilatation term
 //!   ([`crate::material::BondModel::NlbmDilatation`]):
-//!   [`Model::particle_force_dense`], bond by bond with each bond's
+//!   `Model::particle_force_dense`, bond by bond with each bond's
 //!   `(g_n, g_t)`, tested first in `particle_force_screened` (one branch
 //!   on the per-particle row of [`crate::surface::BondFactors`]).
 //!

@@ -2,7 +2,7 @@
 //! the fused breakage check) are compiled for: one portable binary that
 //! uses the vector units of the machine it runs on.
 //!
-//! The workspace builds for the x86-64 baseline (SSE2). [`run`] hands the
+//! The workspace builds for the x86-64 baseline (SSE2). `run` hands the
 //! kernel body to `pulp`'s dispatcher, which calls it inside a function
 //! compiled with the widest instruction set the CPU reports (x86-64-v3:
 //! AVX2 and FMA, when present); the body is `#[inline(always)]` code, so it

@@ -623,7 +623,7 @@ impl Scene {
 
     /// The scene run rate-free, as the harness gates the fracture cases:
     /// the event scheme with its static solver (the default
-    /// [`EventParams`](nlbm_core::solver::events::EventParams) solve) in
+    /// [`EventParams`] solve) in
     /// place of the loading rate's relaxation, the increments (now the
     /// event limit), stop fraction and records kept. `case` names the
     /// harness case in the comment written above `[loading]`.

@@ -4,7 +4,7 @@
 //! that supplies the operator and the preconditioner. Vectors are fields of
 //! `D`-vectors per particle; constrained components are held at zero by the
 //! system. Every inner product is summed per block of
-//! [`REDUCTION_BLOCK`](crate::reduce::REDUCTION_BLOCK) particles in block order, so
+//! `REDUCTION_BLOCK` (`crate::reduce`) particles in block order, so
 //! the iterates are bit-identical for any thread count.
 
 use crate::reduce::REDUCTION_BLOCK;

@@ -217,7 +217,7 @@ pub struct StaticInfo {
 /// no history. Every other unheld piece stays in the solve: a loaded free
 /// body (self-equilibrated tractions on an unconstrained block), and a
 /// piece some constraint holds in part
-/// ([`Hold::Partial`](crate::fragments::Hold::Partial): one pinned
+/// ([`Hold::Partial`]: one pinned
 /// particle it can turn about). Its free rigid motions stretch no bond,
 /// so the equations are consistent when its loads balance, and the Krylov
 /// methods solve them (the multigrid coarsest level pins such pieces when

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Speed of the event-driven (rate-free) loading scheme on the paper's
-# fracture cases (issue 13's speed table), recorded in reports/bench/:
+# fracture cases (the speed table of the rate-free targets), recorded in reports/bench/:
 # events.json (every run with the commit, the machine and the 1-minute load
 # before and after it) and events.md (the table, rendered by
 # bench/events_report.py). Meant for a quiet machine; each record carries

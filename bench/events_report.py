@@ -1,13 +1,13 @@
 #!/usr/bin/env python3
 """Renders reports/bench/events.md from reports/bench/events.json (written by
-bench/events.sh): the event-driven scheme's speed against issue 13's targets."""
+bench/events.sh): the event-driven scheme's speed against its targets."""
 import json
 import pathlib
 
 root = pathlib.Path(__file__).resolve().parent.parent
 runs = json.loads((root / "reports/bench/events.json").read_text())
 
-# issue 13's targets [s of wall time on the 2-core machine], by the start
+# the targets [s of wall time on the 2-core machine], by the start
 # of the case name: the paper's lattices
 TARGETS = [
     ("sen-plate 100x300", 20.0),

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Collect the criterion results of the last `cargo bench` run and record
-them with the commit and the machine (issue 6, "Kernels").
+them with the commit and the machine.
 
 Reads target/criterion/*/*/new/{benchmark,estimates}.json (criterion 0.8)
 and target/bench-meta/*.json (particles and bond visits written by the

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-"""Render reports/bench/report.md from the recorded results (issue 6,
-"Kernels"): reports/bench/latest.json (bench/record.py), probe.json,
+"""Render reports/bench/report.md from the recorded results:
+reports/bench/latest.json (bench/record.py), probe.json,
 nlbm-peer.json and lammps.json (bench/run.sh). Written whole or not at all.
 
 Usage: bench/report.py
@@ -63,7 +63,7 @@ def main():
     probe = load("probe.json")
     peer = load("nlbm-peer.json")
     lammps = load("lammps.json")
-    lines = ["# Kernel benchmarks (issue 6, Kernels)", ""]
+    lines = ["# Kernel benchmarks", ""]
     if latest:
         cpu_clock = any(r["bench"].split("/")[0].endswith("_cpu") for r in latest["results"])
         lines += [

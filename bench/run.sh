@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Runs every benchmark of issue 6 and records the results with the commit
+# Runs every kernel and whole-run benchmark and records the results with the commit
 # and the machine in reports/bench/ (history.csv, latest.json, probe.json,
 # nlbm-peer.json: peak memory and whole-run speed, lammps.json). Meant for a quiet machine:
 # every record carries the 1-minute load, and timings taken under load are

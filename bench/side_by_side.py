@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Summarise a run of bench/side_by_side.sh (issue 16): old and new
+"""Summarise a run of bench/side_by_side.sh: old and new
 kernels measured alternately in one run.
 
 Reads the runs list (target/side-by-side/runs.jsonl) and each run's
@@ -106,7 +106,7 @@ def main():
     }
     OUT_JSON.write_text(json.dumps(record, indent=1) + "\n")
 
-    lines = [f"# Old and new kernels side by side (issue 16, `bench/side_by_side.sh`)", "",
+    lines = [f"# Old and new kernels side by side (`bench/side_by_side.sh`)", "",
              f"{record['date_utc']}, base `{args.base}`, new `{record['new_commit']}`"
              f"{' (uncommitted changes)' if record['new_dirty'] else ''}, {record['cpu']}, "
              f"{record['cores']} cores, clock: {record['clock']}"

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Old and new kernels side by side in one run (issue 16): builds the
+# Old and new kernels side by side in one run: builds the
 # benchmarks of BASE (a commit, checked out in a worktree under
 # target/side-by-side/) and of the working tree with one cargo target dir,
 # then runs them alternately, one benchmark group at a time (base, new, and

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# LAMMPS peri/pmb as nlbm's peer (issue 6): installs LAMMPS and MPICH from
+# LAMMPS peri/pmb as nlbm's peer: installs LAMMPS and MPICH from
 # PyPI into bench/lammps/.venv (once), runs in.peri-block on 1 and 2 MPI
 # ranks and prints, and writes to reports/bench/lammps.json, bond visits per
 # second (each bond counted from both ends, as both codes visit it).

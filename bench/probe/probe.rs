@@ -1,4 +1,4 @@
-//! Machine probe for the kernel roofline (issue 6): sustained memory
+//! Machine probe for the kernel roofline: sustained memory
 //! bandwidth (STREAM triad `a = b + s c`, 24 B counted per element, write
 //! allocation not counted, as STREAM does) and floating-point throughput
 //! (independent multiply-add chains), on 1 and 2 threads.

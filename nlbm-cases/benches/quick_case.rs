@@ -1,4 +1,4 @@
-//! A full quick elastic case (issue 6, "Kernels"): the quick-fidelity
+//! A full quick elastic case: the quick-fidelity
 //! Poisson block (50 x 25 x 25 = 31,250 particles, nu = 0.2, roller
 //! support, 200 MPa traction) built and relaxed by ADR to the relative
 //! residual 1e-8, as the `poisson-block` case runs each point of its sweep.

@@ -1,11 +1,11 @@
-//! Peak resident memory per particle of a 3D elastic relaxation (issue 6):
+//! Peak resident memory per particle of a 3D elastic relaxation:
 //! the paper-size Poisson block (`cells_x` = 100: 100 x 50 x 50 = 250,000
 //! particles, nu = 0.2, roller support, 200 MPa traction), a few hundred ADR
 //! steps, then the peak resident set (`VmHWM` of `/proc/self/status`)
 //! divided by the number of particles.
 //!
 //! `cargo run --release -p nlbm-cases --example peak_memory -- [CELLS_X] [STEPS]`
-//! prints one JSON line. Target (issue 6): at most 250 B/particle.
+//! prints one JSON line. Target: at most 250 B/particle.
 
 use nlbm_cases::block::{BlockScene, Support};
 use nlbm_core::prelude::*;

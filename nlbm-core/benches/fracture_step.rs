@@ -1,15 +1,13 @@
-//! What failure bookkeeping costs (issue 5, "a benchmark shows what an
-//! elastic-only step costs against a fracturing one"; issue 16, the check
-//! fused into the force evaluation): one step of the step-per-increment
+//! What failure bookkeeping costs: one step of the step-per-increment
 //! loading scheme (`solver::loading`: force evaluation and residual, then
 //! the update), on the same lattice, without the breakage check
 //! (`elastic`), with the check fused into the force evaluation as the
 //! loading driver runs it (`fracture`: `Adr::evaluate_checked`, then
 //! `failure::break_bonds`) and with the separate check that follows the
 //! evaluation (`separate`: `failure::break_overloaded`, the energy of every
-//! breakable intact bond against `w0`, what the driver did before issue
-//! 16), in 2D and 3D, on an intact lattice and on one with a pre-crack, 1
-//! and 2 threads.
+//! breakable intact bond against `w0`, what the driver did before the
+//! fused check), in 2D and 3D, on an intact lattice and on one with a
+//! pre-crack, 1 and 2 threads.
 //!
 //! `w0` is set far above any bond energy of the run, so the check finds
 //! nothing and every step does the same work (a bond that broke would

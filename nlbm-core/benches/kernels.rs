@@ -1,4 +1,4 @@
-//! Kernel benchmarks (issue 6, "Kernels"): the force evaluation (local
+//! Kernel benchmarks: the force evaluation (local
 //! strain plus bond forces, `Model::internal_forces`) in 2D and 3D at three
 //! lattice sizes, and one ADR step, each on 1 and 2 threads.
 //!

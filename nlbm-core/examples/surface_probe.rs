@@ -1,4 +1,4 @@
-//! Measures the surface corrections of `nlbm_core::surface` (issue 15):
+//! Measures the surface corrections of `nlbm_core::surface`:
 //! apparent moduli of a bar in uniaxial tension, the energy of a whole body
 //! under random homogeneous strains, and the force patch test, each with
 //! every correction method and without.

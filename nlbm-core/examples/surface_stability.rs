@@ -1,4 +1,4 @@
-//! Finite-lattice spectra toward incompressibility (issue 15, item 3): for
+//! Finite-lattice spectra toward incompressibility: for
 //! small free lattices (cube, thin plate, bar, a block with a hole, an
 //! edge-cracked block; plane-strain plates), the lowest Poisson's ratio at
 //! which the stiffness has a negative eigenvalue, for the paper's and the

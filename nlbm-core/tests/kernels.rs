@@ -1,5 +1,5 @@
 #![allow(clippy::unwrap_used)]
-//! The hot kernels against their references (issue 16): the force
+//! The hot kernels against their references: the force
 //! evaluation compiled for the machine's vector units against the same code
 //! built for the x86-64 baseline (`nlbm_core::vector_units`), and the
 //! breakage check fused into the force evaluation (`FusedCheck`) against
@@ -12,7 +12,7 @@ use nlbm_core::prelude::*;
 use nlbm_core::vector_units::{self, Isa};
 
 /// Which model the kernels run: the paper's, with the line-end surface
-/// correction (issue 15: its corrected particles take the dense path), or
+/// correction (its corrected particles take the dense path), or
 /// the dilatation variant at nu = 0.45 (every particle takes it).
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Kind {

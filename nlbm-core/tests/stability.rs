@@ -624,7 +624,7 @@ fn free_surfaces_destabilise_the_3d_and_plane_strain_lattice_at_high_nu() {
 
 #[test]
 fn the_dilatation_variant_is_stable_on_free_lattices_up_to_nu_half() {
-    // Item 3 of issue 15. The NLBM needs ks < 0 above the Cauchy value
+    // The NLBM needs ks < 0 above the Cauchy value
     // (1/4): the normal bonds of a cubic lattice give lambda = mu, and a
     // tangential term adds more to mu than to lambda. The negative ks is
     // what free surfaces turn into negative eigenvalues (the test above).

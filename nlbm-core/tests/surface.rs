@@ -1,4 +1,4 @@
-//! Gates of the surface correction (`nlbm_core::surface`, issue 15): a
+//! Gates of the surface correction (`nlbm_core::surface`): a
 //! bar in uniaxial tension reads its moduli to 1 % at 40x20x20 with the
 //! line-end factors, the whole corrected body stores the continuum's energy
 //! under random homogeneous strains, the corrected kernel is the pair force

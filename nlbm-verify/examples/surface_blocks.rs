@@ -1,5 +1,5 @@
 //! The block cases with and without the surface correction of
-//! `nlbm_core::surface` (issue 15): the Poisson block's measured nu and E
+//! `nlbm_core::surface`: the Poisson block's measured nu and E
 //! over a nu sweep, and the block with a hole against FEM (the `block-hole`
 //! case's measure: relative L2 of the centre-line displacements on the
 //! points every run can interpolate).

@@ -1,6 +1,6 @@
 //! The SEN plate (Section 3.2) with and without the line-end surface
-//! correction of `nlbm_core::surface` (issue 15: "the fracture benchmarks
-//! are not worse with the correction on"): the `sen-plate` case's main run
+//! correction of `nlbm_core::surface` (the fracture benchmarks must not be
+//! worse with the correction on): the `sen-plate` case's main run
 //! (the paper's rate, one ADR step per increment) at a fidelity, and the
 //! quantities its gates read; the factors computed from the notched bond
 //! state (the notch a free surface) or from the lattice alone (the notch's

@@ -269,7 +269,7 @@ fn an_updated_report_keeps_the_machine_of_each_case_and_exits_0_on_a_known_gap()
 
 #[test]
 fn stability_reports_the_range_of_the_lattice_asked_for() {
-    // issue 15: the finite-lattice warning follows `--surface` and
+    // the finite-lattice warning follows `--surface` and
     // `--bonds` (nlbm_core::stability::validity: 3D variational form
     // uncorrected from 0.39, with line-end factors from 0.43; the
     // dilatation variant none up to 0.499)

@@ -1714,7 +1714,7 @@ fn an_event_driven_scene_runs_like_the_library_and_resumes_bit_identically() {
 
 #[test]
 fn a_plate_with_the_line_end_surface_correction_reads_its_modulus() {
-    // `[lattice] surface = "line-end"` (issue 15): the plate of the modulus
+    // `[lattice] surface = "line-end"`: the plate of the modulus
     // test at 1 mm, whose free edges bias it (E -1.47 %, nu -8.1e-4
     // uncorrected, measured above), read with the line-end factors.
     // Measured: E off by -0.197 % (uncorrected -1.47 %), nu = 0.30111

@@ -1,4 +1,4 @@
-//! Gates of the surface correction (issue 15) on the block cases at quick
+//! Gates of the surface correction on the block cases at quick
 //! size, the block scenes of `nlbm_cases::block` with `[lattice] surface =
 //! "line-end"` (the line-end factors of `nlbm_core::surface`): the block
 //! with a hole against FEM at 40 cells and the Poisson block's measured nu

@@ -3,6 +3,7 @@
 
 use super::params::LoadingError;
 use super::report::LoadingReport;
+use crate::bc::Boundary;
 use crate::force::Model;
 use crate::invalid::{InvalidParameter, Parameter};
 use crate::solver::adr::AdrState;
@@ -146,6 +147,38 @@ where
             Resume::Events(e) => Ok((self, e)),
             _ => Err(self.wrong_scheme(self.written_by(), "event-driven")),
         }
+    }
+
+    /// The checkpoint at the end of (or during) `increment`: the report
+    /// so far, `state`'s bond log and the scheme's part.
+    pub(crate) fn taken(
+        increment: usize,
+        report: &LoadingReport<D>,
+        state: &State<D>,
+        scheme: Resume<D>,
+    ) -> Self {
+        Self {
+            increment,
+            report: report.clone(),
+            broken: state.bonds.broken_log().to_vec(),
+            scheme,
+        }
+    }
+
+    /// Brings `bc` and `state` (as freshly built) to the checkpoint's
+    /// increment: the prescribed values advanced by one rate per increment,
+    /// exactly as the run advanced them, and the run's breaks replayed
+    /// ([`Checkpoint::restore_bonds`], whose list it returns).
+    pub(crate) fn restore_loading(
+        &self,
+        model: &Model<D>,
+        bc: &mut Boundary<D>,
+        state: &mut State<D>,
+    ) -> Vec<(usize, usize)> {
+        for _ in 0..self.increment {
+            bc.advance(1.0);
+        }
+        self.restore_bonds(model, state)
     }
 
     /// Breaks in `state` (as freshly built) the bonds the run broke after

@@ -378,16 +378,12 @@ where
         state: &State<D>,
         report: &LoadingReport<D>,
     ) -> Checkpoint<D> {
-        Checkpoint {
-            increment: event,
-            report: report.clone(),
-            broken: state.bonds.broken_log().to_vec(),
-            scheme: Resume::Events(EventCheckpoint {
-                displacement: self.delta,
-                unit: self.x.clone(),
-                residual: self.branch.residual,
-            }),
-        }
+        let scheme = Resume::Events(EventCheckpoint {
+            displacement: self.delta,
+            unit: self.x.clone(),
+            residual: self.branch.residual,
+        });
+        Checkpoint::taken(event, report, state, scheme)
     }
 
     fn handling(&self, hold: Hold, particles: &[usize]) -> Handling {

@@ -77,12 +77,9 @@ where
             return Ok((eq, LoadingReport::empty(), 1));
         };
         let (c, s) = c.statics(model, state)?;
-        for _ in 0..c.increment {
-            bc.advance(1.0);
-        }
         // the backend is a function of the bond set: one update with every
         // logged break gives the one the run had
-        let todo = c.restore_bonds(model, state);
+        let todo = c.restore_loading(model, bc, state);
         eq.solver.break_bonds(model, &todo)?;
         eq.x = s.free;
         eq.peak_norm = s.peak_norm;

@@ -157,12 +157,10 @@ where
             Ok(Some(rel)) => rel,
             // interrupted mid-equilibrium: keep the increment in progress
             Ok(None) => {
-                return Advanced::Interrupted(Box::new(Checkpoint {
-                    increment: inc,
-                    report: report.clone(),
-                    broken: state.bonds.broken_log().to_vec(),
-                    scheme: self.eq.save(state, Some(before)),
-                }))
+                let scheme = self.eq.save(state, Some(before));
+                return Advanced::Interrupted(Box::new(Checkpoint::taken(
+                    inc, report, state, scheme,
+                )));
             }
             Err(e) => return Advanced::Stopped(Stop::SolverFailed(e)),
         };
@@ -196,12 +194,7 @@ where
         state: &State<D>,
         report: &LoadingReport<D>,
     ) -> Checkpoint<D> {
-        Checkpoint {
-            increment,
-            report: report.clone(),
-            broken: state.bonds.broken_log().to_vec(),
-            scheme: self.eq.save(state, None),
-        }
+        Checkpoint::taken(increment, report, state, self.eq.save(state, None))
     }
 
     fn handling(&self, hold: Hold, particles: &[usize]) -> Handling {

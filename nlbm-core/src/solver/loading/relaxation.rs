@@ -76,11 +76,7 @@ where
             return Ok((eq, LoadingReport::empty(), 1, None));
         };
         let (c, r) = c.relaxation(model, state)?;
-        // the prescribed values exactly as the run advanced them
-        for _ in 0..c.increment {
-            bc.advance(1.0);
-        }
-        c.restore_bonds(model, state);
+        c.restore_loading(model, bc, state);
         state.u = r.u;
         state.v = r.v;
         state.strain = r.strain;
@@ -261,12 +257,7 @@ where
         state: &State<D>,
         report: &LoadingReport<D>,
     ) -> Checkpoint<D> {
-        Checkpoint {
-            increment,
-            report: report.clone(),
-            broken: state.bonds.broken_log().to_vec(),
-            scheme: self.eq.save(state, None),
-        }
+        Checkpoint::taken(increment, report, state, self.eq.save(state, None))
     }
 }
 

@@ -132,7 +132,11 @@ use thiserror::Error;
 /// Marks a particle with no factors (every factor 1).
 const NONE: u32 = u32::MAX;
 
-/// How the factors are computed (module docs).
+/// How the factors are computed (module docs). Scene files select
+/// [`Method::LineEnd`] only (`[lattice] surface = "line-end"`); the other
+/// methods are kept for the studies that compare them (the `surface_probe`
+/// example of nlbm-core, the `surface_blocks` example and test of
+/// nlbm-verify, `tests/surface.rs`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Method {
     /// Half a bond more at every line end.

@@ -306,10 +306,16 @@ fn resumes_bit_identically(name: &str, text: &str, stop_at: usize) -> serde_json
     let scene = Scene::parse(name, text).unwrap();
     let whole = tmp(&format!("{name}-whole"));
     let parts = tmp(&format!("{name}-parts"));
-    let opts = |out: &Path, resume: bool| RunOptions {
-        threads: Some(2),
-        resume,
-        ..RunOptions::new(out)
+    let opts = |out: &Path, resume: bool| {
+        let o = RunOptions {
+            threads: Some(2),
+            ..RunOptions::new(out)
+        };
+        if resume {
+            o.resuming()
+        } else {
+            o
+        }
     };
     let built = || scene.build(u128::MAX).unwrap();
     runner::run(&scene, built(), &opts(&whole, false), &mut runner::Silent).unwrap();

@@ -44,7 +44,9 @@ fn the_poisson_block_runs_through_the_library_and_its_support_carries_the_load()
         });
         true
     };
-    let outcome = runner::run(&scene, built, &opts, &mut progress).unwrap();
+    let outcome = runner::run(&scene, built, &opts, &mut progress)
+        .unwrap()
+        .outcome;
     assert_eq!(outcome, Outcome::Done);
     // 2 m x 1 m x 1 m at 40 mm: 50 x 25 x 25 particles
     assert_eq!(seen, ["start 3D 31250", "stage static solve", "solved"]);
@@ -104,7 +106,9 @@ fn a_callback_that_answers_false_stops_the_run_with_a_checkpoint() {
         }
         true
     };
-    let outcome = runner::run(&scene, built, &RunOptions::new(&out), &mut progress).unwrap();
+    let outcome = runner::run(&scene, built, &RunOptions::new(&out), &mut progress)
+        .unwrap()
+        .outcome;
     assert_eq!(outcome, Outcome::Interrupted);
     // the first report is event 1, the first break (event 0, the unit
     // solve, is a history row only): stopped there
@@ -131,4 +135,86 @@ fn zero_threads_is_refused_before_anything_is_written() {
     assert!(e.is_usage(), "{e}");
     assert!(e.to_string().contains("at least 1 thread"), "{e}");
     assert!(!out.exists());
+}
+
+#[test]
+fn a_run_in_memory_holds_what_a_run_into_a_folder_writes() {
+    // the AA plate stopped after three events, once in memory and once into
+    // a folder: the arrays, history and summary in memory are the folder's
+    // files to the last digit, and writing the in-memory result gives the
+    // same files
+    let scene = case("aa-plate-beta-30");
+    let stop_after = |n: usize| {
+        move |r: &Report| match r {
+            Report::Increment(i) => i.increment < n,
+            _ => true,
+        }
+    };
+    let folder = tmp("aa-folder");
+    let run = |opts: &RunOptions| {
+        let built = scene.build(u128::MAX).unwrap();
+        runner::run(&scene, built, opts, &mut stop_after(3)).unwrap()
+    };
+    let on_disk = run(&RunOptions {
+        threads: Some(2),
+        ..RunOptions::new(&folder)
+    });
+    let memory = run(&RunOptions {
+        threads: Some(1),
+        ..RunOptions::in_memory()
+    });
+    assert_eq!(on_disk.outcome, Outcome::Interrupted);
+    assert_eq!(memory.outcome, Outcome::Interrupted);
+    let r = &memory.result;
+    assert_eq!(r.dimension(), 2);
+    let read = |f: &str| std::fs::read_to_string(folder.join(f)).unwrap();
+    assert_eq!(r.history_csv(), read("history.csv"));
+    let events = r.history_csv().lines().count() - 2; // header, event 0
+    assert_eq!(events, 3);
+    // the summary's run-dependent entries aside, the two summaries agree
+    let mut a = r.summary().clone();
+    let mut b = summary(&folder);
+    for s in [&mut a, &mut b] {
+        s["wall_seconds"] = serde_json::Value::Null;
+        s["threads"] = serde_json::Value::Null;
+        s["checkpoints"] = serde_json::Value::Null;
+    }
+    assert_eq!(a, b);
+    // particles.csv: x,y,ux,uy,damage,exx,eyy,exy,sxx,syy,sxy
+    let text = read("particles.csv");
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), r.particles());
+    let (x, u, d) = (
+        r.positions(),
+        r.displacements().unwrap(),
+        r.damage().unwrap(),
+    );
+    let (e, s) = (r.strain().unwrap(), r.stress().unwrap());
+    assert_eq!(r.tensor_columns(), ["xx", "yy", "xy"]);
+    for (i, row) in rows.iter().enumerate() {
+        let want: Vec<f64> = [&x[2 * i..2 * i + 2], &u[2 * i..2 * i + 2], &d[i..=i]]
+            .into_iter()
+            .chain([&e[3 * i..3 * i + 3], &s[3 * i..3 * i + 3]])
+            .flatten()
+            .copied()
+            .collect();
+        assert_eq!(row, &want, "particle {i}");
+    }
+    // the in-memory result written out: the same result files
+    let written = tmp("aa-written");
+    r.write(&written).unwrap();
+    for f in ["history.csv", "particles.csv", "scene.toml"] {
+        assert!(
+            std::fs::read(written.join(f)).unwrap() == std::fs::read(folder.join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
+    assert!(!written.join("checkpoint.bin").exists());
+    for d in [folder, written] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
 }

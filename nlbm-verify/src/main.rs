@@ -321,13 +321,16 @@ fn scene_command(
             eprintln!("nlbm {cmd}: warning: cannot handle signal {sig}: {e}");
         }
     }
-    let opts = RunOptions {
+    let mut opts = RunOptions {
         threads,
         memory_limit: Some(limit),
-        resume: matches!(input, Input::Resume(_)),
         ..RunOptions::new(out)
     };
-    match runner::run(&scene, built, &opts, &mut Meter::new(quiet, interrupt)) {
+    if let Input::Resume(_) = input {
+        opts = opts.resuming();
+    }
+    let outcome = runner::run(&scene, built, &opts, &mut Meter::new(quiet, interrupt));
+    match outcome.map(|f| f.outcome) {
         Ok(Outcome::Done) => {
             if !quiet {
                 println!("wrote {}", out.display());

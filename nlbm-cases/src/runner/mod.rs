@@ -3,9 +3,10 @@
 //! [`run`] takes a read and built scene ([`prepare`], or
 //! [`Scene::read`] / [`Scene::parse`] and [`Scene::build`]), solves it on
 //! [`RunOptions::threads`] worker threads with the scene's [`Solver`],
-//! reports its progress to the caller's [`Progress`] (which can stop it)
-//! and writes to [`RunOptions::out`], each file atomically
-//! ([`files::write_atomic`]):
+//! reports its progress to the caller's [`Progress`] (which can stop it),
+//! returns the final state as a [`RunResult`] (arrays, history and summary
+//! in memory) and, given an output folder ([`RunOptions::out`]), writes
+//! there, each file atomically ([`files::write_atomic`]):
 //!
 //! - `summary.json`: counts, convergence, wall time, the physics modelled,
 //!   the peak reaction of a loaded scene, and the unit of every column;
@@ -29,13 +30,14 @@ pub mod files;
 pub mod outputs;
 pub mod vtk;
 
+use crate::scene::Field;
 use crate::scene::{BuiltScene, OutputDef, Scene, SceneError, Specimen};
 use crate::solver::{Hooks, Solver};
 use checkpoint::CheckpointError;
 use files::{write_atomic, WriteError};
 use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::{Checkpoint, IncrementInfo};
-use outputs::{history_csv, write_results, Ran};
+use outputs::{field_columns, finish, history_csv, Kept, Ran};
 use std::cell::{Cell, RefCell};
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -138,16 +140,19 @@ impl RunError {
 /// Options of a run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunOptions {
-    /// Output folder (created).
-    pub out: PathBuf,
+    /// Output folder (created): the scene's copy at the start, checkpoints
+    /// as the scene asks, the result files at the end. `None`: nothing is
+    /// written (the result stays in memory; no checkpoint is taken).
+    pub out: Option<PathBuf>,
     /// Worker threads of the run; `None`: rayon's global pool (all cores,
     /// or `RAYON_NUM_THREADS`). The results do not depend on it.
     pub threads: Option<usize>,
     /// Memory limit [bytes]; `None`: the available memory
     /// ([`memory_limit`]).
     pub memory_limit: Option<u128>,
-    /// Continue from `out/checkpoint.bin` (a loading run).
-    pub resume: bool,
+    /// Continue a loading run from this checkpoint file (the
+    /// `checkpoint.bin` of an earlier run of the same scene).
+    pub resume: Option<PathBuf>,
 }
 
 impl RunOptions {
@@ -155,11 +160,164 @@ impl RunOptions {
     /// memory.
     pub fn new(out: impl Into<PathBuf>) -> Self {
         Self {
-            out: out.into(),
+            out: Some(out.into()),
+            ..Self::in_memory()
+        }
+    }
+
+    /// A fresh run that writes nothing, on the global pool, within the
+    /// available memory.
+    pub fn in_memory() -> Self {
+        Self {
+            out: None,
             threads: None,
             memory_limit: None,
-            resume: false,
+            resume: None,
         }
+    }
+
+    /// The same run continued from `out/checkpoint.bin` (what `nlbm run
+    /// --resume DIR` does); unchanged without an output folder.
+    pub fn resuming(mut self) -> Self {
+        self.resume = self.out.as_ref().map(|o| o.join("checkpoint.bin"));
+        self
+    }
+}
+
+/// A run that ended: how, and its final state.
+#[derive(Debug)]
+pub struct Finished {
+    /// How it ended.
+    pub outcome: Outcome,
+    /// What it produced.
+    pub result: RunResult,
+}
+
+/// The final state of a run, its history and its summary, in memory: what
+/// the result files hold ([`RunResult::write`] writes them). Arrays are
+/// flat and row-major: particle `i`'s row of a field with `c` columns is
+/// `[i * c, (i + 1) * c)`.
+pub struct RunResult(Held);
+
+enum Held {
+    Two(Box<Kept<2>>),
+    Three(Box<Kept<3>>),
+}
+
+impl From<Kept<2>> for RunResult {
+    fn from(k: Kept<2>) -> Self {
+        Self(Held::Two(Box::new(k)))
+    }
+}
+
+impl From<Kept<3>> for RunResult {
+    fn from(k: Kept<3>) -> Self {
+        Self(Held::Three(Box::new(k)))
+    }
+}
+
+/// Runs `$e` on the kept run `$k` of either dimension, with `$d` its
+/// dimension as a constant.
+macro_rules! on_kept {
+    ($self:expr, $k:ident, $d:ident => $e:expr) => {
+        match &$self.0 {
+            Held::Two($k) => {
+                const $d: usize = 2;
+                $e
+            }
+            Held::Three($k) => {
+                const $d: usize = 3;
+                $e
+            }
+        }
+    };
+}
+
+impl fmt::Debug for RunResult {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("RunResult")
+            .field("dimension", &self.dimension())
+            .field("particles", &self.particles())
+            .field("status", &self.summary()["status"])
+            .finish()
+    }
+}
+
+impl RunResult {
+    /// 2 or 3.
+    pub fn dimension(&self) -> usize {
+        on_kept!(self, _k, D => D)
+    }
+
+    /// Particles [-].
+    pub fn particles(&self) -> usize {
+        on_kept!(self, k, _D => k.b.model.len())
+    }
+
+    /// Positions in the reference configuration, `dimension` per particle
+    /// [m] (`x,y[,z]` of `particles.csv`).
+    pub fn positions(&self) -> Vec<f64> {
+        on_kept!(self, k, _D => k.positions())
+    }
+
+    /// Displacements, `dimension` per particle [m]; `None` when the final
+    /// state is not finite (then `particles.csv` is not written either and
+    /// the summary names the error).
+    pub fn displacements(&self) -> Option<Vec<f64>> {
+        on_kept!(self, k, _D => k.field(Field::Displacement))
+    }
+
+    /// Damage, the broken fraction of each particle's bonds [-]; `None`
+    /// when the final state is not finite.
+    pub fn damage(&self) -> Option<Vec<f64>> {
+        on_kept!(self, k, _D => k.field(Field::Damage))
+    }
+
+    /// The least-squares strain [-], [`RunResult::tensor_columns`] per
+    /// particle; `None` when the final state is not finite.
+    pub fn strain(&self) -> Option<Vec<f64>> {
+        on_kept!(self, k, _D => k.field(Field::Strain))
+    }
+
+    /// The stress of Hooke's law of the strain [Pa],
+    /// [`RunResult::tensor_columns`] per particle; `None` when the final
+    /// state is not finite.
+    pub fn stress(&self) -> Option<Vec<f64>> {
+        on_kept!(self, k, _D => k.field(Field::Stress))
+    }
+
+    /// The components of [`RunResult::strain`] in their order, named as in
+    /// `particles.csv` without the leading `e`: `xx,yy,xy` in 2D,
+    /// `xx,yy,zz,yz,xz,xy` in 3D.
+    pub fn tensor_columns(&self) -> Vec<String> {
+        on_kept!(self, _k, D => field_columns::<D>(Field::Strain)
+            .into_iter()
+            .map(|c| c[1..].to_string())
+            .collect())
+    }
+
+    /// `history.csv`'s text: its header names the columns, whose units the
+    /// summary's `units` gives.
+    pub fn history_csv(&self) -> &str {
+        on_kept!(self, k, _D => &k.ran.history)
+    }
+
+    /// `summary.json`'s content.
+    pub fn summary(&self) -> &serde_json::Value {
+        on_kept!(self, k, _D => &k.summary)
+    }
+
+    /// Writes the scene's copy and the result files into `out` (created),
+    /// as a run into `out` does at its end; no checkpoint.
+    ///
+    /// # Errors
+    /// [`RunError::Write`] when a file cannot be written.
+    pub fn write(&self, out: &Path) -> Result<(), RunError> {
+        on_kept!(self, k, _D => {
+            write_atomic(&out.join("scene.toml"), k.scene.source.as_bytes())?;
+            k.write(out)?;
+        });
+        Ok(())
     }
 }
 
@@ -324,9 +482,9 @@ pub fn prepare(path: &Path, memory_limit: u128) -> Result<(Scene, BuiltScene), R
     Ok((scene, built))
 }
 
-/// Runs a built scene on `opts.threads` worker threads and writes its
-/// results to `opts.out`, reporting to `progress` (which can stop it:
-/// [`Progress`]). Nothing is written when an error other than
+/// Runs a built scene on `opts.threads` worker threads, reporting to
+/// `progress` (which can stop it: [`Progress`]), and writes its results
+/// to `opts.out` if given. Nothing is written when an error other than
 /// [`RunError::Write`] is returned.
 ///
 /// # Errors
@@ -342,7 +500,7 @@ pub fn run(
     built: BuiltScene,
     opts: &RunOptions,
     progress: &mut (dyn Progress + Send),
-) -> Result<Outcome, RunError> {
+) -> Result<Finished, RunError> {
     let go = move || match built {
         BuiltScene::Two(b) => run_d(scene, b, opts, progress),
         BuiltScene::Three(b) => run_d(scene, b, opts, progress),
@@ -366,9 +524,10 @@ fn run_d<const D: usize>(
     mut b: Specimen<D>,
     opts: &RunOptions,
     progress: &mut dyn Progress,
-) -> Result<Outcome, RunError>
+) -> Result<Finished, RunError>
 where
     Dim<D>: Space<D>,
+    RunResult: From<Kept<D>>,
 {
     let t0 = Instant::now();
     check_series_memory(scene, &b, opts)?;
@@ -384,30 +543,38 @@ where
         increments: b.loading.as_ref().map(|l| l.increments),
         warnings: &b.warnings,
     }));
-    let mut ran = solve(&mut b, opts, progress, !go, &scene.output, resume);
+    let ran = solve(&mut b, opts, progress, !go, &scene.output, resume);
     progress.report(&Report::Solved);
     let wall = t0.elapsed().as_secs_f64();
-    write_results(scene, &mut b, &mut ran, wall, &opts.out)?;
-    Ok(if ran.solved.interrupted {
+    let kept = finish(scene, b, ran, wall);
+    if let Some(out) = &opts.out {
+        kept.write(out)?;
+    }
+    let ran = &kept.ran;
+    let outcome = if ran.solved.interrupted {
         Outcome::Interrupted
-    } else if let Some(e) = ran.error {
-        Outcome::Failed(e)
+    } else if let Some(e) = &ran.error {
+        Outcome::Failed(e.clone())
     } else if !ran.solved.converged && ran.solved.loading.is_none() {
         // a static scene must reach its tolerance; a loading run that ended
         // normally is done (`converged` in the summary says whether its last
         // state is an equilibrium)
         Outcome::Failed(format!(
             "not converged: residual {:e} above the tolerance {:e}",
-            ran.solved.residual,
-            solver_of(&b, &scene.output).tolerance()
+            ran.solved.residual, ran.tolerance
         ))
     } else {
         Outcome::Done
+    };
+    Ok(Finished {
+        outcome,
+        result: kept.into(),
     })
 }
 
-/// A fresh run writes its scene's copy and starts from the built state; a
-/// resumed one reads the folder's checkpoint (nothing written yet).
+/// A run into a folder writes its scene's copy there; a fresh run starts
+/// from the built state, a resumed one from its checkpoint (read before
+/// anything is written).
 fn start_or_resume<const D: usize>(
     scene: &Scene,
     b: &Specimen<D>,
@@ -416,24 +583,29 @@ fn start_or_resume<const D: usize>(
 where
     Dim<D>: Space<D>,
 {
-    if !opts.resume {
-        write_atomic(&opts.out.join("scene.toml"), scene.source.as_bytes())?;
-        return Ok(None);
+    let resume = match &opts.resume {
+        None => None,
+        Some(_) if b.loading.is_none() => {
+            return Err(RunError::NothingToResume {
+                scene: scene.file.clone(),
+            })
+        }
+        Some(path) => {
+            let file = path.display().to_string();
+            let bytes = std::fs::read(path).map_err(|source| RunError::ReadCheckpoint {
+                path: file.clone(),
+                source,
+            })?;
+            Some(
+                checkpoint::decode::<D>(&bytes)
+                    .map_err(|source| RunError::Checkpoint { path: file, source })?,
+            )
+        }
+    };
+    if let Some(out) = &opts.out {
+        write_atomic(&out.join("scene.toml"), scene.source.as_bytes())?;
     }
-    if b.loading.is_none() {
-        return Err(RunError::NothingToResume {
-            scene: scene.file.clone(),
-        });
-    }
-    let path = opts.out.join("checkpoint.bin");
-    let file = path.display().to_string();
-    let bytes = std::fs::read(&path).map_err(|source| RunError::ReadCheckpoint {
-        path: file.clone(),
-        source,
-    })?;
-    Ok(Some(checkpoint::decode::<D>(&bytes).map_err(|source| {
-        RunError::Checkpoint { path: file, source }
-    })?))
+    Ok(resume)
 }
 
 /// The scene's solver, with the frames of `[output] series_every` kept by
@@ -474,7 +646,9 @@ where
     let progress = RefCell::new(progress);
     // a stage answered `false`: the run stops at its next poll
     let stopped = Cell::new(stopped);
-    let path = opts.out.join("checkpoint.bin");
+    // no folder, no checkpoint file: the driver still hands its
+    // checkpoints over (a stop inside a relaxation is told by one)
+    let path = opts.out.as_ref().map(|o| o.join("checkpoint.bin"));
     let save_error = RefCell::new(None);
     // wall-time schedule: measured from the start (or resume) of this
     // process and from every checkpoint written
@@ -507,12 +681,14 @@ where
         checkpoint_due: Box::new(|| period.is_some_and(|p| last_save.get().elapsed() >= p)),
         save: Box::new(|c: &Checkpoint<D>| {
             let (mut n, mut last, _) = written.get();
-            match write_atomic(&path, &checkpoint::encode(c)) {
-                Ok(()) => {
-                    n += 1;
-                    last = Some(c.increment);
+            if let Some(path) = &path {
+                match write_atomic(path, &checkpoint::encode(c)) {
+                    Ok(()) => {
+                        n += 1;
+                        last = Some(c.increment);
+                    }
+                    Err(e) => *save_error.borrow_mut() = Some(e),
                 }
-                Err(e) => *save_error.borrow_mut() = Some(e),
             }
             written.set((n, last, c.in_progress()));
             last_save.set(Instant::now());

@@ -33,16 +33,32 @@ pub(super) struct Ran<const D: usize> {
     pub(super) mid_increment: bool,
 }
 
-/// Writes `history.csv`, `particles.csv` and `particles.vtu` (when the
-/// final state is finite), the series and `summary.json` to `out`; a
-/// non-finite final state is the run's error.
-pub(super) fn write_results<const D: usize>(
+/// A finished run: the specimen's final state with its fields updated, the
+/// solve, and the summary its files will carry. Written by [`Kept::write`],
+/// read by [`super::RunResult`].
+pub(super) struct Kept<const D: usize> {
+    /// The scene as read (its text and `[output]` table).
+    pub(super) scene: Scene,
+    /// The specimen in its final state.
+    pub(super) b: Specimen<D>,
+    /// The solve.
+    pub(super) ran: Ran<D>,
+    /// `summary.json`.
+    pub(super) summary: Value,
+    /// Whether every number of `particles.csv` is finite (it and
+    /// `particles.vtu` are written only then).
+    pub(super) finite: bool,
+}
+
+/// Ends a run: updates the fields of the final state, makes a non-finite
+/// final state the run's error and forms the summary (with the files that
+/// [`Kept::write`] will write).
+pub(super) fn finish<const D: usize>(
     scene: &Scene,
-    b: &mut Specimen<D>,
-    ran: &mut Ran<D>,
+    mut b: Specimen<D>,
+    mut ran: Ran<D>,
     wall: f64,
-    out: &Path,
-) -> Result<(), WriteError>
+) -> Kept<D>
 where
     Dim<D>: Space<D>,
 {
@@ -60,41 +76,115 @@ where
     if !finite && ran.error.is_none() {
         ran.error = Some("the final state holds a non-finite number".into());
     }
-    let mut summary = summary(scene, b, ran, wall);
-    let mut files = vec!["summary.json", "history.csv"];
-    write_atomic(&out.join("history.csv"), ran.history.as_bytes())?;
-    if finite {
-        write_atomic(
-            &out.join("particles.csv"),
-            particles_csv(b, &scene.output.fields).as_bytes(),
-        )?;
-        files.push("particles.csv");
-        if scene.output.vtk {
-            write_vtu(
-                &out.join("particles.vtu"),
-                &b.model,
-                &b.state,
-                &b.elastic,
-                b.section,
-            )?;
-            files.push("particles.vtu");
+    let mut kept = Kept {
+        summary: summary(scene, &b, &ran, wall),
+        scene: scene.clone(),
+        b,
+        ran,
+        finite,
+    };
+    kept.summary["files"] = json!(kept.files());
+    kept
+}
+
+impl<const D: usize> Kept<D>
+where
+    Dim<D>: Space<D>,
+{
+    /// The result files [`Kept::write`] writes, `scene.toml` aside.
+    fn files(&self) -> Vec<&'static str> {
+        let mut files = vec!["summary.json", "history.csv"];
+        if self.finite {
+            files.push("particles.csv");
+            if self.scene.output.vtk {
+                files.push("particles.vtu");
+            }
         }
+        if self.ran.solved.loading.is_some() && self.scene.output.series_every > 0 {
+            files.push("series.pvd");
+        }
+        files
     }
-    if let (Some(r), true) = (&ran.solved.loading, scene.output.series_every > 0) {
-        // the displacement applied before the first increment [m]: that of
-        // an elastic start ([loading] preload_fraction), else 0
-        let start = b.preload.map_or(0.0, |p| p.displacement);
-        let last_is_good = ran.error.is_none() && !ran.mid_increment;
-        write_run_series(b, r, start, last_is_good, out)?;
-        files.push("series.pvd");
+
+    /// Writes `history.csv`, `particles.csv` and `particles.vtu` (when the
+    /// final state is finite), the series and `summary.json` to `out`
+    /// (the summary last: a folder with a summary holds a whole result).
+    pub(super) fn write(&self, out: &Path) -> Result<(), WriteError> {
+        let (b, ran) = (&self.b, &self.ran);
+        write_atomic(&out.join("history.csv"), ran.history.as_bytes())?;
+        if self.finite {
+            write_atomic(
+                &out.join("particles.csv"),
+                particles_csv(b, &self.scene.output.fields).as_bytes(),
+            )?;
+            if self.scene.output.vtk {
+                write_vtu(
+                    &out.join("particles.vtu"),
+                    &b.model,
+                    &b.state,
+                    &b.elastic,
+                    b.section,
+                )?;
+            }
+        }
+        if let (Some(r), true) = (&ran.solved.loading, self.scene.output.series_every > 0) {
+            // the displacement applied before the first increment [m]: that
+            // of an elastic start ([loading] preload_fraction), else 0
+            let start = b.preload.map_or(0.0, |p| p.displacement);
+            let last_is_good = ran.error.is_none() && !ran.mid_increment;
+            write_run_series(b, r, start, last_is_good, out)?;
+        }
+        let text =
+            serde_json::to_string_pretty(&self.summary).map_err(|source| WriteError::Json {
+                path: out.join("summary.json").display().to_string(),
+                source,
+            })?;
+        write_atomic(&out.join("summary.json"), text.as_bytes())?;
+        Ok(())
     }
-    summary["files"] = json!(files);
-    let text = serde_json::to_string_pretty(&summary).map_err(|source| WriteError::Json {
-        path: out.join("summary.json").display().to_string(),
-        source,
-    })?;
-    write_atomic(&out.join("summary.json"), text.as_bytes())?;
-    Ok(())
+
+    /// Positions, row by row [m].
+    pub(super) fn positions(&self) -> Vec<f64> {
+        (0..self.b.model.len())
+            .flat_map(|i| self.b.model.lattice.position(i))
+            .collect()
+    }
+
+    /// One value or row per particle of the final state, `None` when it is
+    /// not finite.
+    pub(super) fn field(&self, field: Field) -> Option<Vec<f64>> {
+        if !self.finite {
+            return None;
+        }
+        let b = &self.b;
+        let comps = components::<D>();
+        let mut v = Vec::new();
+        for i in 0..b.model.len() {
+            match field {
+                Field::Displacement => v.extend(b.state.u[i]),
+                Field::Damage => v.push(b.state.damage(&b.model, i)),
+                Field::Strain => v.extend(comps.iter().map(|&(p, q)| b.state.strain[i][p][q])),
+                Field::Stress => {
+                    let st = hooke_stress(&b.elastic, b.section, &b.state.strain[i]);
+                    v.extend(comps.iter().map(|&(p, q)| st[p][q]));
+                }
+            }
+        }
+        Some(v)
+    }
+}
+
+/// The column names of `field` in `particles.csv` (`ux,uy`,
+/// `damage`, `exx,eyy,exy`, ...).
+pub(super) fn field_columns<const D: usize>(field: Field) -> Vec<String>
+where
+    Dim<D>: Space<D>,
+{
+    columns::<D>(&[field])
+        .into_iter()
+        .skip(D)
+        .map(|(c, _)| c)
+        .collect()
 }
 
 /// `history.csv`'s columns for the event scheme: `increment` is the event

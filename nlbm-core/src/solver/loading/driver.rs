@@ -11,9 +11,10 @@
 //!    specimen that starts without a load path says so); then
 //!    [`Stop::Fractured`] when, after bonds have broken, the reaction falls
 //!    below [`LoadingParams::drop_fraction`] of its peak;
-//! 3. unless the run stops, the observer sees the increment and the stop
-//!    hook is polled: either asks to stop, and the run is interrupted after
-//!    recording it;
+//! 3. the observer sees the increment (the last one too: a front end
+//!    reports every increment); unless the run stops there, its answer
+//!    and the stop hook are read: either asks to stop, and the run is
+//!    interrupted after recording it;
 //! 4. the history row (every [`LoadingParams::record_every`] increments and
 //!    at the last) and the snapshots;
 //! 5. the step prepares the next increment ([`Step::after_increment`]);
@@ -109,9 +110,10 @@ pub(crate) trait Step<const D: usize> {
 
 /// What [`run_resumable`] calls besides loading.
 pub struct Hooks<'a, const D: usize> {
-    /// Called after every increment; `false` interrupts the run: the
-    /// increment is recorded, a checkpoint is saved and the run ends with
-    /// [`Stop::Interrupted`].
+    /// Called after every increment, the last one included; `false`
+    /// interrupts the run: the increment is recorded, a checkpoint is
+    /// saved and the run ends with [`Stop::Interrupted`] (unless the
+    /// increment ended the run anyway: then the answer is not read).
     pub observe: &'a mut dyn FnMut(&IncrementInfo) -> bool,
     /// Polled after every increment, as `observe`, and after every step of
     /// a quasi-static relaxation: there `true` interrupts it where it
@@ -180,15 +182,15 @@ where
         } else {
             None
         };
-        let interrupted = stop.is_none()
-            && (!(hooks.observe)(&IncrementInfo {
-                increment: inc,
-                steps: report.steps,
-                displacement: at.displacement,
-                reaction: at.reaction,
-                broken_in_run: report.breakages.len(),
-                residual: at.residual,
-            }) || (hooks.stop_now)());
+        let go_on = (hooks.observe)(&IncrementInfo {
+            increment: inc,
+            steps: report.steps,
+            displacement: at.displacement,
+            reaction: at.reaction,
+            broken_in_run: report.breakages.len(),
+            residual: at.residual,
+        });
+        let interrupted = stop.is_none() && (!go_on || (hooks.stop_now)());
         let last = stop.is_some() || interrupted || inc == params.increments;
         if inc % params.record_every == 0 || last {
             match step.row(inc, &at, state, &report) {

@@ -172,6 +172,7 @@ impl BlockScene {
                 },
                 failure: None,
                 compression: Compression::Holds,
+                disorder: None,
             },
         );
         let (c, h) = (HOLE_CENTER, HOLE_HALF_SIDE);

@@ -19,6 +19,7 @@ use crate::error::invalid;
 use crate::scene::{CrackDef, LatticeDef, MaterialDef, Scene, Specimen};
 use crate::{sen, Choice, Error, Fidelity};
 use nlbm_core::bc::Selection;
+use nlbm_core::failure::Disorder;
 use nlbm_core::material::{BondModel, Section};
 use nlbm_core::solver::events::EventParams;
 use nlbm_core::solver::loading::{LoadingParams, SchemeParams};
@@ -52,6 +53,17 @@ pub fn cells(fidelity: Fidelity) -> Vec<usize> {
     }
 }
 
+/// Cells along the side of the disorder ensemble's plates [-]: the
+/// smallest size at which a 5 deg direction is resolved (about
+/// atan(1 / extension) at 0.35 L of path).
+pub const ENSEMBLE_CELLS: usize = 80;
+/// Seeds of the disorder ensemble: 1 to this [-] (two tips each).
+pub const ENSEMBLE_SEEDS: u64 = 16;
+/// Weibull modulus of the disorder ensemble [-]: the value of the
+/// independent 2D lattice study in the design notes, a mid-range brittle
+/// solid's.
+pub const ENSEMBLE_WEIBULL_MODULUS: f64 = 6.0;
+
 /// One plate of the study.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OrientationScene {
@@ -59,6 +71,8 @@ pub struct OrientationScene {
     pub cells: usize,
     /// Angle of the load direction `n` to the lattice x axis [deg].
     pub phi_deg: f64,
+    /// A strength disorder of the bonds (`None`: the paper's model).
+    pub disorder: Option<Disorder>,
 }
 
 impl OrientationScene {
@@ -114,6 +128,7 @@ impl OrientationScene {
                 sen::fracture_energy(),
             ),
         );
+        s.material.disorder = self.disorder;
         let [a, b] = self.tips();
         s.cracks.push(CrackDef::Segment {
             start: a.to_vec(),
@@ -180,6 +195,13 @@ pub fn choices() -> Vec<Choice> {
             name: "direction measured",
             value: "total-least-squares direction of each tip's traced path (damage > 0.3) from 2 spacings off the tip to 0.25 L, or to where the path ends, against the pre-crack's direction".into(),
             why: "near the tip, where the lattice decides the direction and the driven layer is still far",
+        },
+        Choice {
+            name: "disorder ensemble (standard fidelity and up)",
+            value: format!(
+                "{ENSEMBLE_CELLS} cells, seeds 1 to {ENSEMBLE_SEEDS} (two tips each), Weibull modulus {ENSEMBLE_WEIBULL_MODULUS} on each bond's critical energy, unit mean"
+            ),
+            why: "the issue's ensemble size; m = 6 as in the independent lattice study the design notes quote",
         },
     ]
 }

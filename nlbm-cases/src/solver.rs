@@ -15,8 +15,8 @@
 //! ADR's measure for both, recomputed from the final forces by the static
 //! solve.
 
-use crate::scene::{name_of, LoadingDef, Scene, Specimen, SCHEMES};
-use nlbm_core::failure::{break_overloaded, FailureCriterion};
+use crate::scene::{criterion, name_of, LoadingDef, Scene, Specimen, SCHEMES};
+use nlbm_core::failure::break_overloaded;
 use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::{
     loading_adr, run_resumable, Checkpoint, Equilibrium, IncrementInfo, LoadingError,
@@ -368,7 +368,7 @@ where
             return s;
         }
         s.converged = true;
-        let found = match &sp.failure {
+        let found = match criterion(&sp.failure, &sp.disorder) {
             Some(f) => break_overloaded(&sp.model, &mut sp.state, f),
             None => Vec::new(),
         };
@@ -430,7 +430,7 @@ where
         &sp.model,
         &mut sp.bc,
         &mut sp.state,
-        sp.failure.as_ref().map(|f| f as &dyn FailureCriterion),
+        criterion(&sp.failure, &sp.disorder),
         p,
         resume,
         &mut loading::Hooks {

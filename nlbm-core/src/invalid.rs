@@ -25,6 +25,8 @@ pub enum Parameter {
     FractureEnergy,
     /// Critical bond energy density w0 [J/m^6].
     CriticalEnergy,
+    /// The Weibull modulus of the bonds' strength disorder [-].
+    WeibullModulus,
     /// The crack area a dissipated energy is divided by [m^2].
     CrackArea,
     /// A dissipated energy [J].
@@ -119,6 +121,7 @@ impl Parameter {
             Parameter::Origin => "origin",
             Parameter::FractureEnergy => "fracture_energy",
             Parameter::CriticalEnergy => "critical_energy",
+            Parameter::WeibullModulus => "weibull_modulus",
             Parameter::CrackArea => "crack_area",
             Parameter::Dissipated => "dissipated",
             Parameter::FitRegularisation => "regularisation",

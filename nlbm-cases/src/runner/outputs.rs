@@ -523,6 +523,11 @@ where
             "corrected_particles": b.model.surface().map_or(0, |f| f.corrected_particles()),
             "fracture": b.failure.is_some(),
             "critical_energy": b.failure.map(|f| f.critical_energy),
+            "disorder": b.disorder.map(|d| json!({
+                "weibull_modulus": d.disorder.modulus,
+                "seed": d.disorder.seed,
+                "min_factor": d.min_factor,
+            })),
             "loaded": b.loading.is_some(),
         },
         "support_reaction": support_reaction(b).into_iter().map(num).collect::<Vec<_>>(),

@@ -8,6 +8,7 @@ use super::write::select_text;
 use super::*;
 use nlbm_core::bc::{BoundaryError, Face};
 use nlbm_core::crack::CrackError;
+use nlbm_core::failure::{Disordered, FailureCriterion};
 use nlbm_core::invalid::InvalidParameter;
 use nlbm_core::lattice::LatticeError;
 use nlbm_core::material::{BondStiffness, MaterialError};
@@ -56,6 +57,10 @@ pub struct Specimen<const D: usize> {
     pub state: State<D>,
     /// The failure criterion, `None` for an elastic scene.
     pub failure: Option<Failure>,
+    /// `failure` with each bond's `w0` scaled by its disorder factor, when
+    /// the scene has a strength disorder; [`Specimen::criterion`] is the
+    /// one that runs.
+    pub disorder: Option<Disordered>,
     /// The material.
     pub elastic: Elastic,
     /// Solid, plane stress or plane strain.
@@ -92,6 +97,7 @@ where
             bc,
             state,
             failure: None,
+            disorder: None,
             elastic,
             section,
             warnings: Vec::new(),
@@ -101,6 +107,26 @@ where
             loading: None,
             preload: None,
         }
+    }
+
+    /// The failure criterion that runs: the disordered one if the scene
+    /// has a strength disorder, else the paper's; `None` for an elastic
+    /// specimen.
+    pub fn criterion(&self) -> Option<&dyn FailureCriterion> {
+        criterion(&self.failure, &self.disorder)
+    }
+}
+
+/// [`Specimen::criterion`] of its two fields, for a caller that borrows
+/// the specimen's other fields mutably meanwhile.
+pub fn criterion<'a>(
+    failure: &'a Option<Failure>,
+    disorder: &'a Option<Disordered>,
+) -> Option<&'a dyn FailureCriterion> {
+    match (disorder, failure) {
+        (Some(d), _) => Some(d),
+        (None, Some(f)) => Some(f),
+        (None, None) => None,
     }
 }
 
@@ -227,7 +253,22 @@ impl Scene {
         self.mark_unbreakable(lat, &mut state)?;
         let crack_bonds = self.pre_crack(lat, &mut state, &spec)?;
         let failure = self.failure_criterion::<D>()?;
-        let preload = match (start, &self.loading, &failure) {
+        let disorder = match (failure, self.material.disorder) {
+            (Some(f), Some(d)) => {
+                // every breakable bond, from its lower-index end: their
+                // smallest factor bounds the fused check's screen
+                let bonds = (0..lat.len()).flat_map(|i| {
+                    let bonds = &state.bonds;
+                    bonds
+                        .breakable_bonds(i)
+                        .filter(move |&k| lat.partner(i, k) > i)
+                        .map(move |k| (i, k))
+                });
+                Some(Disordered::new(f, d, bonds).map_err(|p| self.invalid(&p))?)
+            }
+            _ => None,
+        };
+        let preload = match (start, &self.loading, criterion(&failure, &disorder)) {
             (true, Some(ld), Some(f)) => match ld.preload_fraction {
                 Some(fraction) => Some(
                     elastic_start(
@@ -253,6 +294,7 @@ impl Scene {
             bc,
             state,
             failure,
+            disorder,
             elastic: self.material.elastic,
             section: l.section,
             warnings: assessment.warnings,

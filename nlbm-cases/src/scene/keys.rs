@@ -37,6 +37,7 @@ pub(crate) fn scene_key(p: Parameter) -> SceneKey {
         P::Density => ("material", Some("density")),
         P::FractureEnergy => ("material", Some("fracture_energy")),
         P::CriticalEnergy => ("material", Some("critical_energy")),
+        P::WeibullModulus => ("material", Some("weibull_modulus")),
         // the measured fracture energy of a run, not an input
         P::CrackArea | P::Dissipated => ("material", None),
         P::Spacing => ("lattice", Some("spacing")),
@@ -228,6 +229,22 @@ pub const KEYS: &[KeyDoc] = &[
         "\"holds\" or \"breaks\"",
         "`\"holds\"`",
         "whether compressed bonds can break",
+    ),
+    k(
+        "material",
+        "weibull_modulus",
+        "-",
+        ">= 1; with disorder_seed, only with fracture_energy or critical_energy",
+        "absent: every bond at `w0`",
+        "strength disorder: each bond's w0 times a Weibull factor of this modulus and unit mean",
+    ),
+    k(
+        "material",
+        "disorder_seed",
+        "-",
+        "a whole number from 0 to 4294967295; with weibull_modulus",
+        "absent: no disorder",
+        "the seed of the disorder's factors (the same seed, the same factors)",
     ),
     k(
         "boundary",

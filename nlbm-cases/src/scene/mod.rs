@@ -112,12 +112,12 @@ mod keys;
 mod read;
 mod write;
 
-pub use build::{memory_estimate, BuiltScene, Specimen, PRELOAD_UNIT_INCREMENTS};
+pub use build::{criterion, memory_estimate, BuiltScene, Specimen, PRELOAD_UNIT_INCREMENTS};
 pub use error::{Loc, Problem, SceneError};
 pub use keys::{KeyDoc, KEYS};
 pub use write::typed;
 
-use nlbm_core::failure::Compression;
+use nlbm_core::failure::{Compression, Disorder};
 use nlbm_core::material::{BondModel, Elastic, Section};
 use nlbm_core::solver::adr::AdrParams;
 use nlbm_core::solver::events::{Avalanche, EventParams};
@@ -219,6 +219,9 @@ pub struct MaterialDef {
     pub failure: Option<FailureDef>,
     /// Whether compressed bonds may break.
     pub compression: Compression,
+    /// Seeded Weibull scatter of the bonds' critical energies (`None`:
+    /// every bond at `w0`, the paper's model).
+    pub disorder: Option<Disorder>,
 }
 
 impl MaterialDef {
@@ -234,6 +237,7 @@ impl MaterialDef {
             },
             failure: Some(FailureDef::FractureEnergy(gc)),
             compression: Compression::Holds,
+            disorder: None,
         }
     }
 }

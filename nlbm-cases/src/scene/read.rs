@@ -5,6 +5,7 @@
 use super::error::suggest;
 use super::keys::{doc, keys_of, scene_key};
 use super::*;
+use nlbm_core::failure::disorder::{Disorder, MIN_WEIBULL_MODULUS};
 use nlbm_core::invalid::{InvalidParameter, Parameter};
 use nlbm_core::solver::loading::loading_adr;
 use nlbm_core::solver::operator::Form;
@@ -606,6 +607,7 @@ fn read_material(r: &mut Reader, t: &Tab) -> R<MaterialDef> {
         }
         None => Compression::Holds,
     };
+    let disorder = read_disorder(r, t, failure.is_some())?;
     Ok(MaterialDef {
         elastic: Elastic {
             youngs_modulus: e,
@@ -614,7 +616,54 @@ fn read_material(r: &mut Reader, t: &Tab) -> R<MaterialDef> {
         },
         failure,
         compression,
+        disorder,
     })
+}
+
+/// `weibull_modulus` and `disorder_seed` of `[material]`: both or neither,
+/// only with a failure criterion.
+fn read_disorder(r: &mut Reader, t: &Tab, fractures: bool) -> R<Option<Disorder>> {
+    let (m, s) = match (t.get("weibull_modulus"), t.get("disorder_seed")) {
+        (None, None) => return Ok(None),
+        (Some(v), None) | (None, Some(v)) => {
+            let (given, missing) = if t.get("weibull_modulus").is_some() {
+                ("weibull_modulus", "disorder_seed")
+            } else {
+                ("disorder_seed", "weibull_modulus")
+            };
+            return Err(r.range(
+                v,
+                &t.key(given),
+                format!("given without {missing}"),
+                "weibull_modulus and disorder_seed together (the seed makes the run \
+                 repeatable)"
+                    .into(),
+            ));
+        }
+        (Some(m), Some(s)) => (m, s),
+    };
+    if !fractures {
+        return Err(r.range(
+            m,
+            &t.key("weibull_modulus"),
+            "a strength disorder".into(),
+            "only with fracture_energy or critical_energy (an elastic scene has no failure)".into(),
+        ));
+    }
+    let modulus = r.num(m, &t.key("weibull_modulus"), t.unit("weibull_modulus"))?;
+    if !(modulus.is_finite() && modulus >= MIN_WEIBULL_MODULUS) {
+        return Err(r.range(
+            m,
+            &t.key("weibull_modulus"),
+            fmt_num(modulus),
+            format!(
+                "a number >= {MIN_WEIBULL_MODULUS} [-] (below it the weakest bonds break under \
+                 round-off loads)"
+            ),
+        ));
+    }
+    let seed = r.count(s, &t.key("disorder_seed"), 0)? as u64;
+    Ok(Some(Disorder { modulus, seed }))
 }
 
 fn read_shape(r: &mut Reader, t: &Tab, d: usize) -> R<ShapeDef> {

@@ -183,6 +183,14 @@ impl Text<'_> {
         if m.failure.is_some() && m.compression == Compression::Breaks {
             self.key("compression", "\"breaks\"".into(), "");
         }
+        if let (Some(d), true) = (m.disorder, m.failure.is_some()) {
+            self.key(
+                "weibull_modulus",
+                number(d.modulus),
+                "strength disorder [-]",
+            );
+            self.key("disorder_seed", d.seed.to_string(), "");
+        }
     }
 
     fn remove(&mut self, i: usize, s: &ShapeDef) {

@@ -65,12 +65,19 @@
 //! the faces of a crack that grows are not corrected. A corrected bond
 //! breaks at the same strain as an uncorrected one (the criterion reads the
 //! energy without factors), and dissipates its factors' worth.
+//!
+//! # Disorder
+//!
+//! [`Disordered`] scales each bond's `w0` by a seeded Weibull factor of
+//! unit mean ([`disorder`]): an option, off by default.
 
 pub(crate) mod criterion;
+pub mod disorder;
 
 pub use criterion::{
     BondLoad, BrokenBond, Compression, Critical, Failure, FailureCriterion, ScreenBound,
 };
+pub use disorder::{Disorder, Disordered};
 
 use crate::force::{Model, Screen};
 use crate::invalid::{InvalidParameter, Parameter};

@@ -11,7 +11,10 @@ use crate::error::Error;
 use crate::io::Table;
 use crate::plot::{Figure, Series, Style};
 use nlbm_cases::orientation::{self as orient, OrientationScene};
+use nlbm_cases::solver::{Hooks, Solver};
 use nlbm_cases::Fidelity;
+use nlbm_cases::Specimen;
+use nlbm_core::failure::Disorder;
 
 // ---- Gates -----------------------------------------------------------------
 //
@@ -33,6 +36,20 @@ const STRAIGHT_ON_AXIS: Gate = Gate {
 };
 /// Angles with a gate [deg].
 const GATED: [f64; 2] = [0.0, 45.0];
+/// Allowed ensemble turn [deg]: the issue's gate on the disorder
+/// ensemble's mean.
+const ENSEMBLE_TOLERANCE_DEG: f64 = 5.0;
+/// The disorder ensemble's mean turn is straight on, within its
+/// uncertainty: `|mean| + 2 sd / sqrt(n)` below the tolerance.
+const ENSEMBLE_STRAIGHT: Gate = Gate {
+    quantity: "{}: |mean deviation| + 2 sd / sqrt(n) of the disorder ensemble",
+    unit: "deg",
+    source: "LEFM: a mode-I crack grows straight on (the pre-crack's direction)",
+    bound: Bound::Below(ENSEMBLE_TOLERANCE_DEG),
+    reason:
+        "the issue's gate on the ensemble: each tip's scatter is 10-15 deg, the mean of 32 tips \
+             must be straight on within 5 deg with two standard errors",
+};
 
 /// Why the diagonal crack misses [`STRAIGHT_ON_AXIS`].
 const DIAGONAL_REASON: &str = "a mode-I crack along the lattice diagonal turns 45 deg onto a \
@@ -128,6 +145,9 @@ impl VerifyCase for LatticeOrientationCase {
         worst_note(ctx, &t);
         ctx.table(&t)?;
         figure(ctx);
+        if ctx.fidelity != Fidelity::Quick {
+            disorder_ensemble(ctx)?;
+        }
         Ok(())
     }
 }
@@ -147,11 +167,60 @@ fn one_angle(ctx: &mut Context, cells: usize, phi: f64) -> Result<Vec<f64>, Erro
     let scene = OrientationScene {
         cells,
         phi_deg: phi,
+        disorder: None,
     };
-    let mut plate = scene.build()?;
     let label = format!("{cells}x{cells} phi {phi} deg rate-free");
-    let r = ctx.load(&label, &mut plate, &OrientationScene::loading())?;
+    let (events, seconds, dev, traces) = measure(ctx, &scene, &label)?;
+    if GATED.contains(&phi) {
+        for (k, d) in dev.iter().enumerate() {
+            let run = format!("{cells}x{cells} phi {phi} deg tip {}", k + 1);
+            ctx.check(STRAIGHT_ON_AXIS.check(&run, *d));
+        }
+    }
+    Ok(vec![
+        phi,
+        cells as f64,
+        events as f64,
+        seconds,
+        dev[0],
+        dev[1],
+        1e3 * traces[0].length(),
+        1e3 * traces[1].length(),
+    ])
+}
+
+/// Runs one plate (recorded in the report) and traces both tips: the
+/// events, the wall time [s], each tip's deviation [deg] and trace.
+fn measure(
+    ctx: &mut Context,
+    scene: &OrientationScene,
+    label: &str,
+) -> Result<(usize, f64, [f64; 2], Vec<CrackTrace>), Error> {
+    let mut plate = scene.build()?;
+    let r = ctx.load(label, &mut plate, &OrientationScene::loading())?;
     let seconds = ctx.last_run_seconds();
+    let (dev, traces) = tip_deviations(scene, &plate);
+    Ok((r.increments, seconds, dev, traces))
+}
+
+/// One plate of the study run on its own, outside a report (the disorder
+/// study of `examples/disorder_ensemble.rs`): the events and each tip's
+/// deviation from straight on [deg] (NaN for a tip that did not grow far
+/// enough to fit a direction).
+///
+/// # Errors
+/// A plate that does not build ([`OrientationScene::build`]) or a run
+/// that fails.
+pub fn plate_deviations(scene: &OrientationScene) -> Result<(usize, [f64; 2]), Error> {
+    let mut plate = scene.build()?;
+    let solved =
+        Solver::Loading(OrientationScene::loading()).run(&mut plate, None, &mut Hooks::default());
+    let r = solved.into_report()?;
+    Ok((r.increments, tip_deviations(scene, &plate).0))
+}
+
+/// Each tip's traced path and its deviation from straight on [deg].
+fn tip_deviations(scene: &OrientationScene, plate: &Specimen<2>) -> ([f64; 2], Vec<CrackTrace>) {
     let m = &plate.model;
     let damage: Vec<f64> = (0..m.len()).map(|i| plate.state.damage(m, i)).collect();
     let a = m.lattice.spacing();
@@ -170,23 +239,113 @@ fn one_angle(ctx: &mut Context, cells: usize, phi: f64) -> Result<Vec<f64>, Erro
             )
         })
         .collect();
-    let dev: Vec<f64> = traces.iter().map(|tr| deviation(tr, a)).collect();
-    if GATED.contains(&phi) {
-        for (k, d) in dev.iter().enumerate() {
-            let run = format!("{cells}x{cells} phi {phi} deg tip {}", k + 1);
-            ctx.check(STRAIGHT_ON_AXIS.check(&run, *d));
+    let dev = [deviation(&traces[0], a), deviation(&traces[1], a)];
+    (dev, traces)
+}
+
+/// The disorder ensemble: at every angle, [`orient::ENSEMBLE_SEEDS`]
+/// plates of [`orient::ENSEMBLE_CELLS`] cells whose bonds' critical
+/// energies scatter (Weibull modulus [`orient::ENSEMBLE_WEIBULL_MODULUS`]);
+/// each tip's deviation, and per angle the mean over every tip that grew
+/// with its gate ([`ENSEMBLE_STRAIGHT`]).
+fn disorder_ensemble(ctx: &mut Context) -> Result<(), Error> {
+    let cells = orient::ENSEMBLE_CELLS;
+    let mut each = Table::new(
+        "disorder",
+        &[
+            "phi_deg",
+            "seed",
+            "events",
+            "deviation_tip1_deg",
+            "deviation_tip2_deg",
+        ],
+    );
+    let mut mean = Table::new(
+        "disorder_mean",
+        &["phi_deg", "tips", "mean_deg", "sd_deg", "bound_deg"],
+    );
+    let mut worst = (0.0_f64, 0.0_f64);
+    for phi in orient::ANGLES {
+        let mut tips = Vec::new();
+        for seed in 1..=orient::ENSEMBLE_SEEDS {
+            let scene = OrientationScene {
+                cells,
+                phi_deg: phi,
+                disorder: Some(Disorder {
+                    modulus: orient::ENSEMBLE_WEIBULL_MODULUS,
+                    seed,
+                }),
+            };
+            let label = format!("{cells}x{cells} phi {phi} deg seed {seed} rate-free");
+            let (events, _, dev, _) = measure(ctx, &scene, &label)?;
+            each.push(vec![phi, seed as f64, events as f64, dev[0], dev[1]]);
+            tips.extend(dev.into_iter().filter(|d| d.is_finite()));
         }
+        let n = tips.len() as f64;
+        let m = tips.iter().sum::<f64>() / n;
+        let sd = (tips.iter().map(|d| (d - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        let bound = m.abs() + 2.0 * sd / n.sqrt();
+        mean.push(vec![phi, n, m, sd, bound]);
+        if bound.is_nan() || bound > worst.0 {
+            worst = (bound, phi);
+        }
+        let run = format!("{cells}x{cells} phi {phi} deg, {} tips", tips.len());
+        ctx.check(ENSEMBLE_STRAIGHT.check(&run, bound));
     }
-    Ok(vec![
-        phi,
-        cells as f64,
-        r.increments as f64,
-        seconds,
-        dev[0],
-        dev[1],
-        1e3 * traces[0].length(),
-        1e3 * traces[1].length(),
-    ])
+    ctx.note(format!(
+        "disorder_mean.csv: {} seeds of a Weibull strength disorder (m = {}) at {cells} cells; \
+         per angle the mean deviation of every tip that grew, its standard deviation, and \
+         |mean| + 2 sd / sqrt(n), at most {:.1} deg (phi = {} deg); disorder.csv: each tip",
+        orient::ENSEMBLE_SEEDS,
+        orient::ENSEMBLE_WEIBULL_MODULUS,
+        worst.0,
+        worst.1
+    ));
+    ctx.table(&each)?;
+    ctx.table(&mean)?;
+    let c = ctx.case().to_string();
+    let line = |y: &str, label: &str, style| Series {
+        table: format!("{c}/disorder_mean.csv"),
+        x: "phi_deg".into(),
+        y: y.into(),
+        label: label.into(),
+        style,
+    };
+    ctx.figure(Figure::Lines {
+        file: format!("{c}/disorder.png"),
+        title: format!(
+            "Disorder ensemble ({} seeds, m = {}): crack direction minus straight-on",
+            orient::ENSEMBLE_SEEDS,
+            orient::ENSEMBLE_WEIBULL_MODULUS
+        ),
+        x_label: "phi [deg]".into(),
+        y_label: "deviation [deg]".into(),
+        log_x: false,
+        log_y: false,
+        series: vec![
+            Series {
+                table: format!("{c}/disorder.csv"),
+                x: "phi_deg".into(),
+                y: "deviation_tip1_deg".into(),
+                label: "each tip 1".into(),
+                style: Style::Points,
+            },
+            Series {
+                table: format!("{c}/disorder.csv"),
+                x: "phi_deg".into(),
+                y: "deviation_tip2_deg".into(),
+                label: "each tip 2".into(),
+                style: Style::Points,
+            },
+            line("mean_deg", "mean", Style::Line),
+            line(
+                "bound_deg",
+                "|mean| + 2 sd / sqrt(n) (gate: 5 deg)",
+                Style::Line,
+            ),
+        ],
+    });
+    Ok(())
 }
 
 /// Signed angle [deg] of the path's fitted direction against the

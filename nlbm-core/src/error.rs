@@ -29,4 +29,7 @@ pub enum Error {
     /// Bad loading run.
     #[error(transparent)]
     Loading(#[from] crate::solver::loading::LoadingError),
+    /// Bad crack normal for a cut energy.
+    #[error(transparent)]
+    CutEnergy(#[from] crate::cut_energy::CutEnergyError),
 }

@@ -5,7 +5,9 @@
 //! elastic constants ([`material`]), the non-local strain ([`strain`]), bond
 //! forces ([`force`]), boundary conditions ([`bc`]), quasi-static solvers
 //! ([`solver`]), bond failure ([`failure`]), pre-existing cracks ([`crack`])
-//! and displacement-controlled loading to failure ([`solver::loading`]). One code path serves both dimensions: types are generic over
+//! and displacement-controlled loading to failure ([`solver::loading`]);
+//! the energy to cut a straight crack through the lattice
+//! ([`cut_energy`]). One code path serves both dimensions: types are generic over
 //! `const D: usize` and what differs lives in [`space`].
 //!
 //! Units are SI throughout: positions and displacements in m, stresses in Pa,
@@ -31,6 +33,7 @@ pub mod analysis;
 pub mod bc;
 pub mod cputime;
 pub mod crack;
+pub mod cut_energy;
 pub mod error;
 pub mod failure;
 pub mod force;

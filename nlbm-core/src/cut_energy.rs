@@ -301,11 +301,13 @@ where
         .collect()
 }
 
-/// The unit normal of a 2D crack that runs at `theta_deg` [deg] from the
-/// lattice x axis, counter-clockwise: `(-sin theta, cos theta)`.
-pub fn crack_normal_2d(theta_deg: f64) -> Vector<2> {
-    let (s, c) = theta_deg.to_radians().sin_cos();
-    [-s, c]
+/// The 2D unit normal at `normal_deg` [deg] from the lattice x axis,
+/// counter-clockwise: `(cos, sin)`. A crack with this normal runs at
+/// `normal_deg + 90` deg; the square lattice's cut is the same at both
+/// angles.
+pub fn normal_2d(normal_deg: f64) -> Vector<2> {
+    let (s, c) = normal_deg.to_radians().sin_cos();
+    [c, s]
 }
 
 #[cfg(test)]
@@ -336,7 +338,7 @@ mod tests {
         }
         let e = cut_energy::<3>(-1.0, &[1.0, 0.0, 0.0]).unwrap_err();
         assert!(e.to_string().contains("fracture_energy"), "{e}");
-        assert!(bonds_cut::<2>(&crack_normal_2d(33.0)).is_ok());
+        assert!(bonds_cut::<2>(&normal_2d(33.0)).is_ok());
     }
 
     #[test]

@@ -63,13 +63,13 @@ fn a_long_cut_in_2d_crosses_the_closed_form_count() {
     for theta in [
         0.0, 7.5, 15.0, 18.4349, 22.5, 30.0, 33.3, 45.0, 60.0, 90.0, 123.0,
     ] {
-        let m = crack_normal_2d(theta);
+        let m = normal_2d(theta);
         let counted = crossings(&lattice, c, m, half) as f64;
         let expected = bonds_cut::<2>(&m).unwrap() * 2.0 * half / a;
-        println!("theta {theta:>8} deg: counted {counted}, closed form {expected:.2}");
+        println!("normal {theta:>8} deg: counted {counted}, closed form {expected:.2}");
         assert!(
             (counted - expected).abs() <= 8.0,
-            "theta {theta}: counted {counted}, closed form {expected}"
+            "normal {theta} deg: counted {counted}, closed form {expected}"
         );
     }
 }
@@ -144,10 +144,7 @@ fn the_calibration_is_the_cut_along_an_axis() {
 /// max/min is at least 1.16.
 #[test]
 fn the_design_notes_values() {
-    let s = |deg: f64| {
-        let (sn, cs) = deg.to_radians().sin_cos();
-        bonds_cut::<2>(&[cs, sn]).unwrap()
-    };
+    let s = |deg: f64| bonds_cut::<2>(&normal_2d(deg)).unwrap();
     assert!((s(0.0) - 3.0).abs() < 1e-15);
     assert!((s(22.5) - 3.154).abs() < 5e-4, "{}", s(22.5));
     assert!((s(45.0) - 2.0 * 2f64.sqrt()).abs() < 1e-15);

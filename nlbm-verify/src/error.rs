@@ -180,6 +180,9 @@ pub enum Error {
     /// A command line that cannot run.
     #[error(transparent)]
     Usage(#[from] crate::stability::UsageError),
+    /// A cut-energy table or command line that cannot be made.
+    #[error(transparent)]
+    CutEnergy(#[from] crate::cut_energy::UsageError),
     /// A checkpoint file that cannot be read.
     #[error(transparent)]
     Checkpoint(#[from] nlbm_cases::runner::checkpoint::CheckpointError),

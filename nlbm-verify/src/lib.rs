@@ -18,11 +18,14 @@
 //!   runs are [`nlbm_cases::runner`]'s (result files, ParaView output,
 //!   checkpoints).
 //! - [`stability`]: the Bloch-wave stability tool (`nlbm stability`).
+//! - [`cut_energy`]: the lattice's cut energy as tables and text (`nlbm
+//!   cut-energy`).
 
 pub mod cases;
 pub mod compare;
 pub mod context;
 pub mod crack_trace;
+pub mod cut_energy;
 pub mod error;
 pub mod io;
 pub mod meter;

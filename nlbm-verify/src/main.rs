@@ -18,6 +18,9 @@
 //!   exits 0 stable, 1 unstable, 2 bad usage. With `--sweep FROM:TO:STEP
 //!   --out DIR` it writes a CSV table and a PNG plot per form instead
 //!   (exit 0 when written).
+//! - `nlbm cut-energy --dim 2|3 [--gc VALUE] [--step DEG]` the energy to
+//!   cut a straight crack through the lattice over its normal, with its
+//!   minimum, maximum and max/min; exit 0, 2 on bad usage.
 
 use clap::{Parser, Subcommand};
 use nlbm_cases::Fidelity;
@@ -97,6 +100,21 @@ enum Command {
         /// Output folder of --sweep.
         #[arg(long)]
         out: Option<PathBuf>,
+    },
+    /// The lattice's cut energy Gamma(m), the energy to cut a straight
+    /// crack of normal m per unit area: a table over the normal, the
+    /// cheapest and the dearest planes and max/min.
+    CutEnergy {
+        /// Dimension: 2 or 3.
+        #[arg(long)]
+        dim: usize,
+        /// Fracture energy Gc [J/m^2] the lattice is calibrated to: adds a
+        /// column of Gamma [J/m^2] (Gamma = Gc along a lattice axis).
+        #[arg(long, allow_negative_numbers = true)]
+        gc: Option<f64>,
+        /// 2D: step of the normal's angle [deg] over 0..90 [default: 7.5].
+        #[arg(long, allow_negative_numbers = true)]
+        step: Option<f64>,
     },
     /// Run one scene file; write summary.json, particles.csv, history.csv
     /// and particles.vtu to DIR. Exit 0 done, 1 solver failure, 2 bad
@@ -229,6 +247,18 @@ fn main() -> ExitCode {
                 ExitCode::from(2)
             }
         },
+        Command::CutEnergy { dim, gc, step } => {
+            match nlbm_verify::cut_energy::report(dim, gc, step) {
+                Ok(text) => {
+                    print!("{text}");
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("nlbm cut-energy: {e}");
+                    ExitCode::from(2)
+                }
+            }
+        }
         Command::Run {
             scene,
             out,

@@ -5,7 +5,7 @@
 //! that name the flag, the value and the range, and `verify --update`
 //! keeping the machine each case ran on and exiting 0 on a known gap
 //! (the verdicts and exit codes themselves: unit tests of `results` and
-//! `run`).
+//! `run`); `nlbm cut-energy`'s table, extremes and usage errors.
 
 use std::process::Command;
 
@@ -334,4 +334,31 @@ fn stability_reports_the_range_of_the_lattice_asked_for() {
     let (code, text) = nlbm(&["stability", "--dim", "3", "--nu", "0.2", "--bonds", "x"]);
     assert_eq!(code, 2, "{text}");
     assert!(text.contains("--bonds x"), "{text}");
+}
+
+#[test]
+fn cut_energy_prints_the_table_and_the_extremes() {
+    let (code, text) = nlbm(&["cut-energy", "--dim", "2", "--gc", "100"]);
+    assert_eq!(code, 0, "{text}");
+    // along an axis the cut costs Gc; the diagonal is the cheapest
+    assert!(text.contains("1.000000e2"), "{text}");
+    assert!(
+        text.contains("min: S = 2.8284 at normal {11} (45.00 deg)"),
+        "{text}"
+    );
+    assert!(text.contains("max/min = 1.1180"), "{text}");
+    let (code, text) = nlbm(&["cut-energy", "--dim", "3"]);
+    assert_eq!(code, 0, "{text}");
+    assert!(text.contains("min: S = 5.0000 at normal {100}"), "{text}");
+    assert!(text.contains("max: S = 5.9161 at normal {531}"), "{text}");
+    for (args, flag) in [
+        (&["cut-energy", "--dim", "4"][..], "--dim 4"),
+        (&["cut-energy", "--dim", "2", "--gc", "-1"][..], "--gc -1"),
+        (&["cut-energy", "--dim", "2", "--step", "0"][..], "--step 0"),
+        (&["cut-energy", "--dim", "3", "--step", "5"][..], "--step"),
+    ] {
+        let (code, text) = nlbm(args);
+        assert_eq!(code, 2, "{args:?}: {text}");
+        assert!(text.contains(flag), "{args:?}: {text}");
+    }
 }

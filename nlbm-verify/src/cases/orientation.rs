@@ -2,11 +2,14 @@
 //! strain at angle `phi` to the lattice, which continuum fracture mechanics
 //! says grows straight on; the measured turn is what a user should expect
 //! of any crack path on this lattice. Rate-free (event-driven) runs.
+//! Beside it, the lattice's cut energy over the crack's normal
+//! ([`nlbm_core::cut_energy`]): the grown cracks sit in its cusps.
 
 use super::VerifyCase;
 use crate::compare::{Bound, Gate, KnownGap, Tolerance};
 use crate::context::Context;
 use crate::crack_trace::{trace, CrackTrace};
+use crate::cut_energy::{angle_table, s_2d};
 use crate::error::Error;
 use crate::io::Table;
 use crate::plot::{Figure, Series, Style};
@@ -80,6 +83,9 @@ const DAMAGE_THRESHOLD: f64 = 0.3;
 const FIT_FROM_SPACINGS: f64 = 2.0;
 /// ... to this far along it, or its end [fraction of the side].
 const FIT_TO_SIDE: f64 = 0.25;
+/// Step of the cut-energy curve over the crack's normal [deg].
+const CUT_STEP_DEG: f64 = 0.5;
+
 /// Particles this close to the outer edge are left out of the trace
 /// [spacings]: the driven layer is not the crack.
 const EDGE_SPACINGS: f64 = 2.0;
@@ -128,6 +134,7 @@ impl VerifyCase for LatticeOrientationCase {
         worst_note(ctx, &t);
         ctx.table(&t)?;
         figure(ctx);
+        cut_energy(ctx, &t)?;
         Ok(())
     }
 }
@@ -253,4 +260,86 @@ fn figure(ctx: &mut Context) {
             },
         ],
     });
+}
+
+/// The cut energy over the crack's normal (`cut_energy.csv`), its value
+/// at each tip's straight-on and grown directions (`grown_cut.csv`, from
+/// the deviation table `t`), a note and the figure of both.
+fn cut_energy(ctx: &mut Context, t: &Table) -> Result<(), Error> {
+    let curve = angle_table("cut_energy", CUT_STEP_DEG, None)?;
+    let min = nlbm_core::cut_energy::extremes::<2>().min.bonds_cut;
+    let mut grown = Table::new(
+        "grown_cut",
+        &[
+            "phi_deg",
+            "cells",
+            "tip",
+            "grown_normal_deg",
+            "straight_over_min",
+            "grown_over_min",
+        ],
+    );
+    for r in &t.rows {
+        for (tip, dev) in [(1.0, r[4]), (2.0, r[5])] {
+            // the square lattice's cut repeats every 90 deg of the normal
+            // and is mirrored about 45
+            let normal = (r[0] + dev).rem_euclid(90.0);
+            let normal = normal.min(90.0 - normal);
+            grown.push(vec![
+                r[0],
+                r[1],
+                tip,
+                normal,
+                s_2d(r[0]) / min,
+                s_2d(normal) / min,
+            ]);
+        }
+    }
+    let e = nlbm_core::cut_energy::extremes::<2>();
+    let deg = |c: &nlbm_core::cut_energy::Cut<2>| c.normal[1].atan2(c.normal[0]).to_degrees();
+    ctx.note(format!(
+        "cut_energy.csv: the energy to cut a straight crack through the lattice, Gamma = Gc S / \
+         S(axis), over the crack's normal (at phi for a straight-on crack): least at the \
+         diagonal ({:.1} deg), a cusp at the axes (0, 90 deg, Gamma = Gc), largest at {:.2} deg; \
+         max/min {:.3} (`nlbm cut-energy --dim 2`). grown_cut.csv: its value at each tip's \
+         straight-on and grown directions",
+        deg(&e.min),
+        deg(&e.max),
+        e.ratio()
+    ));
+    ctx.table(&curve)?;
+    ctx.table(&grown)?;
+    let c = ctx.case().to_string();
+    ctx.figure(Figure::Lines {
+        file: format!("{c}/cut_energy.png"),
+        title: "Cut energy over the crack's normal, and where the cracks were sent and went".into(),
+        x_label: "crack normal to the lattice x axis [deg]".into(),
+        y_label: "Gamma / Gamma_min [-]".into(),
+        log_x: false,
+        log_y: false,
+        series: vec![
+            Series {
+                table: format!("{c}/cut_energy.csv"),
+                x: "normal_deg".into(),
+                y: "gamma_over_min".into(),
+                label: "Gamma / Gamma_min".into(),
+                style: Style::Line,
+            },
+            Series {
+                table: format!("{c}/grown_cut.csv"),
+                x: "phi_deg".into(),
+                y: "straight_over_min".into(),
+                label: "straight on (normal phi)".into(),
+                style: Style::Points,
+            },
+            Series {
+                table: format!("{c}/grown_cut.csv"),
+                x: "grown_normal_deg".into(),
+                y: "grown_over_min".into(),
+                label: "grown (normal phi + deviation, folded into 0..45)".into(),
+                style: Style::Points,
+            },
+        ],
+    });
+    Ok(())
 }

@@ -235,7 +235,9 @@ impl Scene {
                 // a receiver is not Sync: it goes into the closure and back
                 let (r, back) = py.detach(move || (finished.recv_timeout(SIGNAL_POLL), finished));
                 finished = back;
-                if r.is_ok() {
+                // done, or the worker dropped its sender while unwinding
+                // from a panic (the join below reports it)
+                if !matches!(r, Err(mpsc::RecvTimeoutError::Timeout)) {
                     break;
                 }
                 if let Err(e) = py.check_signals() {
@@ -559,7 +561,7 @@ fn _verify<'py>(
     cases: Option<Vec<String>>,
     out: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    use nlbm_verify::run::{verify, Progress as Quiet, VerifyOptions};
+    use nlbm_verify::run::{verify, Progress as VerifyProgress, VerifyOptions};
     let fidelity = Fidelity::parse(fidelity).map_err(|e| Error::new_err(e.to_string()))?;
     let keep = out.is_some();
     let out = out.unwrap_or_else(|| {
@@ -578,7 +580,7 @@ fn _verify<'py>(
         update: false,
     };
     let ran = py.detach(|| {
-        let r = verify(&opts, &Quiet::Quiet);
+        let r = verify(&opts, &VerifyProgress::Quiet);
         let rendered = match (&r, keep) {
             (Ok(_), true) => nlbm_verify::report::render(&out).err(),
             _ => None,

@@ -39,8 +39,8 @@ const STRAIGHT_ON_AXIS: Gate = Gate {
 };
 /// Angles with a gate [deg].
 const GATED: [f64; 2] = [0.0, 45.0];
-/// Allowed ensemble turn [deg]: the issue's gate on the disorder
-/// ensemble's mean.
+/// Allowed turn of the disorder ensemble's mean [deg]: the resolution of
+/// a direction at 80 cells.
 const ENSEMBLE_TOLERANCE_DEG: f64 = 5.0;
 /// The disorder ensemble's mean turn is straight on, within its
 /// uncertainty: `|mean| + 2 sd / sqrt(n)` below the tolerance.
@@ -49,8 +49,7 @@ const ENSEMBLE_STRAIGHT: Gate = Gate {
     unit: "deg",
     source: "LEFM: a mode-I crack grows straight on (the pre-crack's direction)",
     bound: Bound::Below(ENSEMBLE_TOLERANCE_DEG),
-    reason:
-        "the issue's gate on the ensemble: each tip's scatter is 10-15 deg, the mean of 32 tips \
+    reason: "a disorder scatters each tip by 10-15 deg; the mean of 32 tips \
              must be straight on within 5 deg with two standard errors",
 };
 

@@ -19,7 +19,7 @@
 
 use nlbm_cases::orientation::OrientationScene;
 use nlbm_core::failure::Disorder;
-use nlbm_verify::cases::plate_deviations;
+use nlbm_verify::cases::{ensemble_statistics, plate_deviations};
 use std::time::Instant;
 
 fn main() {
@@ -47,10 +47,7 @@ fn main() {
             tips.extend(dev.into_iter().filter(|d| d.is_finite()));
         }
     }
-    let n = tips.len() as f64;
-    let mean = tips.iter().sum::<f64>() / n;
-    let sd = (tips.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
-    let bound = mean.abs() + 2.0 * sd / n.sqrt();
+    let (mean, sd, bound) = ensemble_statistics(&tips);
     println!(
         "# {cells} cells, phi {phi} deg, m {modulus}: {} tips, mean {mean:.2} deg, sd {sd:.2} deg, \
          |mean| + 2 sd/sqrt(n) = {bound:.2} deg (gate 5: {}); {:.0} s",

@@ -249,6 +249,16 @@ fn tip_deviations(scene: &OrientationScene, plate: &Specimen<2>) -> ([f64; 2], V
     (dev, traces)
 }
 
+/// The statistics of an ensemble's tip deviations [deg]: the mean, the
+/// sample standard deviation and the gated `|mean| + 2 sd / sqrt(n)`
+/// (NaN for fewer than two tips).
+pub fn ensemble_statistics(tips: &[f64]) -> (f64, f64, f64) {
+    let n = tips.len() as f64;
+    let mean = tips.iter().sum::<f64>() / n;
+    let sd = (tips.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+    (mean, sd, mean.abs() + 2.0 * sd / n.sqrt())
+}
+
 /// The disorder ensemble: at every angle, [`orient::ENSEMBLE_SEEDS`]
 /// plates of [`orient::ENSEMBLE_CELLS`] cells whose bonds' critical
 /// energies scatter (Weibull modulus [`orient::ENSEMBLE_WEIBULL_MODULUS`]);
@@ -287,11 +297,8 @@ fn disorder_ensemble(ctx: &mut Context) -> Result<(), Error> {
             each.push(vec![phi, seed as f64, events as f64, dev[0], dev[1]]);
             tips.extend(dev.into_iter().filter(|d| d.is_finite()));
         }
-        let n = tips.len() as f64;
-        let m = tips.iter().sum::<f64>() / n;
-        let sd = (tips.iter().map(|d| (d - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
-        let bound = m.abs() + 2.0 * sd / n.sqrt();
-        mean.push(vec![phi, n, m, sd, bound]);
+        let (m, sd, bound) = ensemble_statistics(&tips);
+        mean.push(vec![phi, tips.len() as f64, m, sd, bound]);
         if bound.is_nan() || bound > worst.0 {
             worst = (bound, phi);
         }

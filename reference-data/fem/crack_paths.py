@@ -498,6 +498,10 @@ class OrientationPlate(Specimen):
         self.tips0 = [c + a * t, c - a * t]
         self.dirs0 = [t, -t]
 
+    def check_name(self):
+        """The summary keys' name of the first CHECK_LENGTH of path (no dots: TOML keys)."""
+        return f"first_{self.CHECK_LENGTH * 1e3:g}mm"
+
     def crack_polyline(self, paths):
         return list(reversed(paths[1])) + list(paths[0])
 
@@ -538,7 +542,7 @@ class OrientationPlate(Specimen):
         lattice's fit length) and over the whole path (whose last steps feel the driven
         boundary, which is not symmetric about the crack)."""
         out = {"initial_kink_deg": [r["kink_deg"] for r in rows if r["step"] == 0]}
-        for name, s_max in (("first_0.25L", self.CHECK_LENGTH), ("whole", math.inf)):
+        for name, s_max in ((self.check_name(), self.CHECK_LENGTH), ("whole", math.inf)):
             seg, dev, chord = 0.0, 0.0, []
             for k in sorted({r["tip"] for r in rows}):
                 t0, x0 = self.dirs0[k - 1], self.tips0[k - 1]
@@ -557,13 +561,14 @@ class OrientationPlate(Specimen):
 
 # Orientation check. At phi = 0 and 45 deg the plate is mirror-symmetric about the crack, so
 # the path must be straight up to the discretisation's noise (measured: segments within 0.13
-# deg, tips within 0.01 mm of the crack line): SYMMETRIC_* allow twice that. At the other
-# angles the square's edges are not symmetric about the crack: a small K_II (K_II/K_I ~ 0.004)
-# turns the path by up to 1.5 deg (3 deg in the last steps before the boundary), yet it stays
-# within 0.2 mm of the crack line and its chord over the lattice's fit length 0.25 L within
-# 0.1 deg: MAX_* bound these at a tenth of the lattice gate's 5 deg and half its finest
-# spacing. A path outside them is a fault of the script (a sign, a frame, a mesh), and the
-# script stops without writing.
+# deg on the coarsest run and 0.02 deg on the finest, tips within 0.01 mm of the crack line):
+# SYMMETRIC_* allow twice the coarsest. At the other angles the square's edges are not
+# symmetric about the crack: a small K_II (K_II/K_I ~ -0.004 at the initial crack) turns the
+# path by up to 1.2 deg over its first 25 mm (5.7 deg in the last steps before the boundary,
+# phi = 37.5), yet it stays within 0.31 mm of the crack line and its chord over the lattice's
+# fit length 0.25 L within 0.1 deg: MAX_* bound these at half the standard fidelity's finest
+# spacing (1 mm at 100 cells) and a tenth of the lattice gate's 5 deg. A path outside them is
+# a fault of the script (a sign, a frame, a mesh), and the script stops without writing.
 ORIENTATION_SYMMETRIC_PHI_DEG = (0.0, 45.0)
 ORIENTATION_SYMMETRIC_MAX_SEGMENT_DEG = 0.25
 ORIENTATION_SYMMETRIC_MAX_DEVIATION_M = 2e-5
@@ -956,7 +961,7 @@ def check_orientation(spec, rows):
     s = spec.summary(rows)
     dev = s["max_lateral_deviation_whole_m"]
     assert dev <= ORIENTATION_MAX_DEVIATION_M, f"phi {spec.phi}: a tip left the crack line by {dev} m"
-    chord = max(abs(c) for c in s["end_chord_first_0.25L_deg"])
+    chord = max(abs(c) for c in s[f"end_chord_{spec.check_name()}_deg"])
     assert chord <= ORIENTATION_MAX_CHORD_DEG, f"phi {spec.phi}: chord over 0.25 L at {chord} deg"
     if spec.phi in ORIENTATION_SYMMETRIC_PHI_DEG:
         seg = s["max_abs_segment_angle_whole_deg"]

@@ -6,6 +6,10 @@
 # (poisson-block, block-cylinder-hole and block-hole, each with clamped and roller support)
 # at 3 mesh levels, then the SEN plate's stress intensity factor (sen_plate_sif.py, writes
 # reference-data/sen-plate/). With the single argument `sen-plate` it runs only the latter.
+#                         bash reference-data/fem/generate.sh crack-paths [crack_paths.py args]
+# runs only the incremental-LEFM crack paths (crack_paths.py: writes
+# reference-data/{aa-plate,jenq-shah-beam,lattice-orientation}/crack_path_*; about 30 min for
+# all, or e.g. `crack-paths --specimen jenq-shah`).
 set -euo pipefail
 HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 ROOT="$(cd "$HERE/../.." && pwd)"
@@ -31,6 +35,9 @@ cd "$ROOT"
 start=$(date +%s)
 if [ "${1:-}" = "sen-plate" ] && [ "$#" -eq 1 ]; then
     "$VENV/bin/python" "$HERE/sen_plate_sif.py"
+elif [ "${1:-}" = "crack-paths" ]; then
+    shift
+    "$VENV/bin/python" "$HERE/crack_paths.py" "$@"
 else
     for case in poisson-block block-cylinder-hole block-hole; do
         "$VENV/bin/python" "$HERE/generate.py" --case "$case" --support all --mesh-levels 3 "$@"

@@ -8,7 +8,9 @@
 //! measurement at L/W = 2 (model notes), so that sweep uses
 //! [`Support::Roller`].
 
-use crate::scene::{BoundaryDef, LatticeDef, MaterialDef, Scene, SelectDef, ShapeDef};
+use crate::scene::{
+    BoundaryDef, CrackPathDef, LatticeDef, MaterialDef, Scene, SelectDef, ShapeDef,
+};
 use crate::solver::Solver;
 use crate::{Choice, Error, Fidelity, Specimen};
 use nlbm_core::failure::Compression;
@@ -173,6 +175,7 @@ impl BlockScene {
                 failure: None,
                 compression: Compression::Holds,
                 disorder: None,
+                crack_path: CrackPathDef::Lattice,
             },
         );
         let (c, h) = (HOLE_CENTER, HOLE_HALF_SIDE);

@@ -16,10 +16,10 @@
 //! the specimen's boundary.
 
 use crate::error::invalid;
-use crate::scene::{CrackDef, LatticeDef, MaterialDef, Scene, Specimen};
+use crate::scene::{CrackDef, CrackPathDef, LatticeDef, MaterialDef, Scene, Specimen};
 use crate::{sen, Choice, Error, Fidelity};
 use nlbm_core::bc::Selection;
-use nlbm_core::failure::Disorder;
+use nlbm_core::failure::{CrackPath, Disorder};
 use nlbm_core::material::{BondModel, Section};
 use nlbm_core::solver::events::EventParams;
 use nlbm_core::solver::loading::{LoadingParams, SchemeParams};
@@ -35,6 +35,12 @@ pub const CRACK_FRACTION: f64 = 0.3;
 pub const DROP_FRACTION: f64 = 0.3;
 /// Event limit [-] (the run normally stops by the drop first).
 pub const MAX_EVENTS: usize = 20_000;
+/// Event limit of a tracked run per cell along the side [-]: the tracked
+/// crack crosses the plate in about 1.3 events per cell (55-125 events
+/// at 40-100 cells); after that the drive on the separated halves keeps
+/// nucleating cracks, which the direction fitted near the tip does not
+/// read, and the run would go on until the drive's layer breaks.
+pub const TRACKED_EVENTS_PER_CELL: usize = 3;
 /// Displacement rate of the layer's farthest points [m/increment]: with
 /// the event scheme only the direction of the load counts; this sets the
 /// unit of the recorded displacement.
@@ -73,6 +79,9 @@ pub struct OrientationScene {
     pub phi_deg: f64,
     /// A strength disorder of the bonds (`None`: the paper's model).
     pub disorder: Option<Disorder>,
+    /// How crack paths form ([`CrackPathDef::Lattice`]: the paper's
+    /// model).
+    pub crack_path: CrackPathDef,
 }
 
 impl OrientationScene {
@@ -129,6 +138,7 @@ impl OrientationScene {
             ),
         );
         s.material.disorder = self.disorder;
+        s.material.crack_path = self.crack_path;
         let [a, b] = self.tips();
         s.cracks.push(CrackDef::Segment {
             start: a.to_vec(),
@@ -162,15 +172,28 @@ impl OrientationScene {
         Ok(p)
     }
 
-    /// The loading run: event-driven, to [`DROP_FRACTION`] of the peak.
-    pub fn loading() -> LoadingParams {
-        LoadingParams {
-            scheme: SchemeParams::Events(EventParams::default()),
-            increments: MAX_EVENTS,
+    /// The loading run: event-driven, to [`DROP_FRACTION`] of the peak,
+    /// with the scene's crack paths (tracked: at most
+    /// [`TRACKED_EVENTS_PER_CELL`] events per cell).
+    ///
+    /// # Errors
+    /// As [`OrientationScene::scene`].
+    pub fn loading(&self) -> Result<LoadingParams, Error> {
+        let crack_path = self.scene()?.crack_path();
+        let increments = match crack_path {
+            CrackPath::Lattice => MAX_EVENTS,
+            CrackPath::Tracked(_) => TRACKED_EVENTS_PER_CELL * self.cells,
+        };
+        Ok(LoadingParams {
+            scheme: SchemeParams::Events(EventParams {
+                crack_path,
+                ..EventParams::default()
+            }),
+            increments,
             drop_fraction: DROP_FRACTION,
             record_every: 1,
             ..LoadingParams::default()
-        }
+        })
     }
 }
 
@@ -195,6 +218,13 @@ pub fn choices() -> Vec<Choice> {
             name: "direction measured",
             value: "total-least-squares direction of each tip's traced path (damage > 0.3) from 2 spacings off the tip to 0.25 L, or to where the path ends, against the pre-crack's direction".into(),
             why: "near the tip, where the lattice decides the direction and the driven layer is still far",
+        },
+        Choice {
+            name: "tracked runs",
+            value: format!(
+                "crack_path = \"tracked\" with the default principal-stress rule, radius 3 and look-ahead 1.6 spacings; at most {TRACKED_EVENTS_PER_CELL} events per cell along the side"
+            ),
+            why: "the crack crosses the plate in about 1.3 events per cell; after that the drive on the separated halves nucleates cracks that the direction near the tip does not depend on",
         },
         Choice {
             name: "disorder ensemble (standard fidelity and up)",

@@ -27,6 +27,12 @@ pub enum Parameter {
     CriticalEnergy,
     /// The Weibull modulus of the bonds' strength disorder [-].
     WeibullModulus,
+    /// The averaging radius of crack-direction tracking [spacings].
+    TrackingRadius,
+    /// The look-ahead of crack-direction tracking [spacings].
+    LookAhead,
+    /// How crack paths form (tracking's dimension, a pre-crack point).
+    CrackPath,
     /// The crack area a dissipated energy is divided by [m^2].
     CrackArea,
     /// A dissipated energy [J].
@@ -122,6 +128,9 @@ impl Parameter {
             Parameter::FractureEnergy => "fracture_energy",
             Parameter::CriticalEnergy => "critical_energy",
             Parameter::WeibullModulus => "weibull_modulus",
+            Parameter::TrackingRadius => "tracking_radius",
+            Parameter::LookAhead => "look_ahead",
+            Parameter::CrackPath => "crack_path",
             Parameter::CrackArea => "crack_area",
             Parameter::Dissipated => "dissipated",
             Parameter::FitRegularisation => "regularisation",

@@ -3,6 +3,7 @@
 //! run continues bit-identically), the fields kept for the `.vtu` series
 //! (the report's snapshots) included.
 
+use nlbm_core::failure::tracking::{Tip, TrackState};
 use nlbm_core::failure::BrokenBond;
 use nlbm_core::solver::adr::AdrState;
 use nlbm_core::solver::events::EventRow;
@@ -34,7 +35,8 @@ pub enum CheckpointError {
     /// A scheme tag this build does not know.
     #[error(
         "the checkpoint names scheme tag {0}, which this nlbm version does not know (it reads \
-         0: relaxation, 1: events, 2: quasi-static over a static solve): start the run again"
+         0: relaxation, 1: events, 2: quasi-static over a static solve, 3: events with \
+         tracked crack paths): start the run again"
     )]
     Scheme(usize),
     /// Not a checkpoint at all.
@@ -55,7 +57,7 @@ pub enum CheckpointError {
 
 /// File signature and format version: 05 holds the fields of the scheme
 /// that wrote it, after a tag (0 relaxation, 1 events, 2 quasi-static over
-/// a static solve); 04 (the same without tag 2) and 03 (every field of both
+/// a static solve, 3 events followed by their tracked crack paths); 04 (the same without tag 2) and 03 (every field of both
 /// relaxation and events) are still read.
 const MAGIC: &[u8; 8] = b"NLBMCK05";
 
@@ -78,6 +80,22 @@ impl W {
             self.f(x);
         }
     }
+    /// Tracked crack paths: the paths as point lists, then per tip its
+    /// path, origin, heading and whether it is active.
+    fn tracks(&mut self, t: &TrackState) {
+        self.u(t.paths.len());
+        for p in &t.paths {
+            self.fs(p.iter().flatten().copied(), p.len());
+        }
+        self.u(t.tips.len());
+        for tip in &t.tips {
+            self.u(tip.path);
+            self.u(tip.origin);
+            self.f(tip.heading[0]);
+            self.f(tip.heading[1]);
+            self.u(usize::from(tip.active));
+        }
+    }
 }
 
 struct Rd<'a>(&'a [u8]);
@@ -95,6 +113,32 @@ impl Rd<'_> {
     }
     fn f(&mut self) -> Result<f64, CheckpointError> {
         Ok(f64::from_bits(self.u()? as u64))
+    }
+    fn tracks(&mut self) -> Result<TrackState, CheckpointError> {
+        let np = self.len(1)?;
+        let mut paths = Vec::with_capacity(np);
+        for _ in 0..np {
+            paths.push(self.vecs::<2>()?);
+        }
+        let nt = self.len(5)?;
+        let mut tips = Vec::with_capacity(nt);
+        for _ in 0..nt {
+            let (path, origin) = (self.u()?, self.u()?);
+            let heading = [self.f()?, self.f()?];
+            let active = self.u()? == 1;
+            // a tip is the last point of its path: a path it names must
+            // exist and hold one
+            if path >= np || origin >= np || paths[path].is_empty() {
+                return Err(CheckpointError::Truncated);
+            }
+            tips.push(Tip {
+                path,
+                origin,
+                heading,
+                active,
+            });
+        }
+        Ok(TrackState { paths, tips })
     }
     fn len(&mut self, per: usize) -> Result<usize, CheckpointError> {
         let n = self.u()?;
@@ -141,10 +185,14 @@ pub fn encode<const D: usize>(c: &Checkpoint<D>) -> Vec<u8> {
             w.u(x.in_progress.map_or(0, |b| b + 1));
         }
         Resume::Events(e) => {
-            w.u(1);
+            // 1: the lattice's crack paths; 3: tracked, their state after
+            w.u(if e.tracks.is_some() { 3 } else { 1 });
             w.f(e.displacement);
             w.fs(e.unit.iter().flatten().copied(), e.unit.len());
             w.f(e.residual);
+            if let Some(t) = &e.tracks {
+                w.tracks(t);
+            }
         }
         Resume::Static(x) => {
             w.u(2);
@@ -263,10 +311,11 @@ pub fn decode<const D: usize>(bytes: &[u8]) -> Result<Checkpoint<D>, CheckpointE
             strain: r.strains::<D>()?,
             in_progress: r.u()?.checked_sub(1),
         }),
-        1 => Resume::Events(EventCheckpoint {
+        tag @ (1 | 3) => Resume::Events(EventCheckpoint {
             displacement: r.f()?,
             unit: r.vecs::<D>()?,
             residual: r.f()?,
+            tracks: if tag == 3 { Some(r.tracks()?) } else { None },
         }),
         2 => Resume::Static(StaticCheckpoint {
             peak_norm: r.f()?,
@@ -320,6 +369,7 @@ impl Rd<'_> {
                 displacement: self.f()?,
                 unit: self.vecs::<D>()?,
                 residual: self.f()?,
+                tracks: None,
             }),
         };
         Ok(Checkpoint {

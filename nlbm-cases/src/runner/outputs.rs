@@ -418,7 +418,14 @@ fn status<const D: usize>(ran: &Ran<D>) -> &'static str {
     match &s.loading {
         _ if s.interrupted => "interrupted",
         _ if ran.error.is_some() => "failed",
-        Some(r) if matches!(r.stop, Stop::Fractured { .. } | Stop::Separated) => "fractured",
+        Some(r)
+            if matches!(
+                r.stop,
+                Stop::Fractured { .. } | Stop::Separated | Stop::Arrested
+            ) =>
+        {
+            "fractured"
+        }
         Some(_) => "loaded",
         None if s.converged => "converged",
         None => "not converged",

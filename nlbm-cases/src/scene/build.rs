@@ -8,7 +8,7 @@ use super::write::select_text;
 use super::*;
 use nlbm_core::bc::{BoundaryError, Face};
 use nlbm_core::crack::CrackError;
-use nlbm_core::failure::{Disordered, FailureCriterion};
+use nlbm_core::failure::{CrackPath, DirectionRule, Disordered, FailureCriterion, Tracking};
 use nlbm_core::invalid::InvalidParameter;
 use nlbm_core::lattice::LatticeError;
 use nlbm_core::material::{BondStiffness, MaterialError};
@@ -285,10 +285,13 @@ impl Scene {
             },
             _ => None,
         };
-        let loading = self
+        let mut loading = self
             .loading
             .as_ref()
             .map(|ld| ld.params(&self.solver, self.statics.as_ref()));
+        if let Some(SchemeParams::Events(e)) = loading.as_mut().map(|l| &mut l.scheme) {
+            e.crack_path = self.crack_path();
+        }
         Ok(Specimen {
             model,
             bc,
@@ -607,6 +610,48 @@ impl Scene {
             crack_bonds += cut;
         }
         Ok(crack_bonds)
+    }
+
+    /// How the event scheme forms crack paths: tracking starts from the
+    /// `[[crack]]` segments, and the hoop-stress rule reads the in-plane
+    /// law of the section.
+    pub fn crack_path(&self) -> CrackPath {
+        let CrackPathDef::Tracked {
+            radius,
+            look_ahead,
+            rule,
+        } = self.material.crack_path
+        else {
+            return CrackPath::Lattice;
+        };
+        let cracks = self
+            .cracks
+            .iter()
+            .filter_map(|c| match c {
+                CrackDef::Segment { start, end } if start.len() == 2 && end.len() == 2 => {
+                    Some([[start[0], start[1]], [end[0], end[1]]])
+                }
+                _ => None,
+            })
+            .collect();
+        let nu = self.material.elastic.poisson_ratio;
+        let lambda_over_mu = match self.lattice.section {
+            Section::PlaneStrain { .. } => 2.0 * nu / (1.0 - 2.0 * nu),
+            _ => 2.0 * nu / (1.0 - nu),
+        };
+        let rule = match rule {
+            TrackingRuleDef::PrincipalStress => DirectionRule::PrincipalStress,
+            TrackingRuleDef::MaxTangentialStress => {
+                DirectionRule::MaxTangentialStress { lambda_over_mu }
+            }
+            TrackingRuleDef::StressIntensity => DirectionRule::StressIntensity { lambda_over_mu },
+        };
+        CrackPath::Tracked(Tracking {
+            radius,
+            look_ahead,
+            rule,
+            cracks,
+        })
     }
 
     /// The failure criterion of `[material]`, if any.

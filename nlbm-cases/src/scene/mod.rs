@@ -117,7 +117,7 @@ pub use error::{Loc, Problem, SceneError};
 pub use keys::{KeyDoc, KEYS};
 pub use write::typed;
 
-use nlbm_core::failure::{Compression, Disorder};
+use nlbm_core::failure::{Compression, CrackPath, Disorder};
 use nlbm_core::material::{BondModel, Elastic, Section};
 use nlbm_core::solver::adr::AdrParams;
 use nlbm_core::solver::events::{Avalanche, EventParams};
@@ -222,6 +222,61 @@ pub struct MaterialDef {
     /// Seeded Weibull scatter of the bonds' critical energies (`None`:
     /// every bond at `w0`, the paper's model).
     pub disorder: Option<Disorder>,
+    /// How crack paths form (the event scheme's option).
+    pub crack_path: CrackPathDef,
+}
+
+/// How crack paths form, as a scene writes it
+/// ([`nlbm_core::failure::tracking`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum CrackPathDef {
+    /// Wherever the criterion breaks bonds (the paper's model).
+    #[default]
+    Lattice,
+    /// Along tracked crack directions (2D, event-driven scheme).
+    Tracked {
+        /// Averaging radius [spacings].
+        radius: f64,
+        /// Look-ahead [spacings].
+        look_ahead: f64,
+        /// How a tip takes its direction.
+        rule: TrackingRuleDef,
+    },
+}
+
+impl CrackPathDef {
+    /// Tracking with the default radius, look-ahead and rule.
+    pub fn tracked() -> Self {
+        Self::Tracked {
+            radius: nlbm_core::failure::tracking::DEFAULT_RADIUS,
+            look_ahead: nlbm_core::failure::tracking::DEFAULT_LOOK_AHEAD,
+            rule: TrackingRuleDef::PrincipalStress,
+        }
+    }
+}
+
+/// How a tracked tip takes its direction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TrackingRuleDef {
+    /// Perpendicular to the averaged largest principal stress.
+    #[default]
+    PrincipalStress,
+    /// Along the largest hoop stress around the tip.
+    MaxTangentialStress,
+    /// The MTS kink of the stress-intensity ratio read from the averaged
+    /// stress ahead of the tip.
+    StressIntensity,
+}
+
+impl TrackingRuleDef {
+    /// Its name in a scene file.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::PrincipalStress => "principal_stress",
+            Self::MaxTangentialStress => "max_tangential_stress",
+            Self::StressIntensity => "stress_intensity",
+        }
+    }
 }
 
 impl MaterialDef {
@@ -238,6 +293,7 @@ impl MaterialDef {
             failure: Some(FailureDef::FractureEnergy(gc)),
             compression: Compression::Holds,
             disorder: None,
+            crack_path: CrackPathDef::Lattice,
         }
     }
 }
@@ -450,6 +506,8 @@ impl LoadingDef {
                 solver: statics.cloned().unwrap_or(EventParams::default().solver),
                 group_tolerance: self.group_tolerance,
                 avalanche: self.avalanche,
+                // a [material] key: set where the scene is built
+                crack_path: CrackPath::Lattice,
             }),
         };
         LoadingParams {

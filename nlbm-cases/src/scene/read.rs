@@ -6,6 +6,7 @@ use super::error::suggest;
 use super::keys::{doc, keys_of, scene_key};
 use super::*;
 use nlbm_core::failure::disorder::{Disorder, MIN_WEIBULL_MODULUS};
+use nlbm_core::failure::tracking::{self, Tracking};
 use nlbm_core::invalid::{InvalidParameter, Parameter};
 use nlbm_core::solver::loading::loading_adr;
 use nlbm_core::solver::operator::Form;
@@ -389,6 +390,28 @@ pub(crate) fn parse(file: &str, text: &str) -> R<Scene> {
     };
     let scheme = loading.as_ref().map(|l| l.scheme);
     let events = scheme == Some(Scheme::Events);
+    if let CrackPathDef::Tracked { .. } = material.crack_path {
+        // tracking is a rule of the event scheme's exact scan, built for
+        // 2D tips; the value's line is the material table's
+        let t = r.table(root.get("material").expect("read above"), "material")?;
+        let v = t.get("crack_path").expect("tracked only when given");
+        if d != 2 || !events {
+            return Err(r.range(
+                v,
+                &t.key("crack_path"),
+                format!(
+                    "\"tracked\" in {d}D with scheme = {}",
+                    scheme.map_or("none".to_string(), |s| format!(
+                        "\"{}\"",
+                        name_of(&SCHEMES, &s)
+                    ))
+                ),
+                "\"tracked\" only in 2D with [loading] scheme = \"event_driven\" (a 3D \
+                 crack front is not tracked): use \"lattice\""
+                    .into(),
+            ));
+        }
+    }
     let (solver, statics) = match root.get("solver") {
         Some(v) => {
             let t = r.table(v, "solver")?;
@@ -608,6 +631,7 @@ fn read_material(r: &mut Reader, t: &Tab) -> R<MaterialDef> {
         None => Compression::Holds,
     };
     let disorder = read_disorder(r, t, failure.is_some())?;
+    let crack_path = read_crack_path(r, t, failure.is_some())?;
     Ok(MaterialDef {
         elastic: Elastic {
             youngs_modulus: e,
@@ -617,6 +641,87 @@ fn read_material(r: &mut Reader, t: &Tab) -> R<MaterialDef> {
         failure,
         compression,
         disorder,
+        crack_path,
+    })
+}
+
+/// `crack_path` of `[material]` and the tracking keys, which need it.
+fn read_crack_path(r: &mut Reader, t: &Tab, fractures: bool) -> R<CrackPathDef> {
+    const PARAMS: [&str; 3] = ["tracking_radius", "look_ahead", "tracking_rule"];
+    let tracked = match t.get("crack_path") {
+        None => false,
+        Some(v) => {
+            let c = r.choice(v, &t.key("crack_path"), &["lattice", "tracked"])?;
+            if c == "tracked" && !fractures {
+                return Err(r.range(
+                    v,
+                    &t.key("crack_path"),
+                    "\"tracked\"".into(),
+                    "only with fracture_energy or critical_energy (an elastic scene has no \
+                     cracks)"
+                        .into(),
+                ));
+            }
+            c == "tracked"
+        }
+    };
+    if !tracked {
+        if let Some((k, v)) = PARAMS.iter().find_map(|k| t.get(k).map(|v| (*k, v))) {
+            return Err(r.range(
+                v,
+                &t.key(k),
+                format!("{k} without tracking"),
+                "only with crack_path = \"tracked\"".into(),
+            ));
+        }
+        return Ok(CrackPathDef::Lattice);
+    }
+    let Tracking {
+        radius, look_ahead, ..
+    } = Tracking::new(Vec::new());
+    let radius = match t.get("tracking_radius") {
+        None => radius,
+        Some(v) => {
+            let x = r.num(v, &t.key("tracking_radius"), t.unit("tracking_radius"))?;
+            if !(x.is_finite() && x >= tracking::MIN_RADIUS) {
+                return Err(r.range(
+                    v,
+                    &t.key("tracking_radius"),
+                    fmt_num(x),
+                    t.range("tracking_radius"),
+                ));
+            }
+            x
+        }
+    };
+    let look_ahead = match t.get("look_ahead") {
+        None => look_ahead,
+        Some(v) => {
+            let x = r.num(v, &t.key("look_ahead"), t.unit("look_ahead"))?;
+            let (lo, hi) = tracking::LOOK_AHEAD_RANGE;
+            if !(x >= lo && x <= hi) {
+                return Err(r.range(v, &t.key("look_ahead"), fmt_num(x), t.range("look_ahead")));
+            }
+            x
+        }
+    };
+    let rule = match t.get("tracking_rule") {
+        None => TrackingRuleDef::PrincipalStress,
+        Some(v) => {
+            let rules = [
+                TrackingRuleDef::PrincipalStress,
+                TrackingRuleDef::MaxTangentialStress,
+                TrackingRuleDef::StressIntensity,
+            ];
+            let names = rules.map(TrackingRuleDef::name);
+            let c = r.choice(v, &t.key("tracking_rule"), &names)?;
+            rules[names.iter().position(|n| *n == c).unwrap_or(0)]
+        }
+    };
+    Ok(CrackPathDef::Tracked {
+        radius,
+        look_ahead,
+        rule,
     })
 }
 

@@ -191,6 +191,20 @@ impl Text<'_> {
             );
             self.key("disorder_seed", d.seed.to_string(), "");
         }
+        if let (
+            CrackPathDef::Tracked {
+                radius,
+                look_ahead,
+                rule,
+            },
+            true,
+        ) = (m.crack_path, m.failure.is_some())
+        {
+            self.key("crack_path", "\"tracked\"".into(), "");
+            self.key("tracking_radius", number(radius), "[spacings]");
+            self.key("look_ahead", number(look_ahead), "[spacings]");
+            self.key("tracking_rule", format!("\"{}\"", rule.name()), "");
+        }
     }
 
     fn remove(&mut self, i: usize, s: &ShapeDef) {

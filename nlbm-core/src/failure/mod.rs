@@ -70,14 +70,22 @@
 //!
 //! [`Disordered`] scales each bond's `w0` by a seeded Weibull factor of
 //! unit mean ([`disorder`]): an option, off by default.
+//!
+//! # Crack paths
+//!
+//! [`CrackPath::Tracked`] confines breakage near a crack to the bonds that
+//! cross its tracked path ([`tracking`]): an option of the event scheme,
+//! off by default.
 
 pub(crate) mod criterion;
 pub mod disorder;
+pub mod tracking;
 
 pub use criterion::{
     BondLoad, BrokenBond, Compression, Critical, Failure, FailureCriterion, ScreenBound,
 };
 pub use disorder::{Disorder, Disordered};
+pub use tracking::{CrackPath, DirectionRule, TrackState, Tracking};
 
 use crate::force::{Model, Screen};
 use crate::invalid::{InvalidParameter, Parameter};

@@ -4,6 +4,7 @@
 use super::params::LoadingError;
 use super::report::LoadingReport;
 use crate::bc::Boundary;
+use crate::failure::TrackState;
 use crate::force::Model;
 use crate::invalid::{InvalidParameter, Parameter};
 use crate::solver::adr::AdrState;
@@ -231,6 +232,9 @@ pub struct EventCheckpoint<const D: usize> {
     pub unit: Vec<Vector<D>>,
     /// Relative residual of its solve [-].
     pub residual: f64,
+    /// The tracked crack paths ([`crate::failure::CrackPath::Tracked`]),
+    /// `None` for the paper's crack paths.
+    pub tracks: Option<TrackState>,
 }
 
 /// What the quasi-static scheme over a static solve carries from one

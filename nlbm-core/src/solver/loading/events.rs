@@ -86,7 +86,10 @@ use super::grip::Grip;
 use super::params::LoadingError;
 use super::report::{HistoryRow, LoadingReport, Stop, Timing};
 use crate::bc::Boundary;
-use crate::failure::{first_critical, BondLoad, BrokenBond, CriticalBond, FailureCriterion};
+use crate::failure::tracking::{Along, Tracker};
+use crate::failure::{
+    first_critical, BondLoad, BrokenBond, CrackPath, CriticalBond, FailureCriterion,
+};
 use crate::force::Model;
 use crate::fragments::{Handling, Hold};
 use crate::reduce::collect_in_order;
@@ -134,6 +137,8 @@ pub(crate) struct Events<'a, const D: usize> {
     last: (f64, usize, bool, usize),
     all_bonds: usize,
     timing: Timing,
+    /// Crack-direction tracking, when the crack paths are tracked.
+    tracker: Option<Tracker>,
 }
 
 impl<'a, const D: usize> Events<'a, D>
@@ -168,6 +173,27 @@ where
             uc1[p.particle][p.component] = p.rate / grip.r_ref;
         }
         let t_setup = Instant::now();
+        let (resume, tracks) = match resume {
+            Some(c) => {
+                let (c, e) = c.events(model, state)?;
+                (Some((c, e.clone())), e.tracks)
+            }
+            None => (None, None),
+        };
+        let tracker = match &params.crack_path {
+            CrackPath::Lattice if tracks.is_some() => {
+                return Err(LoadingError::Invalid(tracks_mismatch(
+                    "holds tracked crack paths, but this run's crack paths are the lattice's",
+                )))
+            }
+            CrackPath::Lattice => None,
+            CrackPath::Tracked(_) if resume.is_some() && tracks.is_none() => {
+                return Err(LoadingError::Invalid(tracks_mismatch(
+                    "holds no tracked crack paths, but this run tracks them",
+                )))
+            }
+            CrackPath::Tracked(t) => Some(Tracker::new(t, &model.lattice, tracks)?),
+        };
         let solver = StaticSolver::new(model, &state.bonds, bc.constrained(), &params.solver)?;
         let setup = t_setup.elapsed().as_secs_f64();
         let mut step = Self {
@@ -195,8 +221,9 @@ where
                 setup,
                 ..Timing::default()
             },
+            tracker,
         };
-        let Some(c) = resume else {
+        let Some((c, e)) = resume else {
             let (branch, iterations) = step.solve()?;
             step.branch = branch;
             step.last = (0.0, 0, false, iterations);
@@ -206,7 +233,6 @@ where
             report.history.push(row);
             return Ok((step, report, 1));
         };
-        let (c, e) = c.events(model, state)?;
         // the hierarchy's levels, kernels and coarsest factorisation are
         // functions of the bond set alone, so one update with every logged
         // break gives the hierarchy the run had
@@ -249,7 +275,10 @@ where
         let bonds = self.solver.bonds();
         let energy = model.stored_energy(bonds, &u, &strain);
         let reaction = self.grip.reaction_of(model, &force);
-        let first = first_critical(model, bonds, &u, &strain, self.criterion);
+        if let Some(t) = &mut self.tracker {
+            t.aim(&model.lattice, bonds, &strain);
+        }
+        let first = first_critical(model, bonds, &u, &strain, &self.scan_criterion());
         self.timing.scan += t.elapsed().as_secs_f64();
         Branch {
             u,
@@ -259,6 +288,15 @@ where
             energy,
             first,
             residual,
+        }
+    }
+
+    /// The criterion of the scans: the run's, confined to the tracked
+    /// paths when they are tracked.
+    fn scan_criterion(&self) -> Along<'_> {
+        Along {
+            inner: self.criterion,
+            tracker: self.tracker.as_ref(),
         }
     }
 
@@ -326,16 +364,22 @@ where
         _stop_now: &mut dyn FnMut() -> bool,
     ) -> Advanced<D> {
         let model = self.model;
+        if self.tracker.as_ref().is_some_and(|t| t.arrested()) {
+            return Advanced::Stopped(Stop::Arrested);
+        }
         let Some((at, found, avalanche)) = next_event(
             model,
             self.solver.bonds(),
             &self.branch,
-            self.criterion,
+            &self.scan_criterion(),
             self.params,
             self.delta,
         ) else {
             return Advanced::Stopped(Stop::NothingToBreak);
         };
+        if let Some(t) = &mut self.tracker {
+            t.advance(&model.lattice, &self.branch.strain, &found);
+        }
         let reaction_before = at * self.branch.reaction;
         report.peak_reaction = report.peak_reaction.max(reaction_before);
         let pairs: Vec<(usize, usize)> = found.iter().map(|b| (b.particle, b.bond)).collect();
@@ -382,6 +426,7 @@ where
             displacement: self.delta,
             unit: self.x.clone(),
             residual: self.branch.residual,
+            tracks: self.tracker.as_ref().map(|t| t.state().clone()),
         });
         Checkpoint::taken(event, report, state, scheme)
     }
@@ -493,6 +538,17 @@ where
             }
         });
     })
+}
+
+/// The error for a checkpoint whose crack paths do not match the run's.
+fn tracks_mismatch(what: &str) -> crate::invalid::InvalidParameter {
+    crate::invalid::InvalidParameter {
+        parameter: crate::invalid::Parameter::CrackPath,
+        value: f64::NAN,
+        allowed: format!(
+            "the checkpoint {what}: resume with the crack_path the run was started with"
+        ),
+    }
 }
 
 /// Checks that the load is a proportional displacement load: every

@@ -1,6 +1,7 @@
 //! What a loading run is asked to do: the scheme, its limits and its
 //! solvers' settings, and why a run cannot start.
 
+use crate::failure::CrackPath;
 use crate::invalid::{InvalidParameter, Parameter};
 use crate::solver::adr::AdrParams;
 use crate::solver::operator::Form;
@@ -258,6 +259,9 @@ pub struct EventParams {
     pub group_tolerance: f64,
     /// The avalanche rule.
     pub avalanche: Avalanche,
+    /// How crack paths form: the paper's model, or tracked crack
+    /// directions ([`crate::failure::tracking`]).
+    pub crack_path: CrackPath,
 }
 
 impl Default for EventParams {
@@ -276,6 +280,7 @@ impl Default for EventParams {
             },
             group_tolerance: TIE_TOLERANCE,
             avalanche: Avalanche::AllOverloaded,
+            crack_path: CrackPath::Lattice,
         }
     }
 }
@@ -295,6 +300,9 @@ impl EventParams {
                           displacements; 0 breaks one bond per event)"
                     .into(),
             });
+        }
+        if let CrackPath::Tracked(t) = &self.crack_path {
+            t.validate()?;
         }
         Ok(())
     }

@@ -32,6 +32,10 @@ pub enum Stop {
     /// [`Scheme::Events`]: no intact breakable bond is stretched (or loaded
     /// at all), so the load could grow without another break.
     NothingToBreak,
+    /// [`Scheme::Events`] with tracked crack paths: every crack tip has
+    /// stopped at a free surface or at another crack
+    /// ([`crate::failure::tracking`]).
+    Arrested,
 }
 
 impl std::fmt::Display for Stop {
@@ -47,6 +51,10 @@ impl std::fmt::Display for Stop {
                 "fractured: the reaction fell to {reaction:.6e} N, below the stop fraction of its peak {peak:.6e} N"
             ),
             Stop::Separated => write!(f, "separated"),
+            Stop::Arrested => write!(
+                f,
+                "arrested: every tracked crack tip reached a free surface or another crack"
+            ),
             Stop::SolverFailed(e) => write!(f, "solver failed: {e}"),
             Stop::Interrupted => write!(f, "interrupted"),
             Stop::NothingToBreak => write!(

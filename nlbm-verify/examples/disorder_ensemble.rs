@@ -18,6 +18,7 @@
 #![allow(clippy::unwrap_used)] // a study: a failed unwrap names the bad argument
 
 use nlbm_cases::orientation::OrientationScene;
+use nlbm_cases::scene::CrackPathDef;
 use nlbm_core::failure::Disorder;
 use nlbm_verify::cases::{ensemble_statistics, plate_deviations};
 use std::time::Instant;
@@ -40,6 +41,7 @@ fn main() {
             cells,
             phi_deg: phi,
             disorder: (seed > 0).then_some(Disorder { modulus, seed }),
+            crack_path: CrackPathDef::Lattice,
         };
         let (events, dev) = plate_deviations(&scene).unwrap();
         println!("{seed},{events},{:.2},{:.2}", dev[0], dev[1]);

@@ -14,7 +14,8 @@ use crate::io::Table;
 use crate::plot::{Figure, Panel, Series, Style};
 use crate::reference;
 use nlbm_cases::aa_plate::{self, AaScene, Orientation};
-use nlbm_cases::scene::{name_of, SCHEMES};
+use nlbm_cases::scene::{name_of, CrackPathDef, SCHEMES};
+use nlbm_cases::solver::{Hooks, Solver};
 use nlbm_cases::{Fidelity, Specimen};
 use nlbm_core::failure::energy_balance;
 use nlbm_core::prelude::*;
@@ -54,6 +55,27 @@ const PERPENDICULAR: Gate = Gate {
         tol: Tolerance::abs(PERPENDICULAR_TOLERANCE_DEG),
     },
     reason: "the issue's gate: perpendicular to the loading axis within 15 deg",
+};
+/// The initiation angle of a tracked crack against the MTS kink angle:
+/// the same reference and tolerance as [`INITIATION`].
+const TRACKED_INITIATION: Gate = Gate {
+    quantity: "{}: tracked initiation angle minus MTS kink angle",
+    reason: "the issue's gate (within 10 deg of MTS) on the crack-direction-tracking option, \
+             from the standard fidelity as the lattice model's",
+    ..INITIATION
+};
+/// The final direction of a tracked crack, perpendicular to the load: as
+/// [`PERPENDICULAR`].
+const TRACKED_PERPENDICULAR: Gate = Gate {
+    quantity: "{}: tracked final crack direction, angle to the loading axis",
+    reason: "the issue's gate (perpendicular to the loading axis within 15 deg) on the \
+             crack-direction-tracking option, from the standard fidelity as the lattice model's",
+    ..PERPENDICULAR
+};
+/// Quick fidelity: both tracked tips grow, as [`BOTH_TIPS_GROW`].
+const TRACKED_BOTH_TIPS_GROW: Gate = Gate {
+    quantity: "{}: tracked, 4 spacings less the shorter crack path",
+    ..BOTH_TIPS_GROW
 };
 /// Crack growth at each tip asked of the quick run [spacings].
 const QUICK_GROWTH_SPACINGS: f64 = 4.0;
@@ -109,6 +131,41 @@ macro_rules! lattice_gap {
         }
     };
 }
+/// Why a tracked initiation angle misses.
+const TRACKED_INITIATION_REASON: &str = "the initiation angle is read 2 to 4 spacings from the \
+     pre-crack's tip, where the first breaks are the lattice's: the same angles with and \
+     without tracking at every beta (examples/aa_tracked.rs), so tracking does not change them";
+/// Why a tracked final direction misses.
+const TRACKED_FINAL_REASON: &str = "the principal-stress rule aims a tip from the stress \
+     averaged over the half-disc ahead of it; near a shear-loaded tip that average is close to \
+     pure shear, so the tip turns by about 45 deg where the MTS kink is up to 70 deg, and the \
+     final direction under mixed mode stays 13-21 deg off perpendicular (the hoop-stress rule \
+     meets 12 of the 20 angle gates, the stress-intensity rule 8: examples/aa_tracked.rs)";
+/// Where the tracked gaps are documented.
+const TRACKED_DOCUMENTED: &str = "docs/valid-ranges.md \"Tracked crack paths\"";
+/// The known gap of the tracked check `$run: tracked initiation ...`
+/// (`init`) or `$run: tracked final ...` (`final`), standard fidelity.
+macro_rules! tracked_gap {
+    (init $run:literal) => {
+        KnownGap {
+            quantity: concat!($run, ": tracked initiation angle minus MTS kink angle"),
+            fidelities: STANDARD,
+            reason: TRACKED_INITIATION_REASON,
+            documented: TRACKED_DOCUMENTED,
+        }
+    };
+    (final $run:literal) => {
+        KnownGap {
+            quantity: concat!(
+                $run,
+                ": tracked final crack direction, angle to the loading axis"
+            ),
+            fidelities: STANDARD,
+            reason: TRACKED_FINAL_REASON,
+            documented: TRACKED_DOCUMENTED,
+        }
+    };
+}
 /// Standard fidelity (75 cells): 11 of the 20 angle gates, measured in
 /// `reports/standard/aa-plate`.
 const STANDARD: &[Fidelity] = &[Fidelity::Standard];
@@ -128,6 +185,14 @@ const KNOWN_GAPS: &[KnownGap] = &[
     lattice_gap!(final "75x75 beta 45 deg tip 1", STANDARD),
     lattice_gap!(final "75x75 beta 62.5 deg tip 1", STANDARD),
     lattice_gap!(final "75x75 beta 62.5 deg tip 2", STANDARD),
+    // with tracking, 7 of the 20 (examples/aa_tracked.rs at 75 cells)
+    tracked_gap!(init "75x75 beta 0 deg tip 1"),
+    tracked_gap!(init "75x75 beta 0 deg tip 2"),
+    tracked_gap!(init "75x75 beta 30 deg tip 1"),
+    tracked_gap!(init "75x75 beta 30 deg tip 2"),
+    tracked_gap!(final "75x75 beta 45 deg tip 1"),
+    tracked_gap!(final "75x75 beta 62.5 deg tip 1"),
+    tracked_gap!(final "75x75 beta 62.5 deg tip 2"),
     lattice_gap!(init "150x150 beta 0 deg tip 1", PAPER),
     lattice_gap!(final "150x150 beta 0 deg tip 1", PAPER),
     lattice_gap!(init "150x150 beta 0 deg tip 2", PAPER),
@@ -209,25 +274,152 @@ impl VerifyCase for AaPlateCase {
         ctx.choices(aa_plate::choices());
         let (refs, source) = mts_reference()?;
         let mut study = Study::new(ctx.fidelity);
+        let mut lattice = Vec::new();
         for beta in betas(ctx.fidelity) {
             let mts = mts_at(&refs, beta)?;
             let run = run_one(
                 ctx,
                 (study.n, GATED),
                 beta,
-                Scheme::Events,
+                (Scheme::Events, false),
                 study.rate,
                 true,
             )?;
             study.angle(ctx, beta, &mts, &run)?;
             check_angles(ctx, &study, beta, &mts, &run.m, &source);
+            lattice.push(run.m);
         }
         study.all_angles(ctx)?;
+        tracked(ctx, &study, &refs, &source, &lattice)?;
         rate_study(ctx, &refs, &mut study.speed)?;
         study.loads_figure(ctx)?;
         final_notes(ctx, &study);
         Ok(())
     }
+}
+
+/// The same plates with crack-direction tracking (the default rule), gated
+/// on the initiation and final angles at every fidelity, in
+/// tracked_angles.csv beside the lattice model's angles (`lattice`, one
+/// per crack angle, in the order of [`betas`]).
+fn tracked(
+    ctx: &mut Context,
+    study: &Study,
+    refs: &[(f64, Mts)],
+    source: &str,
+    lattice: &[Measured],
+) -> Result<(), Error> {
+    let mut t = Table::new(
+        "tracked_angles",
+        &[
+            "beta_deg",
+            "theta0_mts_deg",
+            "initiation_tip1_deg",
+            "initiation_tip2_deg",
+            "final_to_axis_tip1_deg",
+            "final_to_axis_tip2_deg",
+            "nlbm_load_kN",
+            "lattice_initiation_tip1_deg",
+            "lattice_initiation_tip2_deg",
+            "lattice_final_to_axis_tip1_deg",
+            "lattice_final_to_axis_tip2_deg",
+        ],
+    );
+    let n = study.n;
+    let (mut met, mut all) = (0, 0);
+    for (k, beta) in betas(ctx.fidelity).into_iter().enumerate() {
+        let mts = mts_at(refs, beta)?;
+        let run = run_one(
+            ctx,
+            (n, GATED),
+            beta,
+            (Scheme::Events, true),
+            study.rate,
+            false,
+        )?;
+        let m = &run.m;
+        if ctx.fidelity == Fidelity::Quick {
+            let shorter = m.traces[0].length().min(m.traces[1].length()) / study.spacing;
+            let name = format!("{n}x{n} beta {beta} deg");
+            let c = TRACKED_BOTH_TIPS_GROW.check(&name, QUICK_GROWTH_SPACINGS - shorter);
+            all += 1;
+            met += usize::from(c.passed);
+            ctx.check(c);
+        }
+        let quick = ctx.fidelity == Fidelity::Quick;
+        for tip in (0..2).filter(|_| !quick) {
+            let name = format!("{n}x{n} beta {beta} deg tip {}", tip + 1);
+            let d = (m.initiation[tip] - mts.theta0 + 180.0).rem_euclid(360.0) - 180.0;
+            let checks = [
+                TRACKED_INITIATION.check(&name, d).sourced(source),
+                TRACKED_PERPENDICULAR.check(&name, m.final_to_axis[tip]),
+            ];
+            for c in checks {
+                all += 1;
+                met += usize::from(c.passed);
+                ctx.check(c);
+            }
+        }
+        let l = lattice.get(k);
+        let lat = |f: &dyn Fn(&Measured) -> f64| l.map_or(f64::NAN, f);
+        t.push(vec![
+            beta,
+            mts.theta0,
+            m.initiation[0],
+            m.initiation[1],
+            m.final_to_axis[0],
+            m.final_to_axis[1],
+            m.peak_load * 1e-3,
+            lat(&|m| m.initiation[0]),
+            lat(&|m| m.initiation[1]),
+            lat(&|m| m.final_to_axis[0]),
+            lat(&|m| m.final_to_axis[1]),
+        ]);
+    }
+    ctx.note(format!(
+        "tracked_angles.csv: the same plates with crack-direction tracking (crack_path = \
+         \"tracked\", principal-stress rule; docs/valid-ranges.md \"Tracked crack paths\"): \
+         {met} of {all} angle gates met, beside the lattice model's angles"
+    ));
+    ctx.table(&t)
+}
+
+/// Sets the crack paths of the event scheme's run `p` of `scene`.
+fn track(scene: &AaScene, p: &mut LoadingParams, path: CrackPathDef) -> Result<(), Error> {
+    if let SchemeParams::Events(e) = &mut p.scheme {
+        let mut s = scene.scene()?;
+        s.material.crack_path = path;
+        e.crack_path = s.crack_path();
+    }
+    Ok(())
+}
+
+/// One gated plate (load on the lattice y axis, rate-free) run on its own,
+/// outside a report (`examples/aa_tracked.rs`), with the crack paths
+/// `path`: the events, the initiation angle at each tip [deg] (in the frame
+/// of the MTS kink angle), the final direction's angle to the loading axis
+/// at each tip [deg] and the peak pin load [N].
+///
+/// # Errors
+/// A bad scene, or a run that gave no loading report.
+pub fn plate_angles(
+    cells: usize,
+    beta: f64,
+    path: CrackPathDef,
+) -> Result<(usize, [f64; 2], [f64; 2], f64), Error> {
+    let scene = AaScene {
+        cells,
+        beta_deg: beta,
+        rate: aa_plate::RATE,
+        orientation: GATED,
+    };
+    let mut plate = scene.build()?;
+    let mut p = params(&plate, Scheme::Events, false)?;
+    track(&scene, &mut p, path)?;
+    let solved = Solver::Loading(p).run(&mut plate, None, &mut Hooks::default());
+    let r = solved.into_report()?;
+    let m = measure(&scene, &plate, &r, scene.rate, 0.0, f64::NAN);
+    Ok((r.increments, m.initiation, m.final_to_axis, m.peak_load))
 }
 
 /// The reference of the crack angle `beta` [deg].
@@ -655,7 +847,7 @@ fn rate_study(ctx: &mut Context, refs: &[(f64, Mts)], speed: &mut Table) -> Resu
             (Scheme::Events, aa_plate::RATE),
         ] {
             let on = (qn, Orientation::EdgesOnAxes);
-            let r = run_one(ctx, on, beta, scheme, rate, false)?;
+            let r = run_one(ctx, on, beta, (scheme, false), rate, false)?;
             let qs = scheme == Scheme::Events;
             let name = format!(
                 "load_{qn}_{}_beta{}",
@@ -950,11 +1142,13 @@ struct Run {
     seconds: f64,
 }
 
+/// One plate at crack angle `beta` [deg], with `scheme`, its cracks
+/// tracked when `tracked` (event scheme only).
 fn run_one(
     ctx: &mut Context,
     (cells, orientation): (usize, Orientation),
     beta: f64,
-    scheme: Scheme,
+    (scheme, tracked): (Scheme, bool),
     step_rate: f64,
     snapshots: bool,
 ) -> Result<Run, Error> {
@@ -990,6 +1184,7 @@ fn run_one(
         "{cells}x{cells}{turned} beta {beta} deg {}",
         match scheme {
             Scheme::StepPerIncrement => format!("{:.2e} mm/step", rate * 1e3),
+            Scheme::Events if tracked => "rate-free (event-driven) tracked".to_string(),
             Scheme::Events => "rate-free (event-driven)".to_string(),
             _ => {
                 let name = name_of(&SCHEMES, &scheme).replace('_', "-");
@@ -997,7 +1192,10 @@ fn run_one(
             }
         }
     );
-    let p = params(&plate, scheme, snapshots)?;
+    let mut p = params(&plate, scheme, snapshots)?;
+    if tracked {
+        track(&scene, &mut p, CrackPathDef::tracked())?;
+    }
     let report = ctx.load(&label, &mut plate, &p)?;
     let seconds = ctx.last_run_seconds();
     let first_break = if events {

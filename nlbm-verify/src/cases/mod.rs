@@ -9,6 +9,7 @@ mod aa_plate;
 mod block;
 mod jenq_shah;
 mod orientation;
+pub use aa_plate::plate_angles;
 pub use orientation::{ensemble_statistics, plate_deviations};
 mod sen;
 mod stability;

@@ -14,6 +14,7 @@ use crate::error::Error;
 use crate::io::Table;
 use crate::plot::{Figure, Series, Style};
 use nlbm_cases::orientation::{self as orient, OrientationScene};
+use nlbm_cases::scene::CrackPathDef;
 use nlbm_cases::solver::{Hooks, Solver};
 use nlbm_cases::Fidelity;
 use nlbm_cases::Specimen;
@@ -51,6 +52,24 @@ const ENSEMBLE_STRAIGHT: Gate = Gate {
     bound: Bound::Below(ENSEMBLE_TOLERANCE_DEG),
     reason: "a disorder scatters each tip by 10-15 deg; the mean of 32 tips \
              must be straight on within 5 deg with two standard errors",
+};
+
+/// Allowed turn of a tracked crack [deg]: the resolution of a direction
+/// fitted over 0.25 L at 60 cells, about atan(1 / 13).
+const TRACKED_TOLERANCE_DEG: f64 = 5.0;
+/// With crack-direction tracking a mode-I crack grows straight on at
+/// every angle to the lattice.
+const TRACKED_STRAIGHT: Gate = Gate {
+    quantity: "{}: tracked crack direction minus the straight-on direction",
+    unit: "deg",
+    source: "LEFM: a mode-I crack grows straight on (the pre-crack's direction)",
+    bound: Bound::Near {
+        of: Some(0.0),
+        tol: Tolerance::abs(TRACKED_TOLERANCE_DEG),
+    },
+    reason: "tracking (crack_path = \"tracked\", the default principal-stress rule) must \
+             remove the lattice's turn at every angle; 5 deg is the direction's resolution at \
+             60 cells (fitted over 13 spacings)",
 };
 
 /// Why the diagonal crack misses [`STRAIGHT_ON_AXIS`].
@@ -149,6 +168,7 @@ impl VerifyCase for LatticeOrientationCase {
         }
         worst_note(ctx, &t);
         ctx.table(&t)?;
+        tracked(ctx, &t)?;
         figure(ctx);
         cut_energy(ctx, &t)?;
         if ctx.fidelity != Fidelity::Quick {
@@ -174,6 +194,7 @@ fn one_angle(ctx: &mut Context, cells: usize, phi: f64) -> Result<Vec<f64>, Erro
         cells,
         phi_deg: phi,
         disorder: None,
+        crack_path: CrackPathDef::Lattice,
     };
     let label = format!("{cells}x{cells} phi {phi} deg rate-free");
     let (events, seconds, dev, traces) = measure(ctx, &scene, &label)?;
@@ -203,7 +224,7 @@ fn measure(
     label: &str,
 ) -> Result<(usize, f64, [f64; 2], Vec<CrackTrace>), Error> {
     let mut plate = scene.build()?;
-    let r = ctx.load(label, &mut plate, &OrientationScene::loading())?;
+    let r = ctx.load(label, &mut plate, &scene.loading()?)?;
     let seconds = ctx.last_run_seconds();
     let (dev, traces) = tip_deviations(scene, &plate);
     Ok((r.increments, seconds, dev, traces))
@@ -219,8 +240,7 @@ fn measure(
 /// that fails.
 pub fn plate_deviations(scene: &OrientationScene) -> Result<(usize, [f64; 2]), Error> {
     let mut plate = scene.build()?;
-    let solved =
-        Solver::Loading(OrientationScene::loading()).run(&mut plate, None, &mut Hooks::default());
+    let solved = Solver::Loading(scene.loading()?).run(&mut plate, None, &mut Hooks::default());
     let r = solved.into_report()?;
     Ok((r.increments, tip_deviations(scene, &plate).0))
 }
@@ -291,6 +311,7 @@ fn disorder_ensemble(ctx: &mut Context) -> Result<(), Error> {
                     modulus: orient::ENSEMBLE_WEIBULL_MODULUS,
                     seed,
                 }),
+                crack_path: CrackPathDef::Lattice,
             };
             let label = format!("{cells}x{cells} phi {phi} deg seed {seed} rate-free");
             let (events, _, dev, _) = measure(ctx, &scene, &label)?;
@@ -377,6 +398,68 @@ fn deviation(tr: &CrackTrace, spacing: f64) -> f64 {
 
 /// The worst deviation of each resolution, as a note (docs/valid-ranges.md
 /// quotes it).
+/// The same plates with crack-direction tracking, gated at every angle;
+/// `lattice` (the paper's model, the rows of deviation.csv) is the
+/// negative control, shown beside them in tracked.csv.
+fn tracked(ctx: &mut Context, lattice: &Table) -> Result<(), Error> {
+    let mut t = Table::new(
+        "tracked",
+        &[
+            "phi_deg",
+            "cells",
+            "events",
+            "wall_s",
+            "deviation_tip1_deg",
+            "deviation_tip2_deg",
+            "lattice_tip1_deg",
+            "lattice_tip2_deg",
+        ],
+    );
+    let mut worst = (0.0_f64, 0.0_f64, 0usize);
+    for cells in orient::cells(ctx.fidelity) {
+        for phi in angles(ctx.fidelity) {
+            let scene = OrientationScene {
+                cells,
+                phi_deg: phi,
+                disorder: None,
+                crack_path: CrackPathDef::tracked(),
+            };
+            let label = format!("{cells}x{cells} phi {phi} deg tracked rate-free");
+            let (events, seconds, dev, _) = measure(ctx, &scene, &label)?;
+            for (k, d) in dev.iter().enumerate() {
+                let run = format!("{cells}x{cells} phi {phi} deg tip {}", k + 1);
+                ctx.check(TRACKED_STRAIGHT.check(&run, *d));
+                if d.abs() > worst.0.abs() {
+                    worst = (*d, phi, cells);
+                }
+            }
+            let control = lattice
+                .rows
+                .iter()
+                .find(|r| r[0] == phi && r[1] == cells as f64)
+                .map_or([f64::NAN; 2], |r| [r[4], r[5]]);
+            t.push(vec![
+                phi,
+                cells as f64,
+                events as f64,
+                seconds,
+                dev[0],
+                dev[1],
+                control[0],
+                control[1],
+            ]);
+        }
+    }
+    ctx.note(format!(
+        "tracked.csv: the same plates with crack-direction tracking (crack_path = \"tracked\", \
+         principal-stress rule, radius 3 and look-ahead 1.6 spacings; docs/valid-ranges.md \
+         \"Tracked crack paths\"); worst {:.1} deg at phi = {} deg, {} cells, against the \
+         lattice model's turns beside it",
+        worst.0, worst.1, worst.2
+    ));
+    ctx.table(&t)
+}
+
 fn worst_note(ctx: &mut Context, t: &Table) {
     let mut parts = Vec::new();
     for cells in orient::cells(ctx.fidelity) {
@@ -421,6 +504,20 @@ fn figure(ctx: &mut Context) {
                 x: "phi_deg".into(),
                 y: "deviation_tip2_deg".into(),
                 label: "tip 2".into(),
+                style: Style::Points,
+            },
+            Series {
+                table: format!("{c}/tracked.csv"),
+                x: "phi_deg".into(),
+                y: "deviation_tip1_deg".into(),
+                label: "tracked, tip 1".into(),
+                style: Style::Points,
+            },
+            Series {
+                table: format!("{c}/tracked.csv"),
+                x: "phi_deg".into(),
+                y: "deviation_tip2_deg".into(),
+                label: "tracked, tip 2".into(),
                 style: Style::Points,
             },
         ],

@@ -18,16 +18,20 @@
 //! - **Tips.** Every end of a pre-crack segment is a tip, heading outward
 //!   along the segment, unless it lies at a free surface (no particle
 //!   within three quarters of a spacing of the point one spacing beyond
-//!   it: the mouth of an edge crack). A tip is the last point of its own path, a polyline.
+//!   it: the mouth of an edge crack). A tip is the last point of its own
+//!   path, a polyline.
 //! - **Direction.** On every branch (after every event's solve), each
 //!   active tip aims perpendicular to the largest principal stress of the
 //!   strain averaged over the particles within [`Tracking::radius`]
-//!   spacings of the tip and ahead of it ([`DirectionRule::PrincipalStress`]),
-//!   or at the angle of largest hoop stress on the circle of that radius
+//!   spacings of the tip and ahead of it ([`DirectionRule::PrincipalStress`]:
+//!   of the two opposite directions the one closer to the heading; an
+//!   isotropic average keeps the heading), or at the angle of largest hoop
+//!   stress on the circle of that radius
 //!   ([`DirectionRule::MaxTangentialStress`], the stress averaged over one
-//!   spacing at each of 1 deg steps within 80 deg of the heading). The
-//!   aim is the one of the two opposite directions closer to the heading.
-//!   An isotropic average keeps the heading.
+//!   spacing at each of 1 deg steps within 80 deg of the heading), or
+//!   turned from the heading by the maximum-tangential-stress kink of the
+//!   `K_II / K_I` that the half-disc average gives
+//!   ([`DirectionRule::StressIntensity`]).
 //! - **Breakable bonds.** A bond may break if it crosses a segment of any
 //!   path (bridges left behind a tip), or the look-ahead segment of an
 //!   active tip (from the tip [`Tracking::look_ahead`] spacings along its

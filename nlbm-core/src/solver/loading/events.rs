@@ -36,8 +36,14 @@
 //!    the [`Avalanche`] rule breaks them at that displacement without
 //!    lowering it.
 //! 4. Repeat until the specimen separates, the reaction falls below the
-//!    stop fraction of its peak, the event limit is reached, or no bond can
-//!    break (every breakable bond compressed or unloaded).
+//!    stop fraction of its peak, the event limit is reached, no bond can
+//!    break (every breakable bond compressed or unloaded), or, with
+//!    tracked crack paths, every tip has stopped.
+//!
+//! With [`EventParams::crack_path`] tracked, steps 2 and 3 see only the
+//! bonds the tracker allows on the current branch
+//! ([`crate::failure::tracking`]): the event is still the exact first
+//! break among them.
 //!
 //! # What is recorded (one [`HistoryRow`] per event, with its [`EventRow`])
 //!

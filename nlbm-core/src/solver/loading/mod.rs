@@ -70,7 +70,8 @@
 //! does not converge within its step limit or diverges, or a linear solve
 //! fails; [`Stop::Interrupted`] when the observer or the stop hook asks
 //! ([`Hooks`]); [`Stop::NothingToBreak`] when no bond can break under the
-//! event scheme's load. The history up to the stop is kept in every case,
+//! event scheme's load; [`Stop::Arrested`] when the event scheme tracks
+//! crack paths and every tip has stopped. The history up to the stop is kept in every case,
 //! and every number in it is finite. The rules are the same in every
 //! scheme.
 

@@ -198,7 +198,10 @@ def test_ctrl_c_stops_the_run_writes_its_state_and_raises(tmp_path: Path):
     def interrupt(d):
         if d["stage"] == "event" and d["increment"] == 5:
             os.kill(os.getpid(), signal.SIGINT)
-            time.sleep(0.5)
+            # 0.5 s was not always enough on a loaded CI machine (one
+            # failure in seven full runs); the main thread needs the GIL
+            # and a core within this window
+            time.sleep(2.0)
 
     out = tmp_path / "stopped"
     with pytest.raises(KeyboardInterrupt):

@@ -198,14 +198,18 @@ def test_ctrl_c_stops_the_run_writes_its_state_and_raises(tmp_path: Path):
     def interrupt(d):
         if d["stage"] == "event" and d["increment"] == 5:
             os.kill(os.getpid(), signal.SIGINT)
-            # 0.5 s was not always enough on a loaded CI machine (one
-            # failure in seven full runs); the main thread needs the GIL
-            # and a core within this window
-            time.sleep(2.0)
+            time.sleep(0.5)
 
     out = tmp_path / "stopped"
-    with pytest.raises(KeyboardInterrupt):
-        nlbm.case("sen-plate").run(progress=interrupt, out=out)
+    # a process started in the background by a non-interactive shell (as
+    # CI scripts are) inherits SIGINT ignored, and Python then installs no
+    # handler: give it the one an interactive Python has
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            nlbm.case("sen-plate").run(progress=interrupt, out=out)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == "interrupted"
     # stopped at the event of the signal, with a checkpoint there

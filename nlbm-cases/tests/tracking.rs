@@ -2,7 +2,8 @@
 //! tracked SEN plate, whose crack the mechanics and the lattice both send
 //! along the notch's row, breaks the same bonds in the same order as the
 //! paper's model until its tip reaches the far edge; a tracked run is the
-//! same on any thread count and across a resume; bad keys are refused with
+//! same on any thread count and across a resume; it writes its paths
+//! (`crack_paths.csv`) and says how they formed; bad keys are refused with
 //! the key's name.
 #![allow(clippy::unwrap_used)] // test helpers: a failed unwrap is a failed test
 
@@ -77,6 +78,78 @@ fn the_tracked_sen_plate_follows_the_lattice_run_along_the_notch_row() {
 }
 
 #[test]
+fn a_tracked_run_writes_its_paths_and_says_how_they_formed() {
+    let scene = sen_with("crack_path = \"tracked\"\n");
+    let dir = std::env::temp_dir().join(format!("nlbm-tracked-paths-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let opts = RunOptions {
+        threads: Some(2),
+        ..RunOptions::new(&dir)
+    };
+    let f = runner::run(
+        &scene,
+        scene.build(u128::MAX).unwrap(),
+        &opts,
+        &mut runner::Silent,
+    )
+    .unwrap();
+    assert_eq!(f.outcome, Outcome::Done);
+    let text = std::fs::read_to_string(dir.join("crack_paths.csv")).unwrap();
+    assert_eq!(Some(&text), f.result.crack_paths_csv().as_ref());
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let cp = &summary["physics"]["crack_path"];
+    assert_eq!(cp["kind"], "tracked");
+    assert_eq!(cp["tracking_rule"], "principal_stress");
+    assert_eq!(cp["tracking_radius"], 3.0);
+    assert!(summary["files"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|f| f == "crack_paths.csv"));
+    std::fs::remove_dir_all(&dir).unwrap();
+
+    // rows: path, kind, active, point, x [m], y [m]
+    let rows: Vec<Vec<&str>> = text.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    assert_eq!(text.lines().next(), Some("path,kind,active,point,x,y"));
+    let xy = |r: &Vec<&str>| [r[4].parse::<f64>().unwrap(), r[5].parse::<f64>().unwrap()];
+    let of = |kind: &str| -> Vec<[f64; 2]> {
+        rows.iter().filter(|r| r[1] == kind).map(xy).collect()
+    };
+    // the scene's notch, from outside the plate to its tip at x = 0.05 m
+    assert_eq!(of("pre_crack"), vec![[-0.1, 0.15], [0.05, 0.15]]);
+    // the notch has two ends: its mouth, outside the plate, never grows
+    // (a one-point path of a stopped tip), its tip grows along the row
+    let grown: Vec<&Vec<&str>> = rows.iter().filter(|r| r[1] == "tip").collect();
+    let tip_paths: std::collections::BTreeSet<&str> = grown.iter().map(|r| r[0]).collect();
+    assert_eq!(tip_paths.len(), 2, "{text}");
+    let longest = tip_paths
+        .iter()
+        .map(|p| grown.iter().filter(|r| r[0] == *p).map(|r| xy(r)).collect::<Vec<_>>())
+        .max_by_key(|p| p.len())
+        .unwrap();
+    assert_eq!(longest[0], [0.05, 0.15], "a tip path starts at its tip");
+    // mode I: straight on along the notch's line. The run breaks the bonds
+    // of the lattice run (the test above), which cross the line between
+    // the two rows next to y = 0.15 m, so a path that strayed half a
+    // spacing (2.08 mm) off the line would have broken others
+    let a = 0.1 / 24.0;
+    for p in &longest {
+        assert!((p[1] - 0.15).abs() < 0.5 * a, "{p:?} off the notch line");
+    }
+    // the run stopped when the tip reached the far edge (x = 0.1 m): its
+    // path runs on to the end of its last look-ahead, 1.6 spacings on
+    let end = longest.last().unwrap()[0];
+    assert!(end > 0.1 - 0.5 * a && end < 0.1 + 1.6 * a + 1e-12, "ends at x = {end} m");
+    assert!(grown.iter().all(|r| r[2] == "0"), "every tip stopped");
+
+    // a run that does not track writes no paths, and says so
+    let plain = run(&sen_with(""), 2);
+    assert_eq!(plain.crack_paths_csv(), None);
+    assert_eq!(plain.summary()["physics"]["crack_path"]["kind"], "lattice");
+}
+
+#[test]
 fn a_tracked_run_is_the_same_on_any_thread_count_and_across_a_resume() {
     let scene = sen_with("crack_path = \"tracked\"\n");
     let whole = run(&scene, 1);
@@ -107,6 +180,8 @@ fn a_tracked_run_is_the_same_on_any_thread_count_and_across_a_resume() {
     .result;
     assert_eq!(resumed.history_csv(), whole.history_csv());
     assert_eq!(resumed.displacements(), whole.displacements());
+    assert_eq!(resumed.crack_paths_csv(), whole.crack_paths_csv());
+    assert_eq!(two.crack_paths_csv(), whole.crack_paths_csv());
     // the same checkpoint refused by a run that does not track
     let plain = sen_with("");
     let from_kept = RunOptions {

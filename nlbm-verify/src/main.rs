@@ -116,9 +116,10 @@ enum Command {
         #[arg(long, allow_negative_numbers = true)]
         step: Option<f64>,
     },
-    /// Run one scene file; write summary.json, particles.csv, history.csv
-    /// and particles.vtu to DIR. Exit 0 done, 1 solver failure, 2 bad
-    /// input (nothing written), 130 interrupted.
+    /// Run one scene file; write summary.json, particles.csv, history.csv,
+    /// particles.vtu (and crack_paths.csv when the paths are tracked) to
+    /// DIR. Exit 0 done, 1 solver failure, 2 bad input (nothing written),
+    /// 130 interrupted.
     Run {
         /// The scene (TOML).
         #[arg(required_unless_present = "resume")]

@@ -450,6 +450,8 @@ impl Rd<'_> {
             timing: Default::default(),
             // read from the bonds at the end of the run
             fragments: Default::default(),
+            // set by the event scheme at the end of the run
+            tracks: None,
         })
     }
 

@@ -16,6 +16,8 @@
 //!   of the least-squares strain);
 //! - `history.csv`: per recorded load increment (loaded scenes) or per ADR
 //!   step (static scenes);
+//! - `crack_paths.csv` of a run with tracked crack paths: the polyline of
+//!   every pre-crack and of every path a tip grew [m];
 //! - `particles.vtu` (unless `[output] vtk = false`), for ParaView
 //!   ([`vtk`]);
 //! - `scene.toml`, the scene as read, and `checkpoint.bin` of a loading run
@@ -300,6 +302,13 @@ impl RunResult {
     /// summary's `units` gives.
     pub fn history_csv(&self) -> &str {
         on_kept!(self, k, _D => &k.ran.history)
+    }
+
+    /// `crack_paths.csv`'s text: the tracked crack paths at the end of the
+    /// run (`[material] crack_path = "tracked"`), `None` when the paths
+    /// were not tracked. Positions in reference coordinates [m].
+    pub fn crack_paths_csv(&self) -> Option<String> {
+        on_kept!(self, k, _D => k.crack_paths_csv())
     }
 
     /// `summary.json`'s content.

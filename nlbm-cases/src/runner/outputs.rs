@@ -4,8 +4,11 @@
 
 use super::files::{write_atomic, WriteError};
 use super::vtk::{write_series, write_vtu, Frame};
-use crate::scene::{name_of, Field, Scene, Specimen, FORMS, KRYLOV, PRECONDITIONERS, SCHEMES};
+use crate::scene::{
+    name_of, CrackPathDef, Field, Scene, Specimen, FORMS, KRYLOV, PRECONDITIONERS, SCHEMES,
+};
 use crate::solver::{Solved, Solver};
+use nlbm_core::failure::TrackState;
 use nlbm_core::material::hooke_stress;
 use nlbm_core::prelude::*;
 use nlbm_core::solver::loading::{LoadingReport, Snapshot};
@@ -103,7 +106,21 @@ where
         if self.ran.solved.loading.is_some() && self.scene.output.series_every > 0 {
             files.push("series.pvd");
         }
+        if self.tracks().is_some() {
+            files.push("crack_paths.csv");
+        }
         files
+    }
+
+    /// The tracked crack paths at the end of the run, when they were
+    /// tracked.
+    fn tracks(&self) -> Option<&TrackState> {
+        self.ran.solved.loading.as_ref()?.tracks.as_ref()
+    }
+
+    /// `crack_paths.csv`'s text, when the crack paths were tracked.
+    pub(super) fn crack_paths_csv(&self) -> Option<String> {
+        self.tracks().map(crack_paths_csv)
     }
 
     /// Writes `history.csv`, `particles.csv` and `particles.vtu` (when the
@@ -126,6 +143,9 @@ where
                     b.section,
                 )?;
             }
+        }
+        if let Some(text) = self.crack_paths_csv() {
+            write_atomic(&out.join("crack_paths.csv"), text.as_bytes())?;
         }
         if let (Some(r), true) = (&ran.solved.loading, self.scene.output.series_every > 0) {
             // the displacement applied before the first increment [m]: that
@@ -495,6 +515,10 @@ where
         ("physics.thickness", "m"),
         ("physics.critical_energy", "J/m^6"),
         ("physics.dilatation_modulus", "Pa"),
+        ("physics.crack_path.tracking_radius", "spacings"),
+        ("physics.crack_path.look_ahead", "spacings"),
+        ("crack_paths.csv:x", "m"),
+        ("crack_paths.csv:y", "m"),
     ]
     .iter()
     .chain(history)
@@ -530,6 +554,7 @@ where
             "corrected_particles": b.model.surface().map_or(0, |f| f.corrected_particles()),
             "fracture": b.failure.is_some(),
             "critical_energy": b.failure.map(|f| f.critical_energy),
+            "crack_path": b.failure.map(|_| crack_path_summary(scene.material.crack_path)),
             "disorder": b.disorder.map(|d| json!({
                 "weibull_modulus": d.disorder.modulus,
                 "seed": d.disorder.seed,
@@ -543,4 +568,41 @@ where
         "warnings": b.warnings,
         "units": units,
     })
+}
+
+/// `physics.crack_path` of the summary: how the crack paths formed.
+fn crack_path_summary(path: CrackPathDef) -> Value {
+    match path {
+        CrackPathDef::Lattice => json!({ "kind": "lattice" }),
+        CrackPathDef::Tracked {
+            radius,
+            look_ahead,
+            rule,
+        } => json!({
+            "kind": "tracked",
+            "tracking_radius": radius,
+            "look_ahead": look_ahead,
+            "tracking_rule": rule.name(),
+        }),
+    }
+}
+
+/// `crack_paths.csv`: every tracked path at the end of the run, one row per
+/// point of its polyline in reference coordinates [m]. `kind` is
+/// `pre_crack` (a pre-crack segment) or `tip` (the path a tip grew, from
+/// where it started; `active` 1 when the tip still grew at the end, 0 when
+/// it had stopped at a free surface or another crack).
+fn crack_paths_csv(t: &TrackState) -> String {
+    let mut out = String::from("path,kind,active,point,x,y\n");
+    for (k, path) in t.paths.iter().enumerate() {
+        let tip = t.tips.iter().find(|tip| tip.path == k);
+        let (kind, active) = match tip {
+            Some(tip) => ("tip", if tip.active { "1" } else { "0" }),
+            None => ("pre_crack", ""),
+        };
+        for (i, p) in path.iter().enumerate() {
+            out.push_str(&format!("{k},{kind},{active},{i},{:e},{:e}\n", p[0], p[1]));
+        }
+    }
+    out
 }

@@ -449,6 +449,7 @@ where
     ) {
         report.timing = self.timing;
         report.fragments.coarse_pinned = self.solver.pinned_coarse();
+        report.tracks = self.tracker.as_ref().map(|t| t.state().clone());
         self.write_state(state);
         // the prescribed values of the final applied displacement (they
         // start at zero, checked on construction): rate * delta / r_ref

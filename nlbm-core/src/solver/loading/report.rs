@@ -1,7 +1,7 @@
 //! What a loading run records: how it ended, its history rows, snapshots,
 //! breakages and timings.
 
-use crate::failure::BrokenBond;
+use crate::failure::{BrokenBond, TrackState};
 use crate::force::Model;
 use crate::fragments::FragmentReport;
 use crate::solver::SolveError;
@@ -152,6 +152,9 @@ pub struct LoadingReport<const D: usize> {
     /// The pieces of the final lattice that the constraints do not hold,
     /// and what the run did with them (read at the end of the run).
     pub fragments: FragmentReport,
+    /// [`Scheme::Events`] with tracked crack paths: the paths and tips at
+    /// the end of the run ([`crate::failure::tracking`]); `None` otherwise.
+    pub tracks: Option<TrackState>,
 }
 
 impl<const D: usize> LoadingReport<D> {
@@ -168,6 +171,7 @@ impl<const D: usize> LoadingReport<D> {
             breakages: Vec::new(),
             timing: Timing::default(),
             fragments: FragmentReport::default(),
+            tracks: None,
         }
     }
 

@@ -245,6 +245,13 @@ impl AaScene {
         Placement::new(self.orientation, self.cells, self.spacing())
     }
 
+    /// A point of the plate's own frame (the plate on `[0, WIDTH]^2`, the
+    /// frame of [`crack_tips`] and of the FEM references) in lattice
+    /// coordinates [m].
+    pub fn to_lattice(&self, x: [f64; 2]) -> [f64; 2] {
+        self.placement().map(x)
+    }
+
     /// The crack tips [m] ([`crack_tips`], in lattice coordinates).
     pub fn tips(&self) -> [[f64; 2]; 2] {
         let place = self.placement();

@@ -494,6 +494,14 @@ impl BeamPath {
         &self.points[..self.continuous_layers.min(self.points.len())]
     }
 
+    /// The continuous path as a polyline `(x, z)` [m] from the notch tip
+    /// (the tip first), the frame of a 2D section's path.
+    pub fn polyline(&self) -> Vec<[f64; 2]> {
+        std::iter::once(self.tip)
+            .chain(self.continuous().iter().map(|p| [p[1], p[0]]))
+            .collect()
+    }
+
     /// Failure angle [deg]: between the vertical and the chord from the
     /// notch tip to the highest point of the continuous path, positive
     /// towards the load line (+x); NaN without a path.

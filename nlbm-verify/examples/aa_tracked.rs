@@ -8,8 +8,12 @@
 //! the `principal_stress` or the `max_tangential_stress` rule), the events, each tip's initiation
 //! angle [deg] beside the MTS kink angle of reference-data/aa-plate/sif.csv
 //! (the gate: within 10 deg), each tip's final direction to the loading
-//! axis [deg] (the gate: 90 within 15) and the peak pin load [kN]. The
-//! `aa-plate` case runs the same plates at its fidelity's size.
+//! axis [deg] (the gate: 90 within 15), the peak pin load [kN], and each
+//! tip's path against the incremental-LEFM path of
+//! reference-data/aa-plate/crack_path_beta*.csv: the largest and the mean
+//! distance over their common length [spacings] (the tracked gate: the
+//! largest within 2). The `aa-plate` case runs the same plates at its
+//! fidelity's size.
 #![allow(clippy::unwrap_used)] // a study: a failed unwrap names the bad argument
 
 use nlbm_cases::scene::{CrackPathDef, TrackingRuleDef};
@@ -25,7 +29,9 @@ fn main() {
     let cells: usize = args[0].parse().unwrap();
     println!(
         "beta_deg,model,events,seconds,initiation_tip1_deg,initiation_tip2_deg,\
-         final_to_axis_tip1_deg,final_to_axis_tip2_deg,peak_kN"
+         final_to_axis_tip1_deg,final_to_axis_tip2_deg,peak_kN,\
+         lefm_max_tip1_spacings,lefm_mean_tip1_spacings,lefm_max_tip2_spacings,\
+         lefm_mean_tip2_spacings"
     );
     for beta in &args[1..] {
         let beta: f64 = beta.parse().unwrap();
@@ -54,15 +60,24 @@ fn main() {
             .filter(|(_, n)| wanted.is_empty() || wanted.split(',').any(|w| w == *n));
         for (path, name) in models {
             let t0 = Instant::now();
-            let (events, init, fin, peak) = plate_angles(cells, beta, path).unwrap();
+            let p = plate_angles(cells, beta, path).unwrap();
+            let (init, fin) = (p.initiation, p.final_to_axis);
+            let lefm = p.lefm_distance.map(|d| {
+                d.map_or("nan,nan".to_string(), |d| {
+                    format!("{:.2},{:.2}", d.max / p.spacing, d.mean / p.spacing)
+                })
+            });
             println!(
-                "{beta},{name},{events},{:.1},{:.2},{:.2},{:.2},{:.2},{:.3}",
+                "{beta},{name},{},{:.1},{:.2},{:.2},{:.2},{:.2},{:.3},{},{}",
+                p.events,
                 t0.elapsed().as_secs_f64(),
                 init[0],
                 init[1],
                 fin[0],
                 fin[1],
-                peak * 1e-3
+                p.peak_load * 1e-3,
+                lefm[0],
+                lefm[1],
             );
         }
     }

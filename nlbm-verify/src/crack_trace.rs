@@ -259,6 +259,84 @@ impl CrackTrace {
     }
 }
 
+/// How far two crack paths from the same tip lie apart, over their
+/// common arc length.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathDistance {
+    /// The shorter path's length [m].
+    pub common: f64,
+    /// The largest distance of a point of either path, within the common
+    /// length from the tip, from the other path [m].
+    pub max: f64,
+    /// The mean of those distances over both paths' samples [m].
+    pub mean: f64,
+}
+
+/// The distance between polylines `a` and `b` that start at the same tip
+/// (each its first point) [m]: both sampled every `ds` [m] along their arc
+/// up to the shorter one's length, each sample's distance taken to the
+/// other polyline whole. The measure of the incremental-LEFM path
+/// references' convergence study (`reference-data/fem/crack_paths.py`,
+/// `compare_paths`). `None` when either path has no length.
+pub fn path_distance(a: &[[f64; 2]], b: &[[f64; 2]], ds: f64) -> Option<PathDistance> {
+    let length = |p: &[[f64; 2]]| {
+        p.windows(2)
+            .map(|w| dot(sub(w[1], w[0]), sub(w[1], w[0])).sqrt())
+            .sum::<f64>()
+    };
+    let common = length(a).min(length(b));
+    // false for NaN too
+    let positive = |v: f64| v > 0.0;
+    if !positive(common) || !positive(ds) {
+        return None;
+    }
+    let n = ((common / ds).ceil() as usize).max(1) + 1;
+    let (mut max, mut sum) = (0.0_f64, 0.0);
+    for (from, to) in [(a, b), (b, a)] {
+        for k in 0..n {
+            let d = distance_to_polyline(point_at(from, common * k as f64 / (n - 1) as f64), to);
+            max = max.max(d);
+            sum += d;
+        }
+    }
+    Some(PathDistance {
+        common,
+        max,
+        mean: sum / (2 * n) as f64,
+    })
+}
+
+/// The point at arc length `s` [m] along `poly` (its last point beyond
+/// the end).
+fn point_at(poly: &[[f64; 2]], s: f64) -> [f64; 2] {
+    let mut left = s;
+    for w in poly.windows(2) {
+        let d = sub(w[1], w[0]);
+        let l = dot(d, d).sqrt();
+        if left <= l && l > 0.0 {
+            let f = left / l;
+            return [w[0][0] + f * d[0], w[0][1] + f * d[1]];
+        }
+        left -= l;
+    }
+    poly[poly.len() - 1]
+}
+
+/// The distance from `x` to the nearest point of `poly` [m].
+fn distance_to_polyline(x: [f64; 2], poly: &[[f64; 2]]) -> f64 {
+    let to_point = |p: [f64; 2]| dot(sub(x, p), sub(x, p)).sqrt();
+    poly.windows(2).fold(to_point(poly[0]), |best, w| {
+        let d = sub(w[1], w[0]);
+        let l2 = dot(d, d);
+        let t = if l2 > 0.0 {
+            (dot(sub(x, w[0]), d) / l2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        best.min(to_point([w[0][0] + t * d[0], w[0][1] + t * d[1]]))
+    })
+}
+
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used)]
@@ -360,5 +438,25 @@ mod tests {
         );
         // at most the particles right at the tip (within 1.5 spacings)
         assert!(t.length() < 2.0, "length {}", t.length());
+    }
+
+    #[test]
+    fn path_distance_of_offset_and_kinked_paths() {
+        // a line and its parallel 0.3 away, longer: 0.3 at every sample
+        // within the shorter one's length
+        let a = [[0.0, 0.0], [10.0, 0.0]];
+        let b = [[0.0, 0.3], [12.0, 0.3]];
+        let d = path_distance(&a, &b, 0.1).unwrap();
+        assert!((d.common - 10.0).abs() < 1e-12, "{d:?}");
+        assert!((d.max - 0.3).abs() < 1e-12 && (d.mean - 0.3).abs() < 1e-12, "{d:?}");
+        // a path kinked by 90 deg after 5 against a straight one: the
+        // kinked one's end (5 along the kink) lies 5 from the line, and
+        // the line's end (10, 0) lies 5 from the kink's corner
+        let k = [[0.0, 0.0], [5.0, 0.0], [5.0, 5.0]];
+        let d = path_distance(&a, &k, 0.01).unwrap();
+        assert!((d.common - 10.0).abs() < 1e-12, "{d:?}");
+        assert!((d.max - 5.0).abs() < 1e-9, "{d:?}");
+        // no length, no distance
+        assert_eq!(path_distance(&a, &[[0.0, 0.0]], 0.1), None);
     }
 }

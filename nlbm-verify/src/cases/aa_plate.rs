@@ -8,7 +8,7 @@
 use super::{history_table, loading_of, VerifyCase};
 use crate::compare::{Bound, Gate, KnownGap, Tolerance};
 use crate::context::Context;
-use crate::crack_trace::{trace, CrackTrace};
+use crate::crack_trace::{path_distance, trace, CrackTrace, PathDistance};
 use crate::error::Error;
 use crate::io::Table;
 use crate::plot::{Figure, Panel, Series, Style};
@@ -77,6 +77,24 @@ const TRACKED_BOTH_TIPS_GROW: Gate = Gate {
     quantity: "{}: tracked, 4 spacings less the shorter crack path",
     ..BOTH_TIPS_GROW
 };
+/// Gate on a tracked path's distance from the incremental-LEFM path
+/// [spacings].
+const LEFM_PATH_SPACINGS: f64 = 2.0;
+/// A tracked crack path against the incremental-LEFM path from the same
+/// tip (standard fidelity on, as the angle gates).
+const TRACKED_LEFM_PATH: Gate = Gate {
+    quantity: "{}: tracked path, largest distance from the incremental-LEFM path",
+    unit: "spacings",
+    source: "reference-data/aa-plate/crack_path_beta*.csv (incremental LEFM, MTS kinks, \
+             remeshed slit-crack FEM; converged to 0.013 mm)",
+    bound: Bound::Below(LEFM_PATH_SPACINGS),
+    reason: "within 2 spacings over the common length: the traced path runs between particle \
+             rows, half a spacing off the crack line, and a tracked tip steps up to its \
+             look-ahead of 1.6 spacings along its aim before its direction is read again",
+};
+/// Sampling of the paths for [`path_distance`] [m]: that of the LEFM
+/// references' own convergence study.
+const PATH_SAMPLE: f64 = 1e-4;
 /// Crack growth at each tip asked of the quick run [spacings].
 const QUICK_GROWTH_SPACINGS: f64 = 4.0;
 /// Quick fidelity: both tips grow a crack longer than
@@ -141,6 +159,13 @@ const TRACKED_FINAL_REASON: &str = "the principal-stress rule aims a tip from th
      pure shear, so the tip turns by about 45 deg where the MTS kink is up to 70 deg, and the \
      final direction under mixed mode stays 13-21 deg off perpendicular (the hoop-stress rule \
      meets 12 of the 20 angle gates, the stress-intensity rule 8: examples/aa_tracked.rs)";
+/// Why a tracked path misses the LEFM path.
+const TRACKED_PATH_REASON: &str = "the tracked direction errors add up along the path: the \
+     initiation is the lattice's first breaks (10.3 and 16.0 deg off the MTS kink at beta 0 \
+     and 30), and the principal-stress rule turns a tip too little under \
+     mixed mode (final directions 13-21 deg off perpendicular at beta 45 and 62.5), so the \
+     paths lie 2.5-5.2 spacings off LEFM's at 75 cells (beta 15 meets it: 0.9 and 1.6 \
+     spacings; the lattice model: 0.5 at beta 0, 3.1-9.4 elsewhere; examples/aa_tracked.rs)";
 /// Where the tracked gaps are documented.
 const TRACKED_DOCUMENTED: &str = "docs/valid-ranges.md \"Tracked crack paths\"";
 /// The known gap of the tracked check `$run: tracked initiation ...`
@@ -162,6 +187,17 @@ macro_rules! tracked_gap {
             ),
             fidelities: STANDARD,
             reason: TRACKED_FINAL_REASON,
+            documented: TRACKED_DOCUMENTED,
+        }
+    };
+    (path $run:literal) => {
+        KnownGap {
+            quantity: concat!(
+                $run,
+                ": tracked path, largest distance from the incremental-LEFM path"
+            ),
+            fidelities: STANDARD,
+            reason: TRACKED_PATH_REASON,
             documented: TRACKED_DOCUMENTED,
         }
     };
@@ -193,6 +229,15 @@ const KNOWN_GAPS: &[KnownGap] = &[
     tracked_gap!(final "75x75 beta 45 deg tip 1"),
     tracked_gap!(final "75x75 beta 62.5 deg tip 1"),
     tracked_gap!(final "75x75 beta 62.5 deg tip 2"),
+    // the tracked paths against LEFM's: 2 of the 10 within 2 spacings
+    tracked_gap!(path "75x75 beta 0 deg tip 1"),
+    tracked_gap!(path "75x75 beta 0 deg tip 2"),
+    tracked_gap!(path "75x75 beta 30 deg tip 1"),
+    tracked_gap!(path "75x75 beta 30 deg tip 2"),
+    tracked_gap!(path "75x75 beta 45 deg tip 1"),
+    tracked_gap!(path "75x75 beta 45 deg tip 2"),
+    tracked_gap!(path "75x75 beta 62.5 deg tip 1"),
+    tracked_gap!(path "75x75 beta 62.5 deg tip 2"),
     lattice_gap!(init "150x150 beta 0 deg tip 1", PAPER),
     lattice_gap!(final "150x150 beta 0 deg tip 1", PAPER),
     lattice_gap!(init "150x150 beta 0 deg tip 2", PAPER),
@@ -325,8 +370,24 @@ fn tracked(
             "lattice_final_to_axis_tip2_deg",
         ],
     );
+    let mut paths = Table::new(
+        "lefm_paths",
+        &[
+            "beta_deg",
+            "tip",
+            "tracked_common_length_mm",
+            "tracked_max_distance_mm",
+            "tracked_mean_distance_mm",
+            "tracked_max_distance_spacings",
+            "lattice_common_length_mm",
+            "lattice_max_distance_mm",
+            "lattice_mean_distance_mm",
+            "lattice_max_distance_spacings",
+        ],
+    );
     let n = study.n;
     let (mut met, mut all) = (0, 0);
+    let (mut path_met, mut path_all) = (0, 0);
     for (k, beta) in betas(ctx.fidelity).into_iter().enumerate() {
         let mts = mts_at(refs, beta)?;
         let run = run_one(
@@ -338,6 +399,30 @@ fn tracked(
             false,
         )?;
         let m = &run.m;
+        let (lefm, lefm_source) = lefm_paths(&run.scene)?;
+        for tip in 0..2 {
+            let tracked = path_distance(&m.traces[tip].points, &lefm[tip], PATH_SAMPLE);
+            let lat = lattice
+                .get(k)
+                .and_then(|l| path_distance(&l.traces[tip].points, &lefm[tip], PATH_SAMPLE));
+            let cols = |d: Option<PathDistance>| {
+                d.map_or([f64::NAN; 4], |d| {
+                    [1e3 * d.common, 1e3 * d.max, 1e3 * d.mean, d.max / study.spacing]
+                })
+            };
+            let mut row = vec![beta, (tip + 1) as f64];
+            row.extend(cols(tracked));
+            row.extend(cols(lat));
+            paths.push(row);
+            if ctx.fidelity != Fidelity::Quick {
+                let name = format!("{n}x{n} beta {beta} deg tip {}", tip + 1);
+                let d = tracked.map_or(f64::NAN, |d| d.max / study.spacing);
+                let c = TRACKED_LEFM_PATH.check(&name, d).sourced(&lefm_source);
+                path_all += 1;
+                path_met += usize::from(c.passed);
+                ctx.check(c);
+            }
+        }
         if ctx.fidelity == Fidelity::Quick {
             let shorter = m.traces[0].length().min(m.traces[1].length()) / study.spacing;
             let name = format!("{n}x{n} beta {beta} deg");
@@ -381,7 +466,63 @@ fn tracked(
          \"tracked\", principal-stress rule; docs/valid-ranges.md \"Tracked crack paths\"): \
          {met} of {all} angle gates met, beside the lattice model's angles"
     ));
+    ctx.note(format!(
+        "lefm_paths.csv: each tip's traced path against the incremental-LEFM path from the \
+         same tip (reference-data/aa-plate/crack_path_beta*.csv), tracked and lattice model: \
+         the largest and the mean distance over the common length; {}",
+        if path_all > 0 {
+            format!("{path_met} of {path_all} tracked paths within {LEFM_PATH_SPACINGS} spacings")
+        } else {
+            "gated from the standard fidelity".to_string()
+        }
+    ));
+    ctx.table(&paths)?;
     ctx.table(&t)
+}
+
+/// A polyline per pre-crack tip [m].
+type TipPaths = [Vec<[f64; 2]>; 2];
+
+/// The incremental-LEFM crack path of `scene`'s crack angle from each
+/// tip (tip 1 grows from the pre-crack's end [`AaScene::tips`] lists
+/// first), in lattice coordinates [m], and the file it came from.
+///
+/// # Errors
+/// The file cannot be read, a value is not finite, or a tip has no rows.
+fn lefm_paths(scene: &AaScene) -> Result<(TipPaths, String), Error> {
+    let rel = format!("aa-plate/crack_path_beta{}.csv", scene.beta_deg);
+    let path = format!("reference-data/{rel}");
+    let t = Table::read(&reference::root().join(&rel))?;
+    let (tip, x, y) = (t.column("tip")?, t.column("x_m")?, t.column("y_m")?);
+    let mut out = [Vec::new(), Vec::new()];
+    for i in 0..tip.len() {
+        if ![tip[i], x[i], y[i]].iter().all(|v| v.is_finite()) {
+            return Err(Error::NonFinite {
+                path,
+                row: i + 2,
+            });
+        }
+        let k = if tip[i] == 1.0 {
+            0
+        } else if tip[i] == 2.0 {
+            1
+        } else {
+            return Err(Error::NoRow {
+                path,
+                what: format!("tip 1 or 2 (row {} holds tip {})", i + 2, tip[i]),
+            });
+        };
+        out[k].push(scene.to_lattice([x[i], y[i]]));
+    }
+    for (k, p) in out.iter().enumerate() {
+        if p.len() < 2 {
+            return Err(Error::NoRow {
+                path,
+                what: format!("two points of tip {}", k + 1),
+            });
+        }
+    }
+    Ok((out, path))
 }
 
 /// Sets the crack paths of the event scheme's run `p` of `scene`.
@@ -394,19 +535,33 @@ fn track(scene: &AaScene, p: &mut LoadingParams, path: CrackPathDef) -> Result<(
     Ok(())
 }
 
+/// What [`plate_angles`] measured on one plate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlateAngles {
+    /// Events of the run [-].
+    pub events: usize,
+    /// Initiation angle at each tip [deg], in the frame of the MTS kink
+    /// angle.
+    pub initiation: [f64; 2],
+    /// The final direction's angle to the loading axis at each tip [deg].
+    pub final_to_axis: [f64; 2],
+    /// Peak pin load [N].
+    pub peak_load: f64,
+    /// Each tip's traced path against the incremental-LEFM path from it
+    /// (`None`: no path grew).
+    pub lefm_distance: [Option<PathDistance>; 2],
+    /// Lattice spacing [m].
+    pub spacing: f64,
+}
+
 /// One gated plate (load on the lattice y axis, rate-free) run on its own,
 /// outside a report (`examples/aa_tracked.rs`), with the crack paths
-/// `path`: the events, the initiation angle at each tip [deg] (in the frame
-/// of the MTS kink angle), the final direction's angle to the loading axis
-/// at each tip [deg] and the peak pin load [N].
+/// `path`.
 ///
 /// # Errors
-/// A bad scene, or a run that gave no loading report.
-pub fn plate_angles(
-    cells: usize,
-    beta: f64,
-    path: CrackPathDef,
-) -> Result<(usize, [f64; 2], [f64; 2], f64), Error> {
+/// A bad scene, a run that gave no loading report, or an unreadable LEFM
+/// path reference.
+pub fn plate_angles(cells: usize, beta: f64, path: CrackPathDef) -> Result<PlateAngles, Error> {
     let scene = AaScene {
         cells,
         beta_deg: beta,
@@ -419,7 +574,15 @@ pub fn plate_angles(
     let solved = Solver::Loading(p).run(&mut plate, None, &mut Hooks::default());
     let r = solved.into_report()?;
     let m = measure(&scene, &plate, &r, scene.rate, 0.0, f64::NAN);
-    Ok((r.increments, m.initiation, m.final_to_axis, m.peak_load))
+    let (lefm, _) = lefm_paths(&scene)?;
+    Ok(PlateAngles {
+        events: r.increments,
+        initiation: m.initiation,
+        final_to_axis: m.final_to_axis,
+        peak_load: m.peak_load,
+        lefm_distance: [0, 1].map(|k| path_distance(&m.traces[k].points, &lefm[k], PATH_SAMPLE)),
+        spacing: scene.spacing(),
+    })
 }
 
 /// The reference of the crack angle `beta` [deg].

@@ -11,9 +11,11 @@
 use super::{history_table, loading_of, rate_figures, RateQuantity, VerifyCase};
 use crate::compare::{Bound, Check, Gate, KnownGap, Tolerance};
 use crate::context::Context;
+use crate::crack_trace::path_distance;
 use crate::error::Error;
 use crate::io::Table;
 use crate::plot::{Figure, Panel, Series, Style};
+use crate::reference;
 use nlbm_cases::jenq_shah::{self as js, BeamPath, BeamScene};
 use nlbm_cases::scene::{name_of, SCHEMES};
 use nlbm_cases::{Fidelity, Specimen};
@@ -51,6 +53,31 @@ const FAILURE_ANGLE: Gate = Gate {
     },
     reason: "the issue's gate: 28 +/- 5 deg, measured as stated in the choices (chord from the notch tip to the crack's highest point below the load zone, from the vertical)",
 };
+/// The failure angle of the rate-free run against the incremental-LEFM
+/// path grown from the case's notch (from the standard fidelity, as
+/// [`FAILURE_ANGLE`]).
+const LEFM_FAILURE_ANGLE: Gate = Gate {
+    quantity: "{}: failure angle beta minus the incremental-LEFM failure angle",
+    unit: "deg",
+    source: "reference-data/jenq-shah-beam/crack_path_offset25.4mm.csv (incremental LEFM on \
+             the 2D section, MTS kinks, remeshed slit-crack FEM)",
+    bound: Bound::Near {
+        of: Some(0.0),
+        tol: Tolerance::abs(ANGLE_TOLERANCE),
+    },
+    reason: "the failure angle's 5 deg against the mechanics' path for the case's span, notch \
+             and offset (the paper's 28 deg comes with no offset; LEFM gives 10.2 deg at the \
+             case's 25.4 mm), measured the same way: the chord from the notch tip to the \
+             path's end below the load zone, from the vertical",
+};
+/// Sampling of the paths for [`path_distance`] [m]: that of the LEFM
+/// references' own convergence study.
+const PATH_SAMPLE: f64 = 1e-4;
+/// Why the rate-free beam misses [`LEFM_FAILURE_ANGLE`].
+const LEFM_ANGLE_REASON: &str = "rate-free, the crack runs straight up from the notch tip \
+     along a lattice column (measured 0.0 deg at 105x10x24, 3.3 deg at 209x20x48) where LEFM \
+     turns it 10.2 deg towards the load line: the cubic lattice's fracture anisotropy, as for \
+     the paper's angle; crack-direction tracking, which removes it in 2D, has no 3D crack front";
 /// Why the rate-free beam misses [`FAILURE_ANGLE`].
 const ANGLE_REASON: &str = "rate-free, the crack runs straight up from the notch tip along a \
      lattice column (measured 0.0 deg at 105x10x24, 3.3 deg at 209x20x48): the cubic \
@@ -76,6 +103,18 @@ const KNOWN_GAPS: &[KnownGap] = &[
         quantity: "209x20x48 rate-free: failure angle beta",
         fidelities: &[Fidelity::Paper],
         reason: ANGLE_REASON,
+        documented: ANGLE_DOCUMENTED,
+    },
+    KnownGap {
+        quantity: "105x10x24 rate-free: failure angle beta minus the incremental-LEFM failure angle",
+        fidelities: &[Fidelity::Standard],
+        reason: LEFM_ANGLE_REASON,
+        documented: ANGLE_DOCUMENTED,
+    },
+    KnownGap {
+        quantity: "209x20x48 rate-free: failure angle beta minus the incremental-LEFM failure angle",
+        fidelities: &[Fidelity::Paper],
+        reason: LEFM_ANGLE_REASON,
         documented: ANGLE_DOCUMENTED,
     },
 ];
@@ -131,7 +170,9 @@ impl VerifyCase for JenqShahBeamCase {
         let [nx, ny, nz] = scene.cells();
         let dims = format!("{nx}x{ny}x{nz}");
         let (_, rf, free) = run_scene(ctx, &scene, Scheme::Events, Vec::new())?;
-        check_path(ctx, &format!("{dims} rate-free"), &free);
+        let lefm = LefmPath::read(&scene)?;
+        check_path(ctx, &format!("{dims} rate-free"), &free, &lefm);
+        lefm_notes(ctx, &dims, &scene, &free, &lefm)?;
         main_notes(ctx, &dims, (Scheme::Events, &scene), &free, &rf);
         drop(rf);
         // the paper's run, with fields kept every SNAPSHOT_EVERY increments
@@ -179,12 +220,103 @@ fn run_scene(
 }
 
 /// The crack path gates (on the rate-free run): through the ligament, and
-/// the failure angle from the standard fidelity.
-fn check_path(ctx: &mut Context, dims: &str, m: &Measured) {
+/// the failure angle against the paper's and against LEFM's from the
+/// standard fidelity.
+fn check_path(ctx: &mut Context, dims: &str, m: &Measured, lefm: &LefmPath) {
     ctx.check(LIGAMENT.check(dims, m.path.ligament_fraction()));
     if ctx.fidelity != Fidelity::Quick {
-        ctx.check(FAILURE_ANGLE.check(dims, m.path.failure_angle()));
+        let beta = m.path.failure_angle();
+        ctx.check(FAILURE_ANGLE.check(dims, beta));
+        ctx.check(
+            LEFM_FAILURE_ANGLE
+                .check(dims, beta - lefm.failure_angle)
+                .sourced(&lefm.source),
+        );
     }
+}
+
+/// The incremental-LEFM crack path of a beam's notch offset, moved onto the
+/// lattice's notch tip.
+struct LefmPath {
+    /// `(x, z)` from the notch tip [m].
+    points: Vec<[f64; 2]>,
+    /// Its failure angle [deg], as [`BeamPath::failure_angle`].
+    failure_angle: f64,
+    /// The file.
+    source: String,
+}
+
+impl LefmPath {
+    /// The path of `scene`'s asked notch offset
+    /// (reference-data/jenq-shah-beam/crack_path_offset*.csv), translated
+    /// so that it starts at the lattice's notch tip (the lattice builds the
+    /// notch on a cell boundary, within half a spacing of the nominal one).
+    ///
+    /// # Errors
+    /// No file for the offset, a non-finite value, or fewer than two points.
+    fn read(scene: &BeamScene) -> Result<Self, Error> {
+        let rel = format!(
+            "jenq-shah-beam/crack_path_offset{:.1}mm.csv",
+            1e3 * scene.offset
+        );
+        let source = format!("reference-data/{rel}");
+        let t = Table::read(&reference::root().join(&rel))?;
+        let (x, y) = (t.column("x_m")?, t.column("y_m")?);
+        let mut points = Vec::with_capacity(x.len());
+        let tip = [scene.notch_x(), js::NOTCH_DEPTH];
+        for i in 0..x.len() {
+            if !(x[i].is_finite() && y[i].is_finite()) {
+                return Err(Error::NonFinite {
+                    path: source,
+                    row: i + 2,
+                });
+            }
+            points.push([x[i] - x[0] + tip[0], y[i] - y[0] + tip[1]]);
+        }
+        let Some(&end) = points.last().filter(|_| points.len() >= 2) else {
+            return Err(Error::NoRow {
+                path: source,
+                what: "two path points".into(),
+            });
+        };
+        Ok(Self {
+            failure_angle: (end[0] - tip[0]).atan2(end[1] - tip[1]).to_degrees(),
+            points,
+            source,
+        })
+    }
+}
+
+/// The rate-free path against LEFM's: a note, and the LEFM path beside
+/// crack_path.csv's columns.
+fn lefm_notes(
+    ctx: &mut Context,
+    dims: &str,
+    scene: &BeamScene,
+    m: &Measured,
+    lefm: &LefmPath,
+) -> Result<(), Error> {
+    let mut t = Table::new("lefm_path", &["z_mm", "x_mm", "x_minus_notch_mm"]);
+    for p in &lefm.points {
+        t.push(vec![1e3 * p[1], 1e3 * p[0], 1e3 * (p[0] - scene.notch_x())]);
+    }
+    ctx.table(&t)?;
+    let d = path_distance(&m.path.polyline(), &lefm.points, PATH_SAMPLE);
+    ctx.note(format!(
+        "{dims} rate-free against the incremental-LEFM path of the same span, notch and \
+         offset ({}; lefm_path.csv, moved onto the lattice's notch tip): failure angle \
+         {:.1} deg against LEFM's {:.1} deg (the paper's {} deg); the path's largest distance \
+         from LEFM's over their common {:.1} mm is {:.2} mm ({:.2} spacings), the mean {:.2} mm",
+        lefm.source,
+        m.path.failure_angle(),
+        lefm.failure_angle,
+        js::PAPER_FAILURE_ANGLE,
+        d.map_or(f64::NAN, |d| 1e3 * d.common),
+        d.map_or(f64::NAN, |d| 1e3 * d.max),
+        d.map_or(f64::NAN, |d| d.max / scene.spacing()),
+        d.map_or(f64::NAN, |d| 1e3 * d.mean),
+    ));
+    Ok(())
 }
 
 /// The path and the peak load with the energy balance, as notes.
@@ -550,6 +682,7 @@ fn offset_study(ctx: &mut Context, done: &[Done]) -> Result<(), Error> {
             "initiation_angle_deg",
             "peak_load_kN",
             "ligament_fraction",
+            "lefm_failure_angle_deg",
         ],
     );
     let mut lines = Vec::new();
@@ -573,6 +706,7 @@ fn offset_study(ctx: &mut Context, done: &[Done]) -> Result<(), Error> {
             None => run_scene(ctx, &s, Scheme::StepPerIncrement, Vec::new())?.2,
         };
         let built = s.built_offset();
+        let lefm = LefmPath::read(&s)?;
         // where a straight crack from the tip to the load point would run
         let chord = built.atan2(js::DEPTH - js::NOTCH_DEPTH).to_degrees();
         off_t.push(vec![
@@ -585,11 +719,14 @@ fn offset_study(ctx: &mut Context, done: &[Done]) -> Result<(), Error> {
             mm.path.fitted_angle(Some(js::INITIATION_LAYERS)),
             1e-3 * mm.peak_load,
             mm.path.ligament_fraction(),
+            lefm.failure_angle,
         ]);
         lines.push(format!(
-            "offset {:.1} mm: beta {:.1} deg (tip-to-load-point chord {chord:.1} deg), peak {:.3} kN",
+            "offset {:.1} mm: beta {:.1} deg (incremental LEFM {:.1} deg, tip-to-load-point \
+             chord {chord:.1} deg), peak {:.3} kN",
             1e3 * built,
             mm.path.failure_angle(),
+            lefm.failure_angle,
             1e-3 * mm.peak_load
         ));
     }

@@ -9,7 +9,7 @@ mod aa_plate;
 mod block;
 mod jenq_shah;
 mod orientation;
-pub use aa_plate::plate_angles;
+pub use aa_plate::{plate_angles, PlateAngles};
 pub use orientation::{ensemble_statistics, plate_deviations};
 mod sen;
 mod stability;

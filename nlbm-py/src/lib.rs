@@ -497,6 +497,57 @@ impl Result {
         Ok(d)
     }
 
+    /// The tracked crack paths at the end of the run (crack_paths.csv of a
+    /// scene with `crack_path = "tracked"`), None when the paths were not
+    /// tracked: a list of dicts, one per path, with 'kind' ('pre_crack' or
+    /// 'tip': the path a tip grew, from where it started), 'active' (a
+    /// tip: whether it still grew at the end; None for a pre-crack) and
+    /// 'points', shape (k, 2) [m], in reference coordinates.
+    #[getter]
+    fn crack_paths<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyList>>> {
+        let Some(text) = self.result.crack_paths_csv() else {
+            return Ok(None);
+        };
+        let bad = |line: &str| {
+            Error::new_err(format!(
+                "internal error: crack_paths.csv holds the row `{line}`; please report it"
+            ))
+        };
+        // rows: path, kind, active, point, x, y; a path's rows are
+        // consecutive, in the order of its points
+        let mut paths: Vec<(String, String, String, Vec<f64>)> = Vec::new();
+        for line in text.lines().skip(1) {
+            let r: Vec<&str> = line.split(',').collect();
+            let (x, y) = match (at(&r, 4).parse::<f64>(), at(&r, 5).parse::<f64>()) {
+                (Ok(x), Ok(y)) => (x, y),
+                _ => return Err(bad(line)),
+            };
+            match paths.last_mut() {
+                Some(p) if p.0 == at(&r, 0) => p.3.extend([x, y]),
+                _ => paths.push((
+                    at(&r, 0).to_string(),
+                    at(&r, 1).to_string(),
+                    at(&r, 2).to_string(),
+                    vec![x, y],
+                )),
+            }
+        }
+        let out = PyList::empty(py);
+        for (_, kind, active, xy) in paths {
+            let d = PyDict::new(py);
+            let active = match active.as_str() {
+                "1" => Some(true),
+                "0" => Some(false),
+                _ => None,
+            };
+            d.set_item("kind", kind)?;
+            d.set_item("active", active)?;
+            d.set_item("points", array(py, xy, 2)?)?;
+            out.append(d)?;
+        }
+        Ok(Some(out))
+    }
+
     /// summary.json as a dict: counts, convergence, the physics modelled,
     /// the reactions, the loading run's stop and fragments, and the unit of
     /// every number ('units').
@@ -505,8 +556,9 @@ impl Result {
         json_to_py(py, self.result.summary())
     }
 
-    /// Writes scene.toml, summary.json, history.csv, particles.csv and
-    /// particles.vtu (as the scene's [output] asks) into `out` (created),
+    /// Writes scene.toml, summary.json, history.csv, particles.csv,
+    /// particles.vtu (as the scene's [output] asks) and crack_paths.csv (of
+    /// tracked crack paths) into `out` (created),
     /// as `nlbm run --out` does; no checkpoint.
     ///
     /// Raises Error when a file cannot be written.

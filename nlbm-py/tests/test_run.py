@@ -107,6 +107,39 @@ def test_sen_case_has_the_command_lines_history_bit_for_bit(tmp_path: Path, sen_
         assert (tmp_path / "py" / f).read_bytes() == (sen_cli / f).read_bytes(), f
 
 
+def test_a_tracked_run_gives_the_command_lines_crack_paths(
+    tmp_path: Path, sen_cli: Path, nlbm_bin: Path
+):
+    # the quick SEN plate with tracked crack paths
+    text = (sen_cli / "scene.toml").read_text()
+    at = text.index("fracture_energy")
+    eol = text.index("\n", at) + 1
+    scene_file = tmp_path / "tracked.toml"
+    scene_file.write_text(text[:eol] + 'crack_path = "tracked"\n' + text[eol:])
+    r = nlbm.Scene.from_file(scene_file).run()
+    assert r.summary["physics"]["crack_path"]["kind"] == "tracked"
+    out = tmp_path / "cli"
+    p = run_cli(nlbm_bin, "run", str(scene_file), "--out", str(out))
+    assert p.returncode == 0, p.stderr
+    rows = (out / "crack_paths.csv").read_text().splitlines()
+    assert rows[0] == "path,kind,active,point,x,y"
+    cells = [row.split(",") for row in rows[1:]]
+    paths = r.crack_paths
+    assert [p["kind"] for p in paths] == ["pre_crack", "tip", "tip"]
+    for k, path in enumerate(paths):
+        mine = [c for c in cells if c[0] == str(k)]
+        assert path["kind"] == mine[0][1]
+        assert path["active"] == {"1": True, "0": False, "": None}[mine[0][2]]
+        want = np.array([[float(c[4]), float(c[5])] for c in mine])
+        assert_same_bits(path["points"], want, f"path {k}")
+    # the notch's tip grew to the far edge (x = 0.1 m) and stopped there
+    grown = max(paths[1:], key=lambda p: len(p["points"]))
+    assert tuple(grown["points"][0]) == (0.05, 0.15) and grown["active"] is False
+    assert grown["points"][-1][0] >= 0.1 - 0.5 * 0.1 / 24
+    # a run that does not track has none
+    assert nlbm.case("sen-plate").run().crack_paths is None
+
+
 def test_a_callback_answering_false_after_ten_events_leaves_a_consistent_result(sen_cli: Path):
     def stop_after_ten(d):
         if d["stage"] == "event":

@@ -113,6 +113,11 @@ class Result:
         """history.csv by column: counts int64, the rest float64 (an empty
         cell is NaN); units in summary['units']."""
     @property
+    def crack_paths(self) -> list[dict[str, Any]] | None:
+        """Tracked crack paths (crack_paths.csv), None when not tracked: per
+        path 'kind' ('pre_crack' or 'tip'), 'active' (bool, None for a
+        pre-crack) and 'points', shape (k, 2) [m]."""
+    @property
     def summary(self) -> dict[str, Any]:
         """summary.json as a dict."""
     def write(self, out: _Path) -> None:

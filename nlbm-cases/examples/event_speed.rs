@@ -27,13 +27,18 @@ fn cpu_seconds() -> f64 {
     nlbm_core::cputime::process_cpu_seconds().unwrap_or(f64::NAN)
 }
 
-/// The event scheme's defaults; the environment variables `PROBE_DEGREE`
-/// (Chebyshev degree) and `PROBE_COARSEST` (particles of the coarsest
-/// multigrid level) override the solver's, for probes.
+/// The event scheme's defaults; for probes, the environment variables
+/// `PROBE_DEGREE` (Chebyshev degree), `PROBE_COARSEST` (particles of the
+/// coarsest multigrid level), `PROBE_GALERKIN=1` (Galerkin coarse
+/// operators) and `PROBE_FORM=variational` (the variational form, solved by
+/// CG) override the solver's, and `PROBE_EVENTS` caps the events.
 fn events(drop: f64) -> LoadingParams {
     let mut p = LoadingParams {
         scheme: SchemeParams::defaults(Scheme::Events),
-        increments: 1_000_000,
+        increments: std::env::var("PROBE_EVENTS")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(1_000_000),
         drop_fraction: drop,
         ..LoadingParams::default()
     };
@@ -44,6 +49,13 @@ fn events(drop: f64) -> LoadingParams {
         }
         if let Some(c) = env("PROBE_COARSEST") {
             e.solver.coarsest = c;
+        }
+        if std::env::var("PROBE_GALERKIN").is_ok_and(|v| v == "1") {
+            e.solver.coarse_operator = nlbm_core::solver::multigrid::CoarseOperator::Galerkin;
+        }
+        if std::env::var("PROBE_FORM").is_ok_and(|v| v == "variational") {
+            e.solver.form = nlbm_core::solver::operator::Form::Variational;
+            e.solver.method = nlbm_core::solver::statics::Method::Cg;
         }
     }
     p

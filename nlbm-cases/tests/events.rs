@@ -342,3 +342,44 @@ fn the_paper_scheme_approaches_the_event_solution_as_the_rate_falls_beam() {
     }
     assert!(gaps.windows(2).all(|w| w[1] < w[0]), "{gaps:?}");
 }
+
+/// Galerkin coarse operators precondition the same event solves as the
+/// re-discretised ones: on the quick Jenq-Shah beam run to fracture the same
+/// bonds break and the peak reaction agrees to 1e-6 (the solves' relative
+/// tolerance is 1e-8; a coarse operator that changed the solution, not just
+/// the iterations, would move the peak by far more). This runs the path
+/// where the interpolation follows the crack and the coarse operators are
+/// probed again when they go stale. Measured: 110 bonds in 30 events each,
+/// peaks 648.3184 N both, 8.6 and 8.9 iterations per event.
+#[test]
+fn galerkin_coarse_operators_break_the_same_bonds_on_the_quick_beam() {
+    use nlbm_core::solver::multigrid::CoarseOperator;
+    let run = |op: CoarseOperator| {
+        let mut b = BeamScene::at(Fidelity::Quick).build().unwrap();
+        let mut p = events();
+        p.drop_fraction = js::DROP_FRACTION;
+        if let SchemeParams::Events(e) = &mut p.scheme {
+            e.solver.coarse_operator = op;
+        }
+        let r = loading::run(
+            &b.model,
+            &mut b.bc,
+            &mut b.state,
+            b.failure.as_ref().unwrap(),
+            &p,
+        )
+        .unwrap();
+        let mut broken: Vec<(usize, usize)> = r
+            .breakages
+            .iter()
+            .map(|b| (b.bond.particle, b.bond.bond))
+            .collect();
+        broken.sort_unstable();
+        (broken, r.peak_reaction)
+    };
+    let (a, pa) = run(CoarseOperator::Rediscretised);
+    let (b, pb) = run(CoarseOperator::Galerkin);
+    assert!(a.len() > 50, "only {} bonds broke", a.len());
+    assert_eq!(a, b);
+    assert!((pa - pb).abs() <= 1e-6 * pa, "peaks {pa} N and {pb} N");
+}

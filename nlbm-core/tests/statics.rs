@@ -478,3 +478,41 @@ fn solver_forms_of_analysis_forms() {
         assert_eq!(TangentialForm::from(f).name(), f.name());
     }
 }
+
+/// Galerkin coarse operators (with the interpolation that stays linear up
+/// to the last layer) precondition the same solve: on the 3D scene with a
+/// hole, a clamped face and a prescribed patch, at even counts (every axis
+/// extrapolates its last layer), BiCGSTAB on the paper's form and CG on the
+/// variational one reach the sparse LU's displacements to the tolerance of
+/// [`methods_agree`], over three levels.
+#[test]
+fn galerkin_coarse_levels_solve_the_same_system() {
+    use nlbm_core::solver::multigrid::CoarseOperator;
+    let (m, bc) = scene([12, 8, 10]);
+    for (form, method) in [(Form::Paper, Method::BiCgStab), (Form::Variational, Method::Cg)] {
+        let mut exact = State::new(&m);
+        let direct = StaticParams {
+            form,
+            method: Method::Direct,
+            ..StaticParams::default()
+        };
+        statics::solve(&m, &bc, &mut exact, &direct).unwrap();
+        let mut s = State::new(&m);
+        let p = StaticParams {
+            form,
+            method,
+            tolerance: 1e-11,
+            coarsest: 60,
+            coarse_operator: CoarseOperator::Galerkin,
+            ..StaticParams::default()
+        };
+        let info = statics::solve(&m, &bc, &mut s, &p).unwrap();
+        let err = max_rel_diff(&s, &exact);
+        println!(
+            "3D {form} {method:?} Galerkin: {} it, levels {:?}, max |u - u_LU| / max |u| = {err:e}",
+            info.iterations, info.levels
+        );
+        assert!(info.levels.len() >= 3, "levels {:?}", info.levels);
+        assert!(err < 1e-7, "{form}: {err:e}");
+    }
+}

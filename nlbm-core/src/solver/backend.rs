@@ -20,7 +20,7 @@
 //! [`FreeDofs::to_field`]).
 
 use super::krylov::{bicgstab, cg, KrylovFailure, System};
-use super::multigrid::{Hierarchy, Kind, Level, Smoother};
+use super::multigrid::{CoarseOperator, Hierarchy, Kind, Level, Smoother};
 use super::operator::{Form, Operator};
 use super::sparse::{CsrMatrix, Factor};
 use super::SolveError;
@@ -180,6 +180,8 @@ pub struct KrylovSettings {
     /// Coarsen until a level has at most this many particles; it is then
     /// factored.
     pub coarsest: usize,
+    /// The coarse levels' operators.
+    pub coarse_operator: CoarseOperator,
 }
 
 impl KrylovSettings {
@@ -276,7 +278,14 @@ where
         };
         let form = op.form();
         let fine = Level::new(model.clone(), op);
-        let h = Hierarchy::new(fine, form, kind, settings.smoother, settings.coarsest)?;
+        let h = Hierarchy::new(
+            fine,
+            form,
+            kind,
+            settings.smoother,
+            settings.coarsest,
+            settings.coarse_operator,
+        )?;
         Ok(Self {
             fine: Fine { h },
             settings,
@@ -332,6 +341,9 @@ where
             KrylovMethod::Cg => cg(&mut self.fine, rhs, x, tolerance, max_iterations),
             KrylovMethod::BiCgStab => bicgstab(&mut self.fine, rhs, x, tolerance, max_iterations),
         };
+        if let Ok(info) = &run {
+            self.fine.h.note_iterations(info.iterations);
+        }
         match run {
             Ok(info) => Ok(LinearSolve {
                 iterations: info.iterations,

@@ -27,10 +27,23 @@
 //!   fails because a crack left a coarse piece its constraints do not hold
 //!   (a coarse particle cut off with one neighbour), that piece is pinned
 //!   and the level factored again.
+//!
+//! The coarse operators are the re-discretised body by default
+//! ([`CoarseOperator::Rediscretised`]). [`CoarseOperator::Galerkin`] makes
+//! them the Galerkin products `2^-D R A P` of the level above, probed into
+//! sparse matrices, with an interpolation that stays linear up to the last
+//! fine layer (`linear_taps`). Measured on the rate-free Jenq-Shah beam
+//! (`PROBE_GALERKIN=1` of the `event_speed` example of nlbm-cases), mean
+//! Krylov iterations per event at 12 / 24 / 48 cells over the depth:
+//! 8.9 / 10.6 / 12.0 with Galerkin operators against 8.6 / 15.8 / 17.4
+//! re-discretised. Fewer, but not flat (+35 % from 12 to 48 cells), and at
+//! 48 cells each iteration costs 1.5x (a coarse row couples `5^3`
+//! particles), the set-up 17 s against 0.8 s and the peak memory 728 MB
+//! against 210 MB: no gain in wall time, so it is not the default.
 
 use super::krylov::{axpy, dot};
 use super::operator::{Form, Operator};
-use super::sparse::{Factor, FreeDofs};
+use super::sparse::{assemble, CsrMatrix, Factor, FreeDofs};
 use super::SolveError;
 use crate::force::Model;
 use crate::fragments::unheld;
@@ -51,6 +64,20 @@ pub const POWER_ITERATIONS: usize = 15;
 /// amplify those modes.
 pub const LMAX_SAFETY: f64 = 1.2;
 
+/// The operators of the coarse levels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CoarseOperator {
+    /// The body re-discretised on the coarse lattice (matrix-free, the
+    /// same force kernel), following the cracks as bonds break.
+    #[default]
+    Rediscretised,
+    /// The Galerkin product `2^-D R A P` of the level above ([`galerkin`]),
+    /// probed once into a sparse matrix when the hierarchy is built and
+    /// kept as bonds break (a preconditioner only: the fine level and its
+    /// interpolation follow the cracks).
+    Galerkin,
+}
+
 /// Smoother settings.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Smoother {
@@ -66,6 +93,9 @@ pub(crate) struct Level<const D: usize> {
     pub op: Operator<D>,
     /// `1 / D_ii` per component, 0 on constrained components.
     pub inv_diag: Vec<Vector<D>>,
+    /// The Galerkin operator of a coarse level, which [`Level::apply`]
+    /// applies instead of the kernel of `op`.
+    matrix: Option<CsrMatrix>,
     lmax: f64,
 }
 
@@ -79,8 +109,30 @@ where
             model,
             op,
             inv_diag,
+            matrix: None,
             lmax: 0.0,
         }
+    }
+
+    /// Makes `a` (on the free components of `cons()`) the level's operator
+    /// and its diagonal the smoother's: the exact diagonal comes with the
+    /// matrix.
+    fn set_matrix(&mut self, a: CsrMatrix) {
+        let all = (1u8 << D) - 1;
+        self.inv_diag = vec![[0.0; D]; self.len()];
+        for r in 0..a.rows() {
+            let (i, d) = a.dof(r);
+            let range = a.row_start()[r]..a.row_start()[r + 1];
+            let diag = a.columns()[range.clone()]
+                .iter()
+                .zip(&a.values()[range])
+                .find(|(&c, _)| c == r)
+                .map_or(0.0, |(_, &v)| v);
+            if diag > 0.0 && self.cons()[i] != all {
+                self.inv_diag[i][d] = 1.0 / diag;
+            }
+        }
+        self.matrix = Some(a);
     }
 
     pub fn len(&self) -> usize {
@@ -112,7 +164,31 @@ where
     /// `y = A x = -f_int(x)` with constrained components of `y` zeroed (`x`
     /// must be zero there).
     pub fn apply(&mut self, x: &[Vector<D>], y: &mut [Vector<D>]) {
-        self.op.apply(&self.model, x, y);
+        match &self.matrix {
+            None => self.op.apply(&self.model, x, y),
+            Some(a) => {
+                // row by row, each summed in column order: the same on any
+                // thread count
+                let xf = x.as_flattened();
+                let rows: Vec<f64> = (0..a.rows())
+                    .into_par_iter()
+                    .with_min_len(1024)
+                    .map(|r| {
+                        let range = a.row_start()[r]..a.row_start()[r + 1];
+                        a.columns()[range.clone()]
+                            .iter()
+                            .zip(&a.values()[range])
+                            .map(|(&c, &v)| v * xf[a.global_dofs()[c]])
+                            .sum()
+                    })
+                    .collect();
+                let yf = y.as_flattened_mut();
+                yf.iter_mut().for_each(|v| *v = 0.0);
+                for (r, v) in rows.into_iter().enumerate() {
+                    yf[a.global_dofs()[r]] = v;
+                }
+            }
+        }
     }
 
     pub fn jacobi(&self, r: &[Vector<D>], z: &mut [Vector<D>]) {
@@ -442,6 +518,17 @@ impl Transfer {
                     total += self.base[e];
                 }
             }
+            // an extrapolation (a negative weight) needs both its sources:
+            // with one of them cut off, interpolate from the positive ones
+            if keep.iter().any(|&k| !k) && range.clone().any(|e| self.base[e] < 0.0) {
+                total = 0.0;
+                for (k, e) in keep.iter_mut().zip(range.clone()) {
+                    *k = *k && self.base[e] > 0.0;
+                    if *k {
+                        total += self.base[e];
+                    }
+                }
+            }
             for (e, counts) in range.zip(keep) {
                 let w = if counts && total > 0.0 {
                     self.base[e] / total
@@ -657,6 +744,7 @@ fn interpolation<const D: usize>(
     fine: &Lattice<D>,
     coarse: &Lattice<D>,
     grid: &CoarseGrid<D>,
+    extrapolate: bool,
 ) -> Transfer
 where
     Dim<D>: Space<D>,
@@ -669,18 +757,28 @@ where
         let g = fine.grid(i);
         let mut taps: Vec<(usize, f64)> = Vec::new();
         let mut total = 0.0;
-        grid.blocks_of(g, &mut |cg| {
-            let w: f64 = (0..D)
-                .map(|d| if g[d] % 2 == 0 { 1.0 } else { 0.5 })
-                .product();
-            // an even index has only its coincident coarse particle in reach
-            // with weight 1; the block rule also lists its +-1 neighbours
-            // (|2I - g| = 1 is impossible for even g), so no filter needed
-            if let Some(c) = coarse.particle_at(cg) {
-                taps.push((c, w));
-                total += w;
+        if extrapolate {
+            for (cg, w) in linear_taps(g, grid.counts) {
+                if let Some(c) = coarse.particle_at(cg) {
+                    taps.push((c, w));
+                    total += w;
+                }
             }
-        });
+        } else {
+            grid.blocks_of(g, &mut |cg| {
+                let w: f64 = (0..D)
+                    .map(|d| if g[d] % 2 == 0 { 1.0 } else { 0.5 })
+                    .product();
+                // an even index has only its coincident coarse particle in
+                // reach with weight 1; the block rule also lists its +-1
+                // neighbours (|2I - g| = 1 is impossible for even g), so no
+                // filter needed
+                if let Some(c) = coarse.particle_at(cg) {
+                    taps.push((c, w));
+                    total += w;
+                }
+            });
+        }
         debug_assert!(total > 0.0, "every fine particle has a coarse source");
         for (c, w) in taps {
             p_entries.push((c, w / total));
@@ -718,6 +816,45 @@ where
     }
 }
 
+/// The coarse sources of fine grid index `g` and their weights under
+/// linear interpolation that stays linear up to the fine lattice's last
+/// layer: along an axis an even index takes its coincident coarse index
+/// (weight 1), an odd one its two neighbours (1/2 each), and the last
+/// fine layer of an even count, which lies beyond the last coarse layer,
+/// the linear extrapolation from the last two (3/2 and -1/2) instead of a
+/// copy of the last (which breaks rotations, the near-null modes of
+/// elasticity, in that layer). The product over the axes.
+fn linear_taps<const D: usize>(g: [usize; D], cn: [usize; D]) -> Vec<([usize; D], f64)> {
+    let axis: [Vec<(usize, f64)>; D] = std::array::from_fn(|d| {
+        let x = g[d];
+        if x % 2 == 0 {
+            vec![(x / 2, 1.0)]
+        } else if x / 2 + 1 < cn[d] {
+            // odd x: its neighbours are x / 2 and x / 2 + 1
+            vec![(x / 2, 0.5), (x / 2 + 1, 0.5)]
+        } else if x >= 3 {
+            vec![(x / 2, 1.5), (x / 2 - 1, -0.5)]
+        } else {
+            vec![(x / 2, 1.0)]
+        }
+    });
+    let m: usize = axis.iter().map(Vec::len).product();
+    (0..m)
+        .map(|t| {
+            let mut rest = t;
+            let mut cg = [0usize; D];
+            let mut w = 1.0;
+            for d in 0..D {
+                let (c, wd) = axis[d][rest % axis[d].len()];
+                rest /= axis[d].len();
+                cg[d] = c;
+                w *= wd;
+            }
+            (cg, w)
+        })
+        .collect()
+}
+
 /// The next coarser level of `fine` and the interpolation between them.
 ///
 /// Coarse particle `I` sits on fine particle `2I` (grid indices), so a
@@ -731,7 +868,11 @@ where
 /// fine level's cracks (pre-cracks, broken bonds) are seen coarsely: the
 /// coarse bonds they cut are broken ([`coarse_cuts`]) and the
 /// interpolation follows them ([`Transfer::follow_cracks`]).
-fn coarsen<const D: usize>(fine: &Level<D>, form: Form) -> Result<(Level<D>, Transfer), SolveError>
+fn coarsen<const D: usize>(
+    fine: &Level<D>,
+    form: Form,
+    coarse_op: CoarseOperator,
+) -> Result<(Level<D>, Transfer), SolveError>
 where
     Dim<D>: Space<D>,
 {
@@ -742,7 +883,12 @@ where
     let cons: Vec<u8> = (0..coarse_lat.len())
         .map(|c| cons_cell[grid.cell(coarse_lat.grid(c))])
         .collect();
-    let mut transfer = interpolation(lat, &coarse_lat, &grid);
+    let mut transfer = interpolation(
+        lat,
+        &coarse_lat,
+        &grid,
+        coarse_op == CoarseOperator::Galerkin,
+    );
     let model = Model::new(coarse_lat, coarse_stiffness::<D>(&fine.model.stiffness));
     let mut bonds = BondState::new(&model.lattice);
     let broken = broken_bonds(lat, fine.bonds());
@@ -779,8 +925,15 @@ impl<const D: usize> CoarseSolve<D>
 where
     Dim<D>: Space<D>,
 {
-    fn new(level: &mut Level<D>) -> Result<Self, SolveError> {
+    /// The factored last level of `levels` ([`coarsest_matrix`]).
+    fn new(
+        levels: &mut [Level<D>],
+        transfers: &[Transfer],
+        op: CoarseOperator,
+    ) -> Result<Self, SolveError> {
+        let nl = levels.len();
         let all = (1u8 << D) - 1;
+        let level = &levels[nl - 1];
         let mut cons: Vec<u8> = (0..level.len())
             .map(|i| {
                 if level.bonds().intact()[i] == 0 {
@@ -791,7 +944,7 @@ where
             })
             .collect();
         let dofs = FreeDofs::new(&cons);
-        let a = level.op.assemble_on(&level.model, &dofs);
+        let a = coarsest_matrix(levels, transfers, op, &dofs);
         if let Ok(factor) = Factor::new(&a, false) {
             return Ok(Self {
                 dofs,
@@ -800,6 +953,7 @@ where
             });
         }
         let mut pinned = 0;
+        let level = &levels[nl - 1];
         for piece in unheld(&level.model.lattice, level.bonds().intact(), &cons) {
             pinned += piece.particles.len();
             for i in piece.particles {
@@ -807,7 +961,7 @@ where
             }
         }
         let dofs = FreeDofs::new(&cons);
-        let a = level.op.assemble_on(&level.model, &dofs);
+        let a = coarsest_matrix(levels, transfers, op, &dofs);
         let factor = Factor::new(&a, false).map_err(|e| SolveError::Singular {
             detail: format!("coarsest level: {e}"),
         })?;
@@ -825,6 +979,113 @@ where
         }
         let sol = self.factor.solve(self.dofs.gather(b));
         self.dofs.scatter(&sol, x);
+    }
+}
+
+/// Grid steps within which the Galerkin operator of a level couples
+/// coarse particles: a coarse column `P e_J` lives on fine grid indices
+/// within 1 of `2J` (3 at an extrapolated last layer, which only the last
+/// two coarse layers reach), the fine operator reaches 2 (paper form, or
+/// any Galerkin level) or 3 (variational form) steps further, and row `c`
+/// of the restriction gathers within 1 of `2c`: `|2c - 2J| <= 5`.
+const GALERKIN_REACH: usize = 2;
+
+/// The Galerkin operator `2^-D R A P` of `fine` through `t` on the
+/// unknowns `dofs` of the coarse lattice of `coarse`, probed
+/// ([`super::stiffness::for_each_entry_of`]): `5^D D` applications of the
+/// fine operator. The coarse system it defines is the one the V-cycle
+/// restricts to (`r_c = 2^-D P^T r_f`, [`Transfer::restrict`]), so the
+/// coarse correction is the exact projection of the fine error on the
+/// interpolation's range.
+fn galerkin<const D: usize>(
+    fine: &mut Level<D>,
+    t: &Transfer,
+    coarse: &Model<D>,
+    coarse_cons: &[u8],
+    dofs: &FreeDofs<D>,
+) -> CsrMatrix
+where
+    Dim<D>: Space<D>,
+{
+    galerkin_probed(fine, t, coarse, coarse_cons, dofs, GALERKIN_REACH)
+}
+
+/// [`galerkin`] probed for a coupling of at most `reach` coarse steps.
+fn galerkin_probed<const D: usize>(
+    fine: &mut Level<D>,
+    t: &Transfer,
+    coarse: &Model<D>,
+    coarse_cons: &[u8],
+    dofs: &FreeDofs<D>,
+    reach: usize,
+) -> CsrMatrix
+where
+    Dim<D>: Space<D>,
+{
+    let nf = fine.len();
+    let mut xf = vec![[0.0; D]; nf];
+    let mut yf = vec![[0.0; D]; nf];
+    let fine_cons = fine.cons().to_vec();
+    assemble(coarse, reach, dofs, |u, f| {
+        xf.iter_mut().for_each(|v| *v = [0.0; D]);
+        t.prolong_add(u, &mut xf, &fine_cons);
+        fine.apply(&xf, &mut yf);
+        t.restrict(&yf, f, coarse_cons);
+        // the probe reads forces: K = -d f / d u
+        f.iter_mut()
+            .for_each(|v| v.iter_mut().for_each(|c| *c = -*c));
+    })
+}
+
+/// Probes the Galerkin operator of every level between the finest and the
+/// coarsest ([`galerkin`]), finest first: each product goes through the
+/// level above, which must be in place. The coarsest level's is formed
+/// where it is factored ([`CoarseSolve::new`]).
+fn probe_galerkin<const D: usize>(levels: &mut [Level<D>], transfers: &[Transfer])
+where
+    Dim<D>: Space<D>,
+{
+    for l in 1..levels.len() - 1 {
+        let (above, rest) = levels.split_at_mut(l);
+        let lvl = &mut rest[0];
+        let dofs = lvl.op.dofs().clone();
+        let a = galerkin(
+            &mut above[l - 1],
+            &transfers[l - 1],
+            &lvl.model,
+            lvl.cons(),
+            &dofs,
+        );
+        lvl.set_matrix(a);
+    }
+}
+
+/// The matrix of the last level of `levels` on the unknowns `dofs`: its
+/// probed stiffness, or with `op` Galerkin its Galerkin operator through the
+/// last transfer.
+fn coarsest_matrix<const D: usize>(
+    levels: &mut [Level<D>],
+    transfers: &[Transfer],
+    op: CoarseOperator,
+    dofs: &FreeDofs<D>,
+) -> CsrMatrix
+where
+    Dim<D>: Space<D>,
+{
+    let nl = levels.len();
+    if op == CoarseOperator::Galerkin && nl >= 2 {
+        let (above, last) = levels.split_at_mut(nl - 1);
+        let last = &mut last[0];
+        galerkin(
+            &mut above[nl - 2],
+            &transfers[nl - 2],
+            &last.model,
+            last.cons(),
+            dofs,
+        )
+    } else {
+        let last = &mut levels[nl - 1];
+        last.op.assemble_on(&last.model, dofs)
     }
 }
 
@@ -847,7 +1108,23 @@ pub(crate) struct Hierarchy<const D: usize> {
     bufs: Vec<Buffers<D>>,
     smoother: Smoother,
     kind: Kind,
+    coarse_op: CoarseOperator,
+    /// Galerkin coarse operators: iterations of the solves since they were
+    /// last probed, and whether to probe them again.
+    since_probe: Vec<usize>,
+    stale: bool,
 }
+
+/// Solves after a probe of the Galerkin coarse operators whose mean
+/// iterations are the reference of [`STALE_FACTOR`].
+pub const STALE_REFERENCE: usize = 3;
+/// The Galerkin coarse operators are probed again for the current bonds
+/// when a solve takes more than this many times the reference iterations
+/// (`Hierarchy::note_iterations`): kept as the crack grows they cost
+/// iterations (beam 53 x 5 x 12: 10.9 per event in the last third of the
+/// run against 7.1 in the first), probed every event they cost `5^D D`
+/// applications of the level above each time.
+pub const STALE_FACTOR: f64 = 1.5;
 
 /// What [`Hierarchy::precondition`] does.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -869,6 +1146,7 @@ where
         kind: Kind,
         smoother: Smoother,
         coarsest: usize,
+        coarse_op: CoarseOperator,
     ) -> Result<Self, SolveError> {
         let mut levels = vec![fine];
         let mut transfers = Vec::new();
@@ -879,15 +1157,18 @@ where
                 if last.len() <= coarsest || last.model.lattice.counts().iter().all(|&c| c <= 2) {
                     break;
                 }
-                let (lvl, t) = coarsen(last, form)?;
+                let (lvl, t) = coarsen(last, form, coarse_op)?;
                 levels.push(lvl);
                 transfers.push(t);
             }
             let nl = levels.len();
+            if coarse_op == CoarseOperator::Galerkin {
+                probe_galerkin(&mut levels, &transfers);
+            }
             for l in 0..nl - 1 {
                 levels[l].estimate_lmax();
             }
-            coarse = Some(CoarseSolve::new(&mut levels[nl - 1])?);
+            coarse = Some(CoarseSolve::new(&mut levels, &transfers, coarse_op)?);
         }
         let bufs = levels
             .iter()
@@ -909,7 +1190,29 @@ where
             bufs,
             smoother,
             kind,
+            coarse_op,
+            since_probe: Vec::new(),
+            stale: false,
         })
+    }
+
+    /// Takes in the iterations of a solve preconditioned by it: with
+    /// Galerkin coarse operators, marks them for a new probe at the next
+    /// break of bonds when the solve took more than [`STALE_FACTOR`] times
+    /// the mean of the first [`STALE_REFERENCE`] solves since the last
+    /// probe.
+    pub fn note_iterations(&mut self, iterations: usize) {
+        if self.coarse_op != CoarseOperator::Galerkin || self.levels.len() < 2 {
+            return;
+        }
+        if self.since_probe.len() >= STALE_REFERENCE {
+            let reference =
+                self.since_probe[..STALE_REFERENCE].iter().sum::<usize>() as f64 / STALE_REFERENCE as f64;
+            if iterations as f64 > STALE_FACTOR * reference.max(1.0) {
+                self.stale = true;
+            }
+        }
+        self.since_probe.push(iterations);
     }
 
     /// Breaks the fine bonds `broken` (particle, stencil bond) on the finest
@@ -922,8 +1225,38 @@ where
     ///
     /// # Errors
     /// [`SolveError::Singular`] when the coarsest level cannot be factored.
+    ///
+    /// With Galerkin coarse operators only the finest level and the
+    /// interpolation from the first coarse level follow: the coarse
+    /// operators and the factored coarsest level stay those probed last
+    /// (re-probing costs `5^D D` applications of the level above), and are
+    /// probed again for the current bonds once a solve has taken more than
+    /// [`STALE_FACTOR`] times the reference iterations
+    /// ([`Hierarchy::note_iterations`]).
     pub fn break_fine_bonds(&mut self, broken: &[(usize, usize)]) -> Result<(), SolveError> {
         let mut now: Vec<(usize, usize)> = broken.to_vec();
+        if self.coarse_op == CoarseOperator::Galerkin && self.levels.len() > 1 {
+            now.retain(|&(i, k)| self.levels[0].bonds().is_intact(i, k));
+            if now.is_empty() {
+                return Ok(());
+            }
+            self.levels[0].break_bonds(&now);
+            let (fine, coarse) = self.levels.split_at(1);
+            self.transfers[0].follow_cracks(
+                &fine[0],
+                &coarse[0].model.lattice,
+                &near_bonds(&fine[0].model.lattice, &now),
+            );
+            if self.stale {
+                probe_galerkin(&mut self.levels, &self.transfers);
+                if let Some(c) = self.coarse.as_mut() {
+                    *c = CoarseSolve::new(&mut self.levels, &self.transfers, self.coarse_op)?;
+                }
+                self.stale = false;
+                self.since_probe.clear();
+            }
+            return Ok(());
+        }
         for l in 0..self.levels.len() {
             now.retain(|&(i, k)| self.levels[l].bonds().is_intact(i, k));
             if now.is_empty() {
@@ -932,7 +1265,7 @@ where
             self.levels[l].break_bonds(&now);
             if l + 1 == self.levels.len() {
                 if let Some(c) = self.coarse.as_mut() {
-                    *c = CoarseSolve::new(&mut self.levels[l])?;
+                    *c = CoarseSolve::new(&mut self.levels, &self.transfers, self.coarse_op)?;
                 }
                 return Ok(());
             }
@@ -968,7 +1301,7 @@ where
         }
         if self.levels.len() == 1 {
             if let Some(c) = self.coarse.as_mut() {
-                *c = CoarseSolve::new(&mut self.levels[0])?;
+                *c = CoarseSolve::new(&mut self.levels, &self.transfers, self.coarse_op)?;
             }
         }
         Ok(())
@@ -1082,6 +1415,60 @@ where
                     }
                 });
             rho = rho_new;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    /// The Galerkin operator probed with [`GALERKIN_REACH`] is the one
+    /// probed with a reach that cannot miss a coupling (4 coarse steps), on
+    /// both forms and on a Galerkin level's own Galerkin operator, on a
+    /// lattice of even counts (every axis has an extrapolated last layer)
+    /// with a clamped face: a reach too small would fold two columns of the
+    /// product into one probe and the entries would differ.
+    #[test]
+    fn galerkin_probe_reaches_every_coupling() {
+        let a = 0.01;
+        let lat = Lattice::new(&LatticeSpec::boxed(a, [10, 6, 8])).unwrap();
+        // any positive constants: the probe is linear algebra
+        let k = BondStiffness {
+            kn1: 2e14,
+            kn2: 1e14,
+            ks: 3e9,
+            kv: 1e10,
+            cell_volume: a * a * a,
+        };
+        let model = Model::new(lat, k);
+        let cons: Vec<u8> = (0..model.len())
+            .map(|i| if model.lattice.grid(i)[0] == 0 { 7 } else { 0 })
+            .collect();
+        for form in [Form::Paper, Form::Variational] {
+            let bonds = BondState::new(&model.lattice);
+            let op = Operator::from_parts(&model, bonds, cons.clone(), form);
+            let mut fine = Level::new(model.clone(), op);
+            let (mut mid, t0) = coarsen(&fine, form, CoarseOperator::Galerkin).unwrap();
+            let dofs = mid.op.dofs().clone();
+            let same = |x: &CsrMatrix, y: &CsrMatrix| {
+                assert_eq!(x.row_start(), y.row_start(), "{form}: sparsity");
+                assert_eq!(x.columns(), y.columns(), "{form}: sparsity");
+                let scale = y.values().iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                for (u, v) in x.values().iter().zip(y.values()) {
+                    assert!((u - v).abs() <= 1e-12 * scale, "{form}: {u} against {v}");
+                }
+            };
+            let a1 = galerkin(&mut fine, &t0, &mid.model, mid.cons(), &dofs);
+            let wide = galerkin_probed(&mut fine, &t0, &mid.model, mid.cons(), &dofs, 4);
+            same(&a1, &wide);
+            mid.set_matrix(a1);
+            let (low, t1) = coarsen(&mid, form, CoarseOperator::Galerkin).unwrap();
+            let dofs = low.op.dofs().clone();
+            let a2 = galerkin(&mut mid, &t1, &low.model, low.cons(), &dofs);
+            let wide = galerkin_probed(&mut mid, &t1, &low.model, low.cons(), &dofs, 4);
+            same(&a2, &wide);
         }
     }
 }

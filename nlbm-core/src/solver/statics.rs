@@ -31,7 +31,7 @@
 
 use super::backend::{Direct, Krylov, KrylovMethod, KrylovSettings, LinearBackend};
 pub use super::backend::{LinearSolve, Preconditioner};
-use super::multigrid::Smoother;
+use super::multigrid::{CoarseOperator, Smoother};
 use super::operator::{Form, Operator};
 use super::SolveError;
 use crate::bc::Boundary;
@@ -80,6 +80,8 @@ pub struct StaticParams {
     /// Coarsen until a level has at most this many particles; it is then
     /// factored.
     pub coarsest: usize,
+    /// The multigrid coarse levels' operators.
+    pub coarse_operator: CoarseOperator,
 }
 
 impl Default for StaticParams {
@@ -92,6 +94,7 @@ impl Default for StaticParams {
             max_iterations: 2000,
             smoother: Smoother { degree: 3 },
             coarsest: 200,
+            coarse_operator: CoarseOperator::Rediscretised,
         }
     }
 }
@@ -138,6 +141,7 @@ impl StaticParams {
             max_iterations: self.max_iterations,
             smoother: self.smoother,
             coarsest: self.coarsest,
+            coarse_operator: self.coarse_operator,
         }
     }
 

@@ -197,7 +197,7 @@ impl OrientationScene {
     }
 }
 
-/// Values the issue leaves open, as chosen for the study.
+/// Values the study's specification leaves open, as chosen.
 pub fn choices() -> Vec<Choice> {
     vec![
         Choice {
@@ -212,7 +212,7 @@ pub fn choices() -> Vec<Choice> {
         Choice {
             name: "drive",
             value: "outer particle layer on the affine field of uniaxial strain along n, u = delta (n.(x - c)) n / (L/2); rate-free (event-driven) loading to 30 % of the peak reaction".into(),
-            why: "the issue's loading; the drop stops the run once the crack has crossed most of the plate",
+            why: "mode I along n with no shear on the crack line, whatever phi; the drop stops the run once the crack has crossed most of the plate",
         },
         Choice {
             name: "direction measured",
@@ -231,7 +231,7 @@ pub fn choices() -> Vec<Choice> {
             value: format!(
                 "{ENSEMBLE_CELLS} cells, seeds 1 to {ENSEMBLE_SEEDS} (two tips each), Weibull modulus {ENSEMBLE_WEIBULL_MODULUS} on each bond's critical energy, unit mean"
             ),
-            why: "the issue's ensemble size; m = 6 as in the independent lattice study the design notes quote",
+            why: "16 seeds give 32 tips per angle, enough for a 2 sd / sqrt(n) bound below the 5 deg resolution; m = 6 as in the independent lattice study the design notes quote",
         },
     ]
 }

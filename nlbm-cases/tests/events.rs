@@ -65,7 +65,7 @@ fn event_reaction(r: &LoadingReport<2>, delta: f64) -> f64 {
     }
 }
 
-/// The comparison. The quasi-static reference starts from the
+/// The acceptance comparison. The quasi-static reference starts from the
 /// elastic state at 0.95 of the first-break load and steps at the paper's
 /// rate, 2e-6 m per grip per increment (0.66 % of the peak displacement):
 /// its peak lies 0.34 % below the event solver's saw-tooth top, within the
@@ -135,7 +135,7 @@ fn the_event_scheme_matches_the_quasi_static_relaxation_on_the_quick_sen_plate()
         pq.max_deviation
     );
     // reaction at equal applied displacement, every recorded increment up
-    // to the reference's peak: 1 %, the gate
+    // to the reference's peak: 1 %, the acceptance gate
     let peak_row = rq
         .history
         .iter()
@@ -151,7 +151,7 @@ fn the_event_scheme_matches_the_quasi_static_relaxation_on_the_quick_sen_plate()
     assert!(worst < 0.01, "reaction differs by {worst:e}");
     let peak_gap = (re.peak_reaction - rq.peak_reaction).abs() / re.peak_reaction;
     assert!(peak_gap < 0.01, "peaks differ by {peak_gap:e}");
-    // the crack path column by column: half a spacing, the gate
+    // the crack path column by column: half a spacing, the acceptance gate
     let a = scene.spacing();
     assert_eq!(
         pe.points.len(),
@@ -168,7 +168,7 @@ fn the_event_scheme_matches_the_quasi_static_relaxation_on_the_quick_sen_plate()
             q[1]
         );
     }
-    // dissipated energy: 2 %, the gate
+    // dissipated energy: 2 %, the acceptance gate
     let de = (re.dissipated_energy - rq.dissipated_energy).abs() / rq.dissipated_energy;
     println!("dissipated energy difference {de:.2e}");
     assert!(de < 0.02, "dissipated energy differs by {de:e}");

@@ -28,10 +28,10 @@ fn run(scene: SenScene) -> (LoadingReport<2>, State<2>, CrackPath) {
     (r, p.state, path)
 }
 
-/// The gate at the quick size (24 x 72, the paper's 0.002 mm/step):
+/// The acceptance gate at the quick size (24 x 72, the paper's 0.002 mm/step):
 /// the crack runs from the notch tip through every column of the ligament,
 /// and its path stays within two spacings of the notch line. Tolerance: the
-/// issue's two spacings; measured 0.00 (the crack runs between the two
+/// gate's two spacings; measured 0.00 (the crack runs between the two
 /// rows beside the notch line), so the gate has margin for a crack that
 /// wanders by a row.
 #[test]

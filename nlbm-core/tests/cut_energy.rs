@@ -167,7 +167,7 @@ fn the_design_notes_values() {
     assert_eq!(e3.min.bonds_cut, 5.0);
     assert_eq!(e3.max.direction, [5, 3, 1]);
     assert!((e3.max.bonds_cut - 35f64.sqrt()).abs() < 1e-14);
-    // the "at least 1.16": measured 1.183
+    // the acceptance bound "at least 1.16": measured 1.183
     assert!(e3.ratio() >= 1.16);
     assert!((e3.ratio() - 35f64.sqrt() / 5.0).abs() < 1e-14);
 }

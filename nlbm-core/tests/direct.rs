@@ -57,7 +57,7 @@ where
         .zip(&relaxed.u)
         .flat_map(|(a, b)| (0..D).map(move |d| (a[d] - b[d]).abs()))
         .fold(0.0, f64::max);
-    // gate of the issue: 1e-6 relative
+    // acceptance gate: 1e-6 relative
     assert!(
         err <= 1e-6 * umax,
         "{D}D nu={nu}: ADR ({} steps) differs from LU by {:e} relative",

@@ -62,7 +62,7 @@ where
              ({rel:.2e}), {} bonds broken in it",
             r.history[1].event.unwrap().broken_now
         );
-        // the issue's 1e-9: no increment to resolve, only the two solves'
+        // the acceptance tolerance 1e-9: no increment to resolve, only the two solves'
         // round-off (measured below 1e-12)
         assert!(rel < 1e-9, "{D}D {method:?}: {got} vs {want}");
         assert_eq!(r.history[0].displacement, 0.0);

@@ -142,7 +142,7 @@ where
                 .fold(0.0, f64::max)
         })
         .fold(0.0, f64::max);
-    // gate of the issue: 1e-6 relative to the largest displacement
+    // acceptance gate: 1e-6 relative to the largest displacement
     assert!(
         err <= 1e-6 * umax,
         "{D}D nu={nu}: ADR ({} steps) misses the affine field by {:e} relative",

@@ -74,7 +74,7 @@ fn block(n: usize, nu: f64, bonds: BondModel) -> Model<3> {
 
 #[test]
 fn the_corrected_3d_bar_reads_its_moduli_to_one_percent() {
-    // the gates at 40x20x20: E and nu within 1 % (measured, line-end:
+    // the acceptance gates at 40x20x20: E and nu within 1 % (measured, line-end:
     // E 0.27 % and 0.53 % low, nu 0.26 % high at nu = 0.2 and 0.3; without:
     // E 3.4 % and 3.9 % low, nu 1.5 % and 2.3 % high)
     for nu in [0.2, 0.3] {
@@ -151,7 +151,7 @@ fn the_corrected_dilatation_variant_reads_its_moduli_toward_a_half() {
 
 #[test]
 fn the_corrected_body_stores_the_continuum_energy() {
-    // The figure of merit: the whole body, corners and edges
+    // The figure of merit of the acceptance gate: the whole body, corners and edges
     // included, under 20 random homogeneous strains. The line-end factors
     // give every line of N particles N bonds' worth, so the only deficit
     // left is that of particles alone on their line in some direction

@@ -77,7 +77,7 @@ fn block(n: usize, nu: f64, bonds: BondModel) -> Apparent {
 fn plane_stress_plate_reads_its_moduli_and_converges() {
     for nu in [0.2, 0.3] {
         let fine = plate(80, nu, BondModel::Nlbm);
-        // gate of the issue: 1.5 % at 80x40 (measured 0.9 % in E; the model
+        // acceptance gate: 1.5 % at 80x40 (measured 0.9 % in E; the model
         // notes predict 0.9 % for the free-surface softening at this size)
         assert!(
             rel(fine.youngs, E) < 0.015,
@@ -109,7 +109,7 @@ fn block_3d_reads_its_moduli_and_converges() {
     let nu = 0.2;
     let coarse = block(20, nu, BondModel::Nlbm);
     let fine = block(40, nu, BondModel::Nlbm);
-    // gates of the issue at 40x20x20: nu within 3 % (measured 1.6 %), E
+    // acceptance gates at 40x20x20: nu within 3 % (measured 1.6 %), E
     // within 5 % (measured 3.4 %: free surfaces soften a coarse lattice)
     assert!(rel(fine.poisson, nu) < 0.03, "nu read {}", fine.poisson);
     assert!(rel(fine.youngs, E) < 0.05, "E/E0 = {}", fine.youngs / E);

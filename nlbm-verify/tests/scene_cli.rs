@@ -1722,7 +1722,7 @@ fn a_plate_with_the_line_end_surface_correction_reads_its_modulus() {
     // nlbm-core tests/surface.rs, 2D 40x20: 0.29919 -> 0.30111), 224
     // corrected particles. Gates: |E err| <= 0.5 % (a third of the
     // uncorrected bias) and |nu - 0.3| <= 1.5e-3 (the measured 1.1e-3 and
-    // the fit's scatter, well within the 1 % of the bar target).
+    // the fit's scatter, well within the 1 % of the bar's acceptance target).
     let d = tmp("surface-plate");
     let scene = d.join("plate.toml");
     std::fs::write(

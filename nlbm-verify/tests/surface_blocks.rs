@@ -68,7 +68,7 @@ fn hole_scene(n: usize) -> BlockScene {
 
 #[test]
 fn the_corrected_block_with_a_hole_halves_its_error_at_40_cells() {
-    // The gate: at 40 cells the centre-line error against FEM at
+    // The acceptance gate: at 40 cells the centre-line error against FEM at
     // most half of the uncorrected 6.7 % (measured 1.85 %, uncorrected
     // 6.75 %), on the points that every lattice of the quick study (16 ..
     // 64 cells) interpolates, as the `block-hole` case measures it: which
@@ -105,7 +105,7 @@ fn the_corrected_block_with_a_hole_halves_its_error_at_40_cells() {
 
 #[test]
 fn the_corrected_poisson_block_reads_nu_within_0003_up_to_045() {
-    // The gate at quick size (50 cells): every nu within 0.003 of
+    // The acceptance gate at quick size (50 cells): every nu within 0.003 of
     // its input. The NLBM with line-end factors below the Cauchy value
     // (measured errors 1e-4 .. 7e-4); above it the dilatation variant with
     // line-end factors, the formulation that stays stable on the free

@@ -28,7 +28,7 @@ use nlbm_core::solver::preload::elastic_start;
 // (source) | tolerance | reason. The angle gates apply from the standard
 // fidelity; the quick run asserts that both tips grow a crack.
 
-/// Gate on the initiation angle against MTS [deg] (the issue's).
+/// Gate on the initiation angle against MTS [deg] (the acceptance gate's).
 const INITIATION_TOLERANCE_DEG: f64 = 10.0;
 /// The initiation angle at a tip against the MTS kink angle (the source:
 /// the FEM + MTS reference file).
@@ -40,10 +40,10 @@ const INITIATION: Gate = Gate {
         of: Some(0.0),
         tol: Tolerance::abs(INITIATION_TOLERANCE_DEG),
     },
-    reason: "the issue's gate: within 10 deg of the MTS prediction",
+    reason: "the acceptance gate: within 10 deg of the MTS prediction",
 };
 /// Gate on the final direction against the normal of the loading axis
-/// [deg] (the issue's).
+/// [deg] (the acceptance gate's).
 const PERPENDICULAR_TOLERANCE_DEG: f64 = 15.0;
 /// The final crack direction at a tip, perpendicular to the load.
 const PERPENDICULAR: Gate = Gate {
@@ -54,13 +54,13 @@ const PERPENDICULAR: Gate = Gate {
         of: Some(90.0),
         tol: Tolerance::abs(PERPENDICULAR_TOLERANCE_DEG),
     },
-    reason: "the issue's gate: perpendicular to the loading axis within 15 deg",
+    reason: "the acceptance gate: perpendicular to the loading axis within 15 deg",
 };
 /// The initiation angle of a tracked crack against the MTS kink angle:
 /// the same reference and tolerance as [`INITIATION`].
 const TRACKED_INITIATION: Gate = Gate {
     quantity: "{}: tracked initiation angle minus MTS kink angle",
-    reason: "the issue's gate (within 10 deg of MTS) on the crack-direction-tracking option, \
+    reason: "the acceptance gate (within 10 deg of MTS) on the crack-direction-tracking option, \
              from the standard fidelity as the lattice model's",
     ..INITIATION
 };
@@ -68,7 +68,7 @@ const TRACKED_INITIATION: Gate = Gate {
 /// [`PERPENDICULAR`].
 const TRACKED_PERPENDICULAR: Gate = Gate {
     quantity: "{}: tracked final crack direction, angle to the loading axis",
-    reason: "the issue's gate (perpendicular to the loading axis within 15 deg) on the \
+    reason: "the acceptance gate (perpendicular to the loading axis within 15 deg) on the \
              crack-direction-tracking option, from the standard fidelity as the lattice model's",
     ..PERPENDICULAR
 };

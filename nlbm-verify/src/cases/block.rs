@@ -27,7 +27,7 @@ use nlbm_core::prelude::*;
 /// spacing: 0.0095 at nu = 0.4 on 50x25x25, i.e. about 0.47/n (measured,
 /// `cargo run --release -p nlbm-verify -- verify --case poisson-block`).
 const NU_REASONS: [&str; 3] = [
-    "the issue's gate at quick size; the surface bias is ~0.47/n at nu = 0.4, 0.0095 at n = 50",
+    "the acceptance gate at quick size; the surface bias is ~0.47/n at nu = 0.4, 0.0095 at n = 50",
     "tighter at n = 64: the first-order surface bias predicts 0.0073 at nu = 0.4",
     "tighter at n = 100: the first-order surface bias predicts 0.0047 at nu = 0.4",
 ];
@@ -73,7 +73,7 @@ const fn input_gate(f: usize) -> Gate {
 /// Fig. 8: the clamped block at nu = 0.15 against FEM, relative L2 of the
 /// displacement on the centre lines (the source: the FEM files).
 const CENTRE_LINES_VS_FEM: [Gate; 3] = [
-    fem_gate("the issue's gate at quick size"),
+    fem_gate("the acceptance gate at quick size"),
     fem_gate(
         "the quick gate (the clamp's half-cell offset and the surface softening are first order)",
     ),
@@ -374,7 +374,7 @@ fn nu_sweep(ctx: &mut Context, n: usize, classical: (f64, f64)) -> Result<(), Er
                 ctx.note(format!(
                     "nu = {at}: {} failed ({err}). The paper's tangential form on a finite 3D \
                      lattice is unstable at its free edges for nu near 0.45 (it diverges for any fictitious \
-                     density, so it is the lattice, not the solver): a measured gap, see the stability issue.",
+                     density, so it is the lattice, not the solver): a measured gap, see docs/valid-ranges.md (Poisson's ratio: calibration and stability).",
                     solver.name()
                 ));
             }

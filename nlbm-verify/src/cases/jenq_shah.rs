@@ -39,7 +39,7 @@ const LIGAMENT: Gate = Gate {
     reason: "every particle layer from the tip to the load zone must hold damaged particles: the run stops only when the load has fallen to 5 % of its peak",
 };
 /// Allowed deviation of the failure angle from the paper's 28 degrees
-/// [deg]: the gate.
+/// [deg]: the acceptance gate.
 const ANGLE_TOLERANCE: f64 = 5.0;
 /// The failure angle of the rate-free run, gated from the standard
 /// fidelity (the quick lattice has too few layers to resolve an angle).
@@ -51,7 +51,7 @@ const FAILURE_ANGLE: Gate = Gate {
         of: Some(js::PAPER_FAILURE_ANGLE),
         tol: Tolerance::abs(ANGLE_TOLERANCE),
     },
-    reason: "the issue's gate: 28 +/- 5 deg, measured as stated in the choices (chord from the notch tip to the crack's highest point below the load zone, from the vertical)",
+    reason: "the acceptance gate: 28 +/- 5 deg, measured as stated in the choices (chord from the notch tip to the crack's highest point below the load zone, from the vertical)",
 };
 /// The failure angle of the rate-free run against the incremental-LEFM
 /// path grown from the case's notch (from the standard fidelity, as

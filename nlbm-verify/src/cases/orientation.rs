@@ -25,7 +25,7 @@ use nlbm_core::failure::Disorder;
 // quantity ({}: the run, e.g. `40x40 phi 0 deg tip 1`) | unit | reference
 // (source) | tolerance | reason.
 
-/// Allowed turn along a lattice direction [deg] (the gate).
+/// Allowed turn along a lattice direction [deg] (the acceptance gate).
 const STRAIGHT_TOLERANCE_DEG: f64 = 3.0;
 /// Along a lattice direction (phi = 0, 45) the crack grows straight on.
 const STRAIGHT_ON_AXIS: Gate = Gate {
@@ -36,7 +36,7 @@ const STRAIGHT_ON_AXIS: Gate = Gate {
         of: Some(0.0),
         tol: Tolerance::abs(STRAIGHT_TOLERANCE_DEG),
     },
-    reason: "the issue's gate at the lattice directions phi = 0 and 45 deg, where the lattice has a row along the straight path",
+    reason: "the acceptance gate at the lattice directions phi = 0 and 45 deg, where the lattice has a row along the straight path",
 };
 /// Angles with a gate [deg].
 const GATED: [f64; 2] = [0.0, 45.0];

@@ -37,7 +37,7 @@ const LIGAMENT: Gate = Gate {
     reason: "every particle column of the ligament must hold damaged particles: the run stops only at separation or at 5 % of the peak reaction",
 };
 /// Allowed deviation of the crack path from the notch line [spacings]: the
-/// issue's gate ("within two lattice spacings of the notch line").
+/// acceptance gate ("within two lattice spacings of the notch line").
 const MAX_DEVIATION: f64 = 2.0;
 /// The crack stays on the notch line (mode I).
 const ON_NOTCH_LINE: Gate = Gate {
@@ -45,7 +45,7 @@ const ON_NOTCH_LINE: Gate = Gate {
     unit: "spacings",
     source: "Section 3.2 and LEFM: mode I, the crack stays on the notch plane",
     bound: Bound::Below(MAX_DEVIATION),
-    reason: "the issue's gate: within two lattice spacings of the notch line",
+    reason: "the acceptance gate: within two lattice spacings of the notch line",
 };
 /// The grips hold: no damaged particle in the [`sen::GRIP_ROWS`] rows at
 /// either loaded edge (strictly fewer than one).

@@ -3,8 +3,9 @@
 # fracture cases (the speed table of the rate-free targets), recorded in reports/bench/:
 # events.json (every run with the commit, the machine and the 1-minute load
 # before and after it) and events.md (the table, rendered by
-# bench/events_report.py). Meant for a quiet machine; each record carries
-# the load, and timings taken under load are not comparable.
+# bench/events_report.py). It waits for a quiet machine after its build and
+# refuses a loaded one (bench/quiet.sh); each record carries the load and
+# whether the machine was quiet when the runs began.
 #
 # Usage: bench/events.sh [--quick] [--threads N]
 #   --quick: the SEN sizes and the quick-plate ratio only (minutes, not the
@@ -25,6 +26,8 @@ done
 out=reports/bench
 mkdir -p "$out"
 cargo build --release -p nlbm-cases --example event_speed
+source bench/quiet.sh
+wait_quiet
 commit=$(git rev-parse --short HEAD)$(git diff --quiet HEAD -- . ':!reports' || echo "+dirty")
 cpu=$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//')
 runs=(
@@ -45,7 +48,7 @@ for r in "${runs[@]}"; do
     echo "$line" >&2
     [ "$first" = 1 ] || echo "," >> "$tmp"
     first=0
-    echo "{\"commit\": \"$commit\", \"machine\": \"$cpu\", \"load_before\": $before, \"load_after\": $after, \"run\": $line}" >> "$tmp"
+    echo "{\"commit\": \"$commit\", \"machine\": \"$cpu\", \"load_before\": $before, \"load_after\": $after, \"quiet\": $bench_quiet, \"run\": $line}" >> "$tmp"
 done
 echo "]" >> "$tmp"
 mv "$tmp" "$out/events.json"

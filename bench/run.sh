@@ -5,6 +5,9 @@
 # every record carries the 1-minute load, and timings taken under load are
 # not comparable. Takes ~15 minutes on the 2-core machine.
 #
+# It waits for a quiet machine after its builds and refuses to measure on a
+# loaded one (bench/quiet.sh says how to override).
+#
 # Usage: bench/run.sh [--no-lammps] [--label TEXT]
 # It prints bench/compare.py's verdict (regressions over 10 % against the
 # previous record) before recording the new run.
@@ -22,6 +25,14 @@ while [ $# -gt 0 ]; do
 done
 out=reports/bench
 mkdir -p "$out" target/bench-meta
+source bench/quiet.sh
+
+echo "== builds"
+cargo bench -p nlbm-core --bench kernels --no-run
+cargo bench -p nlbm-cases --bench quick_case --no-run
+cargo build --release -p nlbm-cases --example peak_memory
+wait_quiet
+[ "$bench_quiet" = true ] || label="loaded: $label"
 
 echo "== machine probe (triad bandwidth, multiply-add throughput)"
 rustc -O --edition 2021 bench/probe/probe.rs -o target/probe-baseline

@@ -12,6 +12,8 @@
 #   --quick: kernel and fracture-step benchmarks only (no quick case,
 #            paper-size runs or LAMMPS)
 # Honours NLBM_BENCH_CLOCK=cpu (time process CPU time: for a shared machine).
+# Waits for a quiet machine after the builds and refuses a loaded one
+# (bench/quiet.sh).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -51,6 +53,9 @@ if [ $quick = 0 ]; then
     done
 fi
 
+source bench/quiet.sh
+wait_quiet
+
 echo "== machine probe (triad bandwidth, multiply-add throughput)"
 rustc -O --edition 2021 bench/probe/probe.rs -o "$out/probe-baseline"
 rustc -O --edition 2021 -C target-cpu=native bench/probe/probe.rs -o "$out/probe-native"
@@ -72,7 +77,7 @@ crit() {
     local load; load=$(cut -d' ' -f1 /proc/loadavg)
     echo "== $key $bench $filter (load $load)"
     CRITERION_HOME=$home NLBM_KERNEL_ISA=$isa "${exe[$side/$bench]}" --bench "$filter" --noplot >/dev/null 2>&1
-    echo "{\"side\": \"$key\", \"bench\": \"$bench\", \"filter\": \"$filter\", \"load_before\": $load, \"load_after\": $(cut -d' ' -f1 /proc/loadavg), \"home\": \"$home\"}" >> "$runs"
+    echo "{\"side\": \"$key\", \"bench\": \"$bench\", \"filter\": \"$filter\", \"load_before\": $load, \"load_after\": $(cut -d' ' -f1 /proc/loadavg), \"quiet\": $bench_quiet, \"home\": \"$home\"}" >> "$runs"
 }
 for filter in forces_3d forces_2d adr_step_3d; do
     crit base kernels "$filter"

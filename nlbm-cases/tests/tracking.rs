@@ -110,12 +110,15 @@ fn a_tracked_run_writes_its_paths_and_says_how_they_formed() {
     std::fs::remove_dir_all(&dir).unwrap();
 
     // rows: path, kind, active, point, x [m], y [m]
-    let rows: Vec<Vec<&str>> = text.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    let rows: Vec<Vec<&str>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
     assert_eq!(text.lines().next(), Some("path,kind,active,point,x,y"));
     let xy = |r: &Vec<&str>| [r[4].parse::<f64>().unwrap(), r[5].parse::<f64>().unwrap()];
-    let of = |kind: &str| -> Vec<[f64; 2]> {
-        rows.iter().filter(|r| r[1] == kind).map(xy).collect()
-    };
+    let of =
+        |kind: &str| -> Vec<[f64; 2]> { rows.iter().filter(|r| r[1] == kind).map(xy).collect() };
     // the scene's notch, from outside the plate to its tip at x = 0.05 m
     assert_eq!(of("pre_crack"), vec![[-0.1, 0.15], [0.05, 0.15]]);
     // the notch has two ends: its mouth, outside the plate, never grows
@@ -125,7 +128,13 @@ fn a_tracked_run_writes_its_paths_and_says_how_they_formed() {
     assert_eq!(tip_paths.len(), 2, "{text}");
     let longest = tip_paths
         .iter()
-        .map(|p| grown.iter().filter(|r| r[0] == *p).map(|r| xy(r)).collect::<Vec<_>>())
+        .map(|p| {
+            grown
+                .iter()
+                .filter(|r| r[0] == *p)
+                .map(|r| xy(r))
+                .collect::<Vec<_>>()
+        })
         .max_by_key(|p| p.len())
         .unwrap();
     assert_eq!(longest[0], [0.05, 0.15], "a tip path starts at its tip");
@@ -140,7 +149,10 @@ fn a_tracked_run_writes_its_paths_and_says_how_they_formed() {
     // the run stopped when the tip reached the far edge (x = 0.1 m): its
     // path runs on to the end of its last look-ahead, 1.6 spacings on
     let end = longest.last().unwrap()[0];
-    assert!(end > 0.1 - 0.5 * a && end < 0.1 + 1.6 * a + 1e-12, "ends at x = {end} m");
+    assert!(
+        end > 0.1 - 0.5 * a && end < 0.1 + 1.6 * a + 1e-12,
+        "ends at x = {end} m"
+    );
     assert!(grown.iter().all(|r| r[2] == "0"), "every tip stopped");
 
     // a run that does not track writes no paths, and says so

@@ -489,7 +489,10 @@ fn solver_forms_of_analysis_forms() {
 fn galerkin_coarse_levels_solve_the_same_system() {
     use nlbm_core::solver::multigrid::CoarseOperator;
     let (m, bc) = scene([12, 8, 10]);
-    for (form, method) in [(Form::Paper, Method::BiCgStab), (Form::Variational, Method::Cg)] {
+    for (form, method) in [
+        (Form::Paper, Method::BiCgStab),
+        (Form::Variational, Method::Cg),
+    ] {
         let mut exact = State::new(&m);
         let direct = StaticParams {
             form,

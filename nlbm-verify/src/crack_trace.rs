@@ -448,7 +448,10 @@ mod tests {
         let b = [[0.0, 0.3], [12.0, 0.3]];
         let d = path_distance(&a, &b, 0.1).unwrap();
         assert!((d.common - 10.0).abs() < 1e-12, "{d:?}");
-        assert!((d.max - 0.3).abs() < 1e-12 && (d.mean - 0.3).abs() < 1e-12, "{d:?}");
+        assert!(
+            (d.max - 0.3).abs() < 1e-12 && (d.mean - 0.3).abs() < 1e-12,
+            "{d:?}"
+        );
         // a path kinked by 90 deg after 5 against a straight one: the
         // kinked one's end (5 along the kink) lies 5 from the line, and
         // the line's end (10, 0) lies 5 from the kink's corner

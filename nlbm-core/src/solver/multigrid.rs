@@ -1206,8 +1206,8 @@ where
             return;
         }
         if self.since_probe.len() >= STALE_REFERENCE {
-            let reference =
-                self.since_probe[..STALE_REFERENCE].iter().sum::<usize>() as f64 / STALE_REFERENCE as f64;
+            let reference = self.since_probe[..STALE_REFERENCE].iter().sum::<usize>() as f64
+                / STALE_REFERENCE as f64;
             if iterations as f64 > STALE_FACTOR * reference.max(1.0) {
                 self.stale = true;
             }

@@ -407,7 +407,12 @@ fn tracked(
                 .and_then(|l| path_distance(&l.traces[tip].points, &lefm[tip], PATH_SAMPLE));
             let cols = |d: Option<PathDistance>| {
                 d.map_or([f64::NAN; 4], |d| {
-                    [1e3 * d.common, 1e3 * d.max, 1e3 * d.mean, d.max / study.spacing]
+                    [
+                        1e3 * d.common,
+                        1e3 * d.max,
+                        1e3 * d.mean,
+                        d.max / study.spacing,
+                    ]
                 })
             };
             let mut row = vec![beta, (tip + 1) as f64];
@@ -497,10 +502,7 @@ fn lefm_paths(scene: &AaScene) -> Result<(TipPaths, String), Error> {
     let mut out = [Vec::new(), Vec::new()];
     for i in 0..tip.len() {
         if ![tip[i], x[i], y[i]].iter().all(|v| v.is_finite()) {
-            return Err(Error::NonFinite {
-                path,
-                row: i + 2,
-            });
+            return Err(Error::NonFinite { path, row: i + 2 });
         }
         let k = if tip[i] == 1.0 {
             0

@@ -106,13 +106,15 @@ const KNOWN_GAPS: &[KnownGap] = &[
         documented: ANGLE_DOCUMENTED,
     },
     KnownGap {
-        quantity: "105x10x24 rate-free: failure angle beta minus the incremental-LEFM failure angle",
+        quantity:
+            "105x10x24 rate-free: failure angle beta minus the incremental-LEFM failure angle",
         fidelities: &[Fidelity::Standard],
         reason: LEFM_ANGLE_REASON,
         documented: ANGLE_DOCUMENTED,
     },
     KnownGap {
-        quantity: "209x20x48 rate-free: failure angle beta minus the incremental-LEFM failure angle",
+        quantity:
+            "209x20x48 rate-free: failure angle beta minus the incremental-LEFM failure angle",
         fidelities: &[Fidelity::Paper],
         reason: LEFM_ANGLE_REASON,
         documented: ANGLE_DOCUMENTED,

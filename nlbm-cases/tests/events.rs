@@ -47,6 +47,23 @@ fn run_events(scene: SenScene, params: &LoadingParams) -> (LoadingReport<2>, Cra
     )
 }
 
+/// The quick Jenq-Shah beam run to fracture by the event scheme, with the
+/// beam's stop fraction and `tune` applied to the parameters.
+fn quick_beam_events(tune: impl FnOnce(&mut LoadingParams)) -> LoadingReport<3> {
+    let mut b = BeamScene::at(Fidelity::Quick).build().unwrap();
+    let mut p = events();
+    p.drop_fraction = js::DROP_FRACTION;
+    tune(&mut p);
+    loading::run(
+        &b.model,
+        &mut b.bc,
+        &mut b.state,
+        b.failure.as_ref().unwrap(),
+        &p,
+    )
+    .unwrap()
+}
+
 /// Reaction [N] of an event history at applied displacement `delta` [m]:
 /// on the branch of the last event at or below it (each branch is linear
 /// through the origin).
@@ -295,17 +312,7 @@ fn the_paper_scheme_approaches_the_event_solution_as_the_rate_falls_sen() {
 #[test]
 fn the_paper_scheme_approaches_the_event_solution_as_the_rate_falls_beam() {
     let scene = BeamScene::at(Fidelity::Quick);
-    let mut b = scene.build().unwrap();
-    let mut p = events();
-    p.drop_fraction = js::DROP_FRACTION;
-    let re = loading::run(
-        &b.model,
-        &mut b.bc,
-        &mut b.state,
-        b.failure.as_ref().unwrap(),
-        &p,
-    )
-    .unwrap();
+    let re = quick_beam_events(|_| {});
     let mut gaps = Vec::new();
     for div in [1.0, 4.0] {
         let s = BeamScene {
@@ -355,20 +362,11 @@ fn the_paper_scheme_approaches_the_event_solution_as_the_rate_falls_beam() {
 fn galerkin_coarse_operators_break_the_same_bonds_on_the_quick_beam() {
     use nlbm_core::solver::multigrid::CoarseOperator;
     let run = |op: CoarseOperator| {
-        let mut b = BeamScene::at(Fidelity::Quick).build().unwrap();
-        let mut p = events();
-        p.drop_fraction = js::DROP_FRACTION;
-        if let SchemeParams::Events(e) = &mut p.scheme {
-            e.solver.coarse_operator = op;
-        }
-        let r = loading::run(
-            &b.model,
-            &mut b.bc,
-            &mut b.state,
-            b.failure.as_ref().unwrap(),
-            &p,
-        )
-        .unwrap();
+        let r = quick_beam_events(|p| {
+            if let SchemeParams::Events(e) = &mut p.scheme {
+                e.solver.coarse_operator = op;
+            }
+        });
         let mut broken: Vec<(usize, usize)> = r
             .breakages
             .iter()

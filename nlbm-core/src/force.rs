@@ -26,7 +26,9 @@
 //! - every bond intact (the interior): `Model::full_force`, which sums
 //!   each bond with its opposite and needs neither the own strain nor a
 //!   per-bond coefficient (the neighbour class's coefficient multiplies the
-//!   class sum once);
+//!   class sum once); four of them in consecutive cells of a row go
+//!   through `Model::full_force_lanes` together, one particle per vector
+//!   lane, with the same operations in the same order (the same bits);
 //! - any other mask: `Model::particle_force_of`, bond by bond;
 //! - a particle with surface-correction factors ([`crate::surface`]), and
 //!   every particle of a model with a dilatation term
@@ -47,9 +49,9 @@ use crate::lattice::{add_signed, for_each_stencil_bond, Lattice};
 use crate::material::BondStiffness;
 use crate::reduce::{kernel_chunk, REDUCTION_BLOCK};
 use crate::space::{dot, mat_vec, Dim, Space, Tensor, Vector};
-use crate::strain::{compute_strain, BondState};
+use crate::strain::{compute_strain, interior_run, BondState};
 use crate::surface::{BondFactors, SurfaceError};
-use crate::vector_units;
+use crate::vector_units::{self, LANES};
 use rayon::prelude::*;
 
 /// Relative margin on the screening bound of the fused breakage check: the
@@ -87,14 +89,25 @@ where
             f,
         } = self;
         let mut found = Vec::new();
-        for (l, fi) in f.iter_mut().enumerate() {
+        let mut l = 0;
+        while l < f.len() {
             let i = start + l;
-            let (force, stretch) = model.particle_force_screened::<SCREEN>(bonds, u, eps, i);
-            *fi = force;
-            if let (true, Some(s)) = (SCREEN, screen) {
-                if model.may_break(bonds, i, &stretch, s) {
-                    model.examine(bonds, u, eps, s.criterion, i, &mut found);
+            if l + LANES <= f.len() && model.lanes_fit(bonds, i) {
+                let (forces, stretch) = if model.has_tangential() {
+                    model.full_force_lanes::<true, SCREEN>(u, eps, i)
+                } else {
+                    model.full_force_lanes::<false, SCREEN>(u, eps, i)
+                };
+                f[l..l + LANES].copy_from_slice(&forces);
+                for (m, st) in stretch.iter().enumerate() {
+                    model.screen_particle::<SCREEN>(bonds, u, eps, screen, i + m, st, &mut found);
                 }
+                l += LANES;
+            } else {
+                let (force, stretch) = model.particle_force_screened::<SCREEN>(bonds, u, eps, i);
+                f[l] = force;
+                model.screen_particle::<SCREEN>(bonds, u, eps, screen, i, &stretch, &mut found);
+                l += 1;
             }
         }
         found
@@ -338,6 +351,28 @@ where
         }
     }
 
+    /// With `SCREEN`, the fused breakage check of particle `i`: its bonds'
+    /// energies computed exactly into `found` when its bound
+    /// ([`Model::may_break`]) from the stretches `stretch` reaches `w0`.
+    #[allow(clippy::too_many_arguments)] // the force inputs, passed through
+    #[inline(always)]
+    fn screen_particle<const SCREEN: bool>(
+        &self,
+        bonds: &BondState<D>,
+        u: &[Vector<D>],
+        eps: &[Tensor<D>],
+        screen: Option<&Screen<'_>>,
+        i: usize,
+        stretch: &Stretch,
+        found: &mut Vec<BrokenBond>,
+    ) {
+        if let (true, Some(s)) = (SCREEN, screen) {
+            if self.may_break(bonds, i, stretch, s) {
+                self.examine(bonds, u, eps, s.criterion, i, found);
+            }
+        }
+    }
+
     /// Whether a bond of particle `i` may exceed the critical energy, from
     /// an upper bound of the energy `w = kn dl^2 / 2 + ks |t|^2 / 2` of
     /// each bond the compression policy lets break:
@@ -457,6 +492,118 @@ where
             }
         });
         (self.combine::<TANGENTIAL>(&acc_n, &acc_t), stretch)
+    }
+
+    /// Whether the particles `i..i + LANES` take [`Model::full_force_lanes`]:
+    /// an interior run ([`interior_run`]) without surface factors or a
+    /// dilatation term.
+    #[inline(always)]
+    fn lanes_fit(&self, bonds: &BondState<D>, i: usize) -> bool {
+        self.stiffness.kv == 0.0
+            && interior_run(&self.lattice, bonds, i)
+            && self
+                .surface
+                .as_ref()
+                .is_none_or(|s| (i..i + LANES).all(|j| s.row(j).is_none()))
+    }
+
+    /// [`Model::full_force`] of the `LANES` particles `i..i + LANES`, which
+    /// must fit ([`Model::lanes_fit`]): the same operations in the same
+    /// order, each particle in a vector lane of its own (the vector units
+    /// work across particles, not within one), so every force is the same
+    /// bits as `full_force` gives it.
+    #[inline(always)]
+    fn full_force_lanes<const TANGENTIAL: bool, const SCREEN: bool>(
+        &self,
+        u: &[Vector<D>],
+        eps: &[Tensor<D>],
+        i: usize,
+    ) -> ([Vector<D>; LANES], [Stretch; LANES]) {
+        let lat = &self.lattice;
+        let mut acc_n = [[[0.0; LANES]; D]; 2];
+        let mut acc_t = [[[0.0; LANES]; D]; 2];
+        let mut hi = [[0.0f64; LANES]; 2];
+        let mut lo = [[0.0f64; LANES]; 2];
+        let ui = &u[i..i + LANES];
+        let cell = lat.cell(i);
+        for_each_stencil_bond!(D, k => {
+            let kk = <Dim<D> as Space<D>>::OPPOSITE[k];
+            if kk > k {
+                let o = <Dim<D> as Space<D>>::STENCIL[k];
+                let class = usize::from(k >= <Dim<D> as Space<D>>::FIRST_NEIGHBOURS);
+                let jp = lat.partner_of_cell(cell, k);
+                let jm = lat.partner_of_cell(cell, kk);
+                let (up, um) = (&u[jp..jp + LANES], &u[jm..jm + LANES]);
+                let mut a = [0.0; LANES];
+                let mut b = [0.0; LANES];
+                for q in 0..D {
+                    for l in 0..LANES {
+                        add_signed(&mut a[l], o[q], up[l][q] - ui[l][q]);
+                        add_signed(&mut b[l], o[q], um[l][q] - ui[l][q]);
+                    }
+                }
+                for p in 0..D {
+                    for l in 0..LANES {
+                        add_signed(&mut acc_n[class][p][l], o[p], a[l] + b[l]);
+                    }
+                }
+                if SCREEN {
+                    for l in 0..LANES {
+                        hi[class][l] = hi[class][l].max(a[l]).max(-b[l]);
+                        lo[class][l] = lo[class][l].min(a[l]).min(-b[l]);
+                    }
+                }
+                if TANGENTIAL {
+                    let (ep, em) = (&eps[jp..jp + LANES], &eps[jm..jm + LANES]);
+                    let mut w = [[0.0; LANES]; D];
+                    for q in 0..D {
+                        for p in 0..D {
+                            if o[q] != 0 {
+                                for l in 0..LANES {
+                                    add_signed(&mut w[p][l], o[q], ep[l][p][q] - em[l][p][q]);
+                                }
+                            }
+                        }
+                    }
+                    let mut ow = [0.0; LANES];
+                    for p in 0..D {
+                        for l in 0..LANES {
+                            add_signed(&mut ow[l], o[p], w[p][l]);
+                        }
+                    }
+                    let second = class == 1;
+                    for p in 0..D {
+                        for l in 0..LANES {
+                            if o[p] == 0 {
+                                acc_t[class][p][l] += w[p][l];
+                            } else if second {
+                                let mut t = w[p][l];
+                                add_signed(&mut t, o[p], -(0.5 * ow[l]));
+                                acc_t[class][p][l] += t;
+                            }
+                        }
+                    }
+                }
+            }
+        });
+        let [cn1, cn2] = self.normal_coef;
+        let [ct1, ct2] = self.tangential_coef;
+        let v = self.stiffness.cell_volume;
+        let forces = std::array::from_fn(|l| {
+            std::array::from_fn(|p| {
+                let fnorm = cn1 * acc_n[0][p][l] + cn2 * acc_n[1][p][l];
+                if TANGENTIAL {
+                    (fnorm + (ct1 * acc_t[0][p][l] + ct2 * acc_t[1][p][l])) * v
+                } else {
+                    fnorm * v
+                }
+            })
+        });
+        let stretch = std::array::from_fn(|l| Stretch {
+            hi: [hi[0][l], hi[1][l]],
+            lo: [lo[0][l], lo[1][l]],
+        });
+        (forces, stretch)
     }
 
     /// `V (sum_class cn acc_n + ct acc_t)`: the class coefficients times the
@@ -931,6 +1078,92 @@ mod tests {
                     want[p]
                 );
             }
+        }
+    }
+
+    /// The strain and force passes, which take interior particles four at
+    /// a time (`full_strain_lanes`, `full_force_lanes`), against the
+    /// one-particle paths for every particle (the fused breakage check on the same path is compared
+    /// with the separate check in `tests/kernels.rs`).
+    fn lanes_match_one_particle<const D: usize>(
+        counts: [usize; D],
+        hole: Shape<D>,
+        model: BondModel,
+    ) where
+        Dim<D>: Space<D>,
+    {
+        let spacing = 0.01;
+        let lat = Lattice::new(&LatticeSpec::boxed(spacing, counts).remove(hole)).unwrap();
+        let section = if D == 3 {
+            Section::Solid
+        } else {
+            Section::PlaneStress { thickness: spacing }
+        };
+        let elastic = Elastic {
+            youngs_modulus: 200e9,
+            poisson_ratio: 0.2,
+            density: 7850.0,
+        };
+        let k = calibrate::<D>(&elastic, section, spacing, model).unwrap();
+        let m = Model::new(lat, k);
+        let mut bonds = BondState::new(&m.lattice);
+        // a few broken bonds: rows of interior particles end early
+        for i in (0..m.len()).step_by(23) {
+            bonds.break_bond(&m.lattice, i, i % <Dim<D> as Space<D>>::STENCIL.len());
+        }
+        let groups = (0..m.len() - LANES)
+            .filter(|&i| m.lanes_fit(&bonds, i))
+            .count();
+        assert!(groups > 10, "{D}D: {groups} groups of interior particles");
+        let u: Vec<Vector<D>> = (0..m.len())
+            .map(|i| std::array::from_fn(|p| 1e-3 + 1e-5 * ((i * (p + 3)) as f64 * 0.37).sin()))
+            .collect();
+        let mut eps = vec![[[0.0; D]; D]; m.len()];
+        let mut f = vec![[0.0; D]; m.len()];
+        m.internal_forces(&bonds, &u, &mut eps, &mut f);
+        for i in 0..m.len() {
+            // the classical lattice leaves the strains untouched
+            let e_one = if m.uses_strain() {
+                particle_strain(&m.lattice, &bonds, &u, i)
+            } else {
+                [[0.0; D]; D]
+            };
+            for p in 0..D {
+                for q in 0..D {
+                    assert_eq!(
+                        eps[i][p][q].to_bits(),
+                        e_one[p][q].to_bits(),
+                        "{D}D strain {i}"
+                    );
+                }
+            }
+            let one = m.particle_force(&bonds, &u, &eps, i);
+            // the same operations in the same order: round-off bound 0
+            for p in 0..D {
+                assert_eq!(f[i][p].to_bits(), one[p].to_bits(), "{D}D particle {i}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_lanes_give_the_one_particle_strains_and_forces_bit_for_bit() {
+        for model in [BondModel::Nlbm, BondModel::Classical] {
+            lanes_match_one_particle::<2>(
+                [40, 12],
+                Shape::Ball {
+                    center: [0.2, 0.06],
+                    radius: 0.03,
+                },
+                model,
+            );
+            lanes_match_one_particle::<3>(
+                [16, 8, 7],
+                Shape::Ball {
+                    center: [0.08, 0.04, 0.035],
+                    radius: 0.02,
+                },
+                model,
+            );
         }
     }
 

@@ -28,7 +28,7 @@
 use crate::lattice::{add_signed, for_each_stencil_bond, Lattice};
 use crate::reduce::kernel_chunk;
 use crate::space::{mat_mul, pinv_sym, sym, Dim, Space, Tensor, Vector};
-use crate::vector_units;
+use crate::vector_units::{self, LANES};
 use rayon::prelude::*;
 use std::collections::HashMap;
 
@@ -323,6 +323,71 @@ where
     })
 }
 
+/// Whether the particles `i..i + LANES` are an interior run: every bond
+/// intact and in consecutive cells of one row, so that each bond's
+/// partners are consecutive particles too (particles are numbered in cell
+/// order). The kernels take such a run in one call, a particle per vector
+/// lane ([`LANES`]).
+#[inline(always)]
+pub(crate) fn interior_run<const D: usize>(
+    lattice: &Lattice<D>,
+    bonds: &BondState<D>,
+    i: usize,
+) -> bool
+where
+    Dim<D>: Space<D>,
+{
+    let full = Lattice::<D>::full_mask();
+    i + LANES <= lattice.len()
+        && lattice.cell(i + LANES - 1) == lattice.cell(i) + LANES - 1
+        && bonds.intact[i..i + LANES].iter().all(|&m| m == full)
+}
+
+/// [`full_strain`] of the interior run `i..i + LANES` ([`interior_run`]),
+/// one particle per vector lane, in `full_strain`'s order of operations.
+#[inline(always)]
+fn full_strain_lanes<const D: usize>(
+    lattice: &Lattice<D>,
+    u: &[Vector<D>],
+    i: usize,
+) -> [Tensor<D>; LANES]
+where
+    Dim<D>: Space<D>,
+{
+    let cell = lattice.cell(i);
+    let mut a = [[[0.0; LANES]; D]; D];
+    for_each_stencil_bond!(D, k => {
+        let kk = <Dim<D> as Space<D>>::OPPOSITE[k];
+        if kk > k {
+            let o = <Dim<D> as Space<D>>::STENCIL[k];
+            let jp = lattice.partner_of_cell(cell, k);
+            let jm = lattice.partner_of_cell(cell, kk);
+            let (up, um) = (&u[jp..jp + LANES], &u[jm..jm + LANES]);
+            for p in 0..D {
+                for l in 0..LANES {
+                    let d = up[l][p] - um[l][p];
+                    for q in 0..D {
+                        add_signed(&mut a[p][q][l], o[q], d);
+                    }
+                }
+            }
+        }
+    });
+    let c = 1.0 / (full_moment::<D>() * lattice.spacing());
+    let half = 0.5 * c;
+    std::array::from_fn(|l| {
+        std::array::from_fn(|p| {
+            std::array::from_fn(|q| {
+                if p == q {
+                    c * a[p][p][l]
+                } else {
+                    half * (a[p][q][l] + a[q][p][l])
+                }
+            })
+        })
+    })
+}
+
 /// Least-squares strain of every particle into `eps` (dimensionless).
 /// Parallel over particles; each writes only its own entry, so the result
 /// does not depend on the thread count.
@@ -366,18 +431,23 @@ where
     type Output = f64;
     #[inline(always)]
     fn run(self) -> f64 {
-        let (lattice, bonds, u) = (self.lattice, self.bonds, self.u);
-        match self.norms {
-            None => {
-                for (l, e) in self.eps.iter_mut().enumerate() {
-                    *e = particle_strain(lattice, bonds, u, self.start + l);
-                }
-                0.0
+        let (lattice, bonds, u, start) = (self.lattice, self.bonds, self.u, self.start);
+        let eps = self.eps;
+        let mut l = 0;
+        while l < eps.len() {
+            if l + LANES <= eps.len() && interior_run(lattice, bonds, start + l) {
+                eps[l..l + LANES].copy_from_slice(&full_strain_lanes(lattice, u, start + l));
+                l += LANES;
+            } else {
+                eps[l] = particle_strain(lattice, bonds, u, start + l);
+                l += 1;
             }
+        }
+        match self.norms {
+            None => 0.0,
             Some(norms) => {
                 let mut largest = 0.0f64;
-                for (l, (e, nrm)) in self.eps.iter_mut().zip(norms.iter_mut()).enumerate() {
-                    *e = particle_strain(lattice, bonds, u, self.start + l);
+                for (e, nrm) in eps.iter().zip(norms.iter_mut()) {
                     let mut s = 0.0;
                     for row in e.iter() {
                         for x in row {

@@ -27,6 +27,12 @@ pub enum Isa {
     Native,
 }
 
+/// Particles the interior kernels take at once, one per vector lane: four
+/// `f64` fill an AVX2 register. The lanes run across particles, each
+/// performing the operations of the one-particle kernel in its order, so
+/// the results are the same bits.
+pub(crate) const LANES: usize = 4;
+
 const AUTO: u8 = 0;
 const BASELINE: u8 = 1;
 static CHOICE: AtomicU8 = AtomicU8::new(AUTO);

@@ -4,7 +4,7 @@
 //! a committed file runs to the builder's results bit for bit.
 //!
 //! To rewrite the files after a builder changed:
-//! `NLBM_WRITE_SCENES=1 cargo test --release -p nlbm-cases --test scene_builtin`.
+//! `NLBM_WRITE_SCENES=1 cargo test --release -p nlbm-cases --test integration scene_builtin::`.
 #![allow(clippy::unwrap_used)] // test helpers: a failed unwrap is a failed test
 
 use nlbm_cases::aa_plate::{self, AaScene, Orientation};

@@ -2,7 +2,7 @@
 //! names the parameter and the allowed range; nothing panics.
 
 #![allow(clippy::unwrap_used)] // test helpers: a failed unwrap is a failed test
-mod common;
+use crate::common;
 use common::*;
 use nlbm_core::prelude::*;
 

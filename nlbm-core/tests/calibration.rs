@@ -7,7 +7,7 @@
 //! term of the non-local strain).
 
 #![allow(clippy::unwrap_used)] // test helpers: a failed unwrap is a failed test
-mod common;
+use crate::common;
 use common::*;
 use nlbm_core::prelude::*;
 use rand::SeedableRng;

@@ -4,7 +4,7 @@
 //! each breaks where that criterion says.
 
 #![allow(clippy::unwrap_used)] // a failed unwrap is a failed test
-mod common;
+use crate::common;
 use common::specimens::*;
 use nlbm_core::failure::{BondLoad, Critical, FailureCriterion};
 use nlbm_core::prelude::*;

@@ -3,7 +3,7 @@
 //! result does not depend on the number of threads.
 
 #![allow(clippy::unwrap_used)] // test helpers: a failed unwrap is a failed test
-mod common;
+use crate::common;
 use common::*;
 use nlbm_core::prelude::*;
 

@@ -2,7 +2,7 @@
 //! first event, resuming, bad input.
 
 #![allow(clippy::unwrap_used)] // a failed unwrap is a failed test
-mod common;
+use crate::common;
 use common::specimens::*;
 use nlbm_core::failure::max_bond_energy;
 use nlbm_core::prelude::*;

@@ -1,7 +1,7 @@
 //! Fracture: failure criterion, pre-existing cracks, loading to failure.
 
 #![allow(clippy::unwrap_used)] // test helpers: a failed unwrap is a failed test
-mod common;
+use crate::common;
 use common::specimens::*;
 use common::*;
 use nlbm_core::analysis::affine_gradient;

@@ -3,7 +3,7 @@
 //! from zero recovers it.
 
 #![allow(clippy::unwrap_used)] // test helpers: a failed unwrap is a failed test
-mod common;
+use crate::common;
 use common::*;
 use nlbm_core::prelude::*;
 

@@ -5,7 +5,7 @@
 //! breakage check fused into the force evaluation (`FusedCheck`) against
 //! the separate check (`failure::overloaded`).
 
-mod common;
+use crate::common;
 
 use nlbm_core::failure::{overloaded, FusedCheck};
 use nlbm_core::prelude::*;

@@ -5,7 +5,7 @@
 //! interruption.
 
 #![allow(clippy::unwrap_used)] // a failed unwrap is a failed test
-mod common;
+use crate::common;
 use common::specimens::*;
 use nlbm_core::prelude::*;
 use nlbm_core::solver::events::EventParams;

@@ -6,7 +6,7 @@
 //! errors.
 
 #![allow(clippy::unwrap_used)] // test helpers: a failed unwrap is a failed test
-mod common;
+use crate::common;
 use common::*;
 use nlbm_core::prelude::*;
 use nlbm_core::solver::backend::{LinearBackend, LinearSolve};

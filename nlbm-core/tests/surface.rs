@@ -26,7 +26,7 @@
 //! ill-posed at faces normal to a strain: module docs of `surface`).
 
 #![allow(clippy::unwrap_used)] // test helpers: a failed unwrap is a failed test
-mod common;
+use crate::common;
 use common::*;
 use nlbm_core::prelude::*;
 use nlbm_core::solver::operator::Form;

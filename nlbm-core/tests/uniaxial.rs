@@ -20,7 +20,7 @@
 //! | 3D 40x20x20 | classical | any | 0.96395 | 0.25490 |
 
 #![allow(clippy::unwrap_used)] // test helpers: a failed unwrap is a failed test
-mod common;
+use crate::common;
 use common::*;
 use nlbm_core::prelude::*;
 

@@ -5,7 +5,7 @@
 //! sparse LU of the paper's form.
 
 #![allow(clippy::unwrap_used)] // test helpers: a failed unwrap is a failed test
-mod common;
+use crate::common;
 use common::*;
 use nlbm_core::prelude::*;
 use nlbm_core::solver::statics::{self, StaticParams};

@@ -12,7 +12,7 @@
 //! The kernels never ask for fused multiply-adds (Rust does not contract
 //! `a * b + c` on its own), so the baseline and the vector builds perform
 //! the same IEEE operations in the same order: **their results are
-//! bit-identical** (tested in `tests/vector_units.rs`), on this machine and
+//! bit-identical** (tested in `tests/kernels.rs`), on this machine and
 //! on any other.
 
 use std::sync::atomic::{AtomicU8, Ordering};

@@ -3,31 +3,41 @@
 
 use std::process::Command;
 
-fn main() {
-    let describe = Command::new("git")
-        .args(["describe", "--always", "--dirty", "--abbrev=10"])
+/// What `git args` prints, trimmed (`None` when git fails or is absent).
+fn git(args: &[&str]) -> Option<String> {
+    Command::new("git")
+        .args(args)
         .output()
         .ok()
         .filter(|o| o.status.success())
         .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-        .unwrap_or_else(|| "unknown".into());
+}
+
+fn main() {
+    // `git describe --dirty` would refresh and rewrite the index that this
+    // script watches, so every later cargo command (maturin's after
+    // `cargo test`) would run it again and rebuild the crate; a status
+    // without optional locks reads the same changes and writes nothing
+    let describe = match git(&["describe", "--always", "--abbrev=10"]) {
+        Some(commit) => {
+            let status = [
+                "--no-optional-locks",
+                "status",
+                "--porcelain",
+                "--untracked-files=no",
+            ];
+            match git(&status) {
+                Some(changes) if !changes.is_empty() => format!("{commit}-dirty"),
+                _ => commit,
+            }
+        }
+        None => "unknown".into(),
+    };
     println!("cargo:rustc-env=NLBM_COMMIT={describe}");
     // rebuild the stamp when HEAD or the index moves, or a source changes;
     // in a git worktree `.git` is a file, so ask git where HEAD lives
-    let git_path = |name: &str| {
-        Command::new("git")
-            .args(["rev-parse", "--git-path", name])
-            .output()
-            .ok()
-            .filter(|o| o.status.success())
-            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-    };
-    let branch = Command::new("git")
-        .args(["symbolic-ref", "-q", "HEAD"])
-        .output()
-        .ok()
-        .filter(|o| o.status.success())
-        .and_then(|o| git_path(String::from_utf8_lossy(&o.stdout).trim()));
+    let git_path = |name: &str| git(&["rev-parse", "--git-path", name]);
+    let branch = git(&["symbolic-ref", "-q", "HEAD"]).and_then(|r| git_path(&r));
     for p in [
         git_path("HEAD"),
         git_path("index"),

@@ -177,8 +177,9 @@ impl Results {
     }
 }
 
-/// The commit the binary was built from (`git describe --dirty` at build
-/// time; `unknown` without git).
+/// The commit the binary was built from (`git describe` at build time,
+/// with `-dirty` when tracked files differ from it; `unknown` without
+/// git).
 pub fn commit() -> String {
     env!("NLBM_COMMIT").to_string()
 }

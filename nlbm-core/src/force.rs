@@ -1020,7 +1020,13 @@ mod tests {
         crate::space::sym(&crate::space::mat_mul(&a, bonds.basis(i)))
     }
 
-    fn check<const D: usize>(counts: [usize; D], hole: Shape<D>)
+    /// A steel block of spacing 1 cm (plane stress in 2D) less `hole`.
+    fn block<const D: usize>(
+        counts: [usize; D],
+        hole: Shape<D>,
+        nu: f64,
+        bonds: BondModel,
+    ) -> Model<D>
     where
         Dim<D>: Space<D>,
     {
@@ -1033,11 +1039,18 @@ mod tests {
         };
         let elastic = Elastic {
             youngs_modulus: 200e9,
-            poisson_ratio: 0.3,
+            poisson_ratio: nu,
             density: 7850.0,
         };
-        let k = calibrate::<D>(&elastic, section, spacing, BondModel::Nlbm).unwrap();
-        let m = Model::new(lat, k);
+        let k = calibrate::<D>(&elastic, section, spacing, bonds).unwrap();
+        Model::new(lat, k)
+    }
+
+    fn check<const D: usize>(counts: [usize; D], hole: Shape<D>)
+    where
+        Dim<D>: Space<D>,
+    {
+        let m = block(counts, hole, 0.3, BondModel::Nlbm);
         let mut bonds = BondState::new(&m.lattice);
         // break every 7th bond so that partial masks (full-rank ones) occur
         for i in (0..m.len()).step_by(7) {
@@ -1092,20 +1105,7 @@ mod tests {
     ) where
         Dim<D>: Space<D>,
     {
-        let spacing = 0.01;
-        let lat = Lattice::new(&LatticeSpec::boxed(spacing, counts).remove(hole)).unwrap();
-        let section = if D == 3 {
-            Section::Solid
-        } else {
-            Section::PlaneStress { thickness: spacing }
-        };
-        let elastic = Elastic {
-            youngs_modulus: 200e9,
-            poisson_ratio: 0.2,
-            density: 7850.0,
-        };
-        let k = calibrate::<D>(&elastic, section, spacing, model).unwrap();
-        let m = Model::new(lat, k);
+        let m = block(counts, hole, 0.2, model);
         let mut bonds = BondState::new(&m.lattice);
         // a few broken bonds: rows of interior particles end early
         for i in (0..m.len()).step_by(23) {
